@@ -1,0 +1,18 @@
+//! `hoverlab vehicle`: print the vehicle as TOML that loads back unchanged.
+
+use crate::common::VehicleArg;
+use anyhow::Result;
+
+/// Arguments of `hoverlab vehicle`.
+#[derive(clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    vehicle: VehicleArg,
+}
+
+/// Print the vehicle (validated) as TOML.
+pub fn run(args: Args) -> Result<()> {
+    let v = args.vehicle.load()?;
+    print!("{}", v.to_toml());
+    Ok(())
+}

@@ -1,0 +1,40 @@
+//! Options and helpers every command shares.
+
+use anyhow::{Context, Result};
+use hoverlab_model::Vehicle;
+use std::path::{Path, PathBuf};
+
+/// `--vehicle FILE`: every command that uses the vehicle takes it.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct VehicleArg {
+    /// Vehicle file (TOML, as `hoverlab vehicle` prints); default: the paper's prototype.
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+}
+
+impl VehicleArg {
+    /// The vehicle of `--vehicle`, or the built-in prototype.
+    pub fn load(&self) -> Result<Vehicle> {
+        match &self.vehicle {
+            None => Ok(Vehicle::default()),
+            Some(path) => load_vehicle(path),
+        }
+    }
+}
+
+/// Read and validate a vehicle file; the error names the file.
+pub fn load_vehicle(path: &Path) -> Result<Vehicle> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read vehicle file {}", path.display()))?;
+    Vehicle::from_toml(&text).with_context(|| format!("in vehicle file {}", path.display()))
+}
+
+/// Write a file atomically: to a temporary name beside it, then renamed, so a
+/// failure never leaves a half-written file.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))?;
+    let tmp = dir.join(format!(".{}.tmp", path.file_name().and_then(|n| n.to_str()).unwrap_or("out")));
+    std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}

@@ -1,0 +1,60 @@
+//! `hoverlab`: the command-line front of the toolkit.
+//!
+//! One module per command under `commands/`; file readers and writers under `io/`.
+
+mod commands;
+mod common;
+
+use clap::{Parser, Subcommand};
+
+/// Estimation and control of a quadrotor attitude: the paper, simulated, designed, and on real logs.
+#[derive(Parser)]
+#[command(name = "hoverlab", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every experiment of the paper and write the report (the main job).
+    Paper(commands::paper::Args),
+    /// Print the vehicle parameters (default: the paper's prototype) as TOML.
+    Vehicle(commands::vehicle::Args),
+    /// Linearize the vehicle about hover and design the paper's LQR controllers.
+    Design(commands::design::Args),
+    /// Run attitude estimators on a recorded IMU file and score them against its reference.
+    Estimate(commands::estimate::Args),
+    /// Run every estimator on many recordings and average the scores.
+    Evaluate(commands::evaluate::Args),
+    /// Search an estimator's parameters that minimise the RMSE on recordings.
+    Tune(commands::tune::Args),
+    /// Identify vehicle parameters from bench measurements.
+    Identify(commands::identify::Args),
+    /// Run a closed-loop scenario file.
+    Simulate(commands::simulate::Args),
+    /// Measure the speed of the loop, the estimators and the Riccati solvers.
+    Bench(commands::bench::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Paper(a) => commands::paper::run(a),
+        Command::Vehicle(a) => commands::vehicle::run(a),
+        Command::Design(a) => commands::design::run(a),
+        Command::Estimate(a) => commands::estimate::run(a),
+        Command::Evaluate(a) => commands::evaluate::run(a),
+        Command::Tune(a) => commands::tune::run(a),
+        Command::Identify(a) => commands::identify::run(a),
+        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,139 @@
+//! The types every estimator shares: one IMU sample in, one attitude estimate out.
+
+use nalgebra::{RealField, UnitQuaternion, Vector3};
+
+/// The float type of the flight code: `f32` on a board, `f64` in simulation.
+pub trait Float: RealField + Copy {}
+impl<T: RealField + Copy> Float for T {}
+
+/// Convert an `f64` literal into the float type `T` (exact for f64, rounded for f32).
+#[inline]
+pub fn c<T: Float>(x: f64) -> T {
+    nalgebra::convert::<f64, T>(x)
+}
+
+/// The magnetic reading of one sample, if any.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MagReading<T> {
+    /// No magnetic sensor in this sample (heading is then gyro-only).
+    None,
+    /// A 2-axis compass (paper eq. 10, Honeywell HMC6352): the horizontal
+    /// body-frame components `x`, `y` of the north direction; level, heading ψ
+    /// reads `(cos ψ, −sin ψ)`. Any unit.
+    Compass2 {
+        /// body x component (forward)
+        x: T,
+        /// body y component (right)
+        y: T,
+    },
+    /// A 3-axis magnetometer, body frame (FRD), any unit.
+    Mag3(Vector3<T>),
+}
+
+/// One sample of the sensors, as every estimator takes it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuSample<T> {
+    /// Time since the previous sample (s). The sample at `t_k` drives the step `t_{k−1} → t_k`.
+    pub dt: T,
+    /// Gyroscope, body frame (rad/s).
+    pub gyr_body: Vector3<T>,
+    /// Accelerometer **specific force**, body frame (m/s²): `(0, 0, −g)` level at rest.
+    pub acc_body: Vector3<T>,
+    /// Magnetometer or compass, if the sample has one.
+    pub mag: MagReading<T>,
+    /// The four PWM commands (µs) in force over this sample (only the linear KF uses them).
+    pub pwm_us: Option<[T; 4]>,
+}
+
+impl<T: Float> ImuSample<T> {
+    /// A sample with gyro and accelerometer only.
+    pub fn new(dt: T, gyr_body: Vector3<T>, acc_body: Vector3<T>) -> Self {
+        Self { dt, gyr_body, acc_body, mag: MagReading::None, pwm_us: None }
+    }
+    /// The same sample with a magnetic reading.
+    pub fn with_mag(mut self, mag: MagReading<T>) -> Self {
+        self.mag = mag;
+        self
+    }
+    /// The same sample with the PWM commands (µs).
+    pub fn with_pwm_us(mut self, pwm_us: [T; 4]) -> Self {
+        self.pwm_us = Some(pwm_us);
+        self
+    }
+}
+
+/// ZYX Euler angles (rad): `R = Rz(ψ) Ry(θ) Rx(φ)`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Euler<T> {
+    /// roll φ (rad)
+    pub roll: T,
+    /// pitch θ (rad)
+    pub pitch: T,
+    /// yaw ψ (rad)
+    pub yaw: T,
+}
+
+/// What happened in the last update, sensor by sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct EstimateFlags {
+    /// The accelerometer was not used this step (invalid, or gated out).
+    pub acc_rejected: bool,
+    /// The magnetometer / compass was not used this step (absent, invalid, or gated out).
+    pub mag_rejected: bool,
+    /// The gyro sample was invalid: the state was held.
+    pub gyr_rejected: bool,
+    /// An Euler filter was near θ = ±90° and clamped cos θ (paper eq. 6 is singular there).
+    pub gimbal_clamped: bool,
+    /// A rest detector says the vehicle is still (filters that have one).
+    pub at_rest: bool,
+}
+
+/// Counts of what the estimator had to skip since its last reset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Health {
+    /// samples whose gyro was NaN/inf (state held)
+    pub skipped_gyr: u32,
+    /// samples whose accelerometer was NaN/inf/zero-norm (not fused)
+    pub skipped_acc: u32,
+    /// samples whose magnetometer was NaN/inf/zero-norm (not fused)
+    pub skipped_mag: u32,
+    /// accelerometer samples gated out by a consistency test (valid but not fused)
+    pub gated_acc: u32,
+    /// magnetometer samples gated out by a consistency test
+    pub gated_mag: u32,
+    /// steps where an Euler filter clamped cos θ near gimbal lock
+    pub gimbal_clamps: u32,
+}
+
+impl Health {
+    /// Samples with at least one invalid (NaN/inf/zero-norm) reading, counted per sensor.
+    pub fn skipped_total(&self) -> u32 {
+        self.skipped_gyr + self.skipped_acc + self.skipped_mag
+    }
+}
+
+/// The attitude estimate after an update.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeEstimate<T: Float> {
+    /// Attitude, body-to-world (NED ← FRD).
+    pub q_body_to_world: UnitQuaternion<T>,
+    /// The same attitude as ZYX Euler angles (rad).
+    pub euler: Euler<T>,
+    /// Estimated gyro bias (rad/s, body), for filters that estimate it.
+    pub gyro_bias: Option<Vector3<T>>,
+    /// 1-σ of the attitude error (rad) from the filter's covariance, for Kalman
+    /// filters: roll/pitch/yaw for the Euler filters, the body-frame rotation
+    /// vector for the multiplicative filter.
+    pub attitude_std: Option<Vector3<T>>,
+    /// Body rates the filter estimates (rad/s), for filters that have them as states (linear KF).
+    pub rates_body: Option<Vector3<T>>,
+    /// False when heading has no absolute reference (no magnetometer): it is gyro-only.
+    pub heading_observable: bool,
+    /// What happened in this update.
+    pub flags: EstimateFlags,
+}
+
+/// A reading is usable when every component is finite and it is not (near) zero.
+pub fn usable_vector<T: Float>(v: &Vector3<T>) -> bool {
+    v.iter().all(|x| x.is_finite()) && v.norm_squared() > c::<T>(1e-20)
+}
