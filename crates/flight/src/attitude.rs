@@ -1,7 +1,7 @@
 //! Attitude representations at the edges: ZYX Euler angles (paper eq. 4, 6, 16)
 //! and the unit quaternion body-to-world used inside.
 
-use crate::types::{c, Euler, Float};
+use crate::types::{Euler, Float, c};
 use nalgebra::{Matrix3, UnitQuaternion};
 
 /// `q_body_to_world` from ZYX Euler angles: `R = Rz(ψ) Ry(θ) Rx(φ)`.

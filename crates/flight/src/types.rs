@@ -48,7 +48,13 @@ pub struct ImuSample<T> {
 impl<T: Float> ImuSample<T> {
     /// A sample with gyro and accelerometer only.
     pub fn new(dt: T, gyr_body: Vector3<T>, acc_body: Vector3<T>) -> Self {
-        Self { dt, gyr_body, acc_body, mag: MagReading::None, pwm_us: None }
+        Self {
+            dt,
+            gyr_body,
+            acc_body,
+            mag: MagReading::None,
+            pwm_us: None,
+        }
     }
     /// The same sample with a magnetic reading.
     pub fn with_mag(mut self, mag: MagReading<T>) -> Self {

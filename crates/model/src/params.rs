@@ -169,7 +169,10 @@ impl Default for Vehicle {
                 inertia_kg_m2: [arm_m / d_over_i, arm_m / d_over_i, yaw_moment_coeff_m / k_over_izz],
                 arm_m,
             },
-            propeller: Propeller { thrust_coeff: 1.46e-5, yaw_moment_coeff_m },
+            propeller: Propeller {
+                thrust_coeff: 1.46e-5,
+                yaw_moment_coeff_m,
+            },
             motors: Motors {
                 dead_zone_us: [1179.0, 1184.0, 1190.0, 1260.0],
                 pwm0_us: [1254.2, 1250.0, 1265.9, 1322.9],
@@ -271,28 +274,47 @@ impl Vehicle {
         finite("motors.pwm_min_us", m.pwm_min_us)?;
         finite("motors.pwm_max_us", m.pwm_max_us)?;
         if m.pwm_max_us <= m.pwm_min_us {
-            return invalid("motors.pwm_max_us", m.pwm_max_us, "must be greater than motors.pwm_min_us");
+            return invalid(
+                "motors.pwm_max_us",
+                m.pwm_max_us,
+                "must be greater than motors.pwm_min_us",
+            );
         }
         let omega0 = self.hover_omega_rad_s();
         if !(m.omega_max_rad_s > omega0) {
-            return invalid("motors.omega_max_rad_s", m.omega_max_rad_s, "must exceed the hover speed sqrt(m g0 / (4 K_T))");
+            return invalid(
+                "motors.omega_max_rad_s",
+                m.omega_max_rad_s,
+                "must exceed the hover speed sqrt(m g0 / (4 K_T))",
+            );
         }
         for i in 0..4 {
             finite(&format!("motors.dead_zone_us[{i}]"), m.dead_zone_us[i])?;
             finite(&format!("motors.pwm0_us[{i}]"), m.pwm0_us[i])?;
             positive(&format!("motors.gain_rad_s_per_us[{i}]"), m.gain_rad_s_per_us[i])?;
             if m.dead_zone_us[i] >= m.pwm0_us[i] {
-                return invalid(&format!("motors.dead_zone_us[{i}]"), m.dead_zone_us[i], "PWM_d must be below PWM_0 (motors.pwm0_us)");
+                return invalid(
+                    &format!("motors.dead_zone_us[{i}]"),
+                    m.dead_zone_us[i],
+                    "PWM_d must be below PWM_0 (motors.pwm0_us)",
+                );
             }
             if m.dead_zone_us[i] < m.pwm_min_us || m.pwm0_us[i] > m.pwm_max_us {
-                return invalid(&format!("motors.pwm0_us[{i}]"), m.pwm0_us[i], "PWM_d and PWM_0 must lie within [pwm_min_us, pwm_max_us]");
+                return invalid(
+                    &format!("motors.pwm0_us[{i}]"),
+                    m.pwm0_us[i],
+                    "PWM_d and PWM_0 must lie within [pwm_min_us, pwm_max_us]",
+                );
             }
         }
         for (i, x) in self.gyro.noise_psd_deg2_s2_hz.iter().enumerate() {
             non_negative(&format!("gyro.noise_psd_deg2_s2_hz[{i}]"), *x)?;
         }
         non_negative("gyro.bias_initial_std_deg_s", self.gyro.bias_initial_std_deg_s)?;
-        non_negative("gyro.bias_random_walk_deg_s_sqrt_s", self.gyro.bias_random_walk_deg_s_sqrt_s)?;
+        non_negative(
+            "gyro.bias_random_walk_deg_s_sqrt_s",
+            self.gyro.bias_random_walk_deg_s_sqrt_s,
+        )?;
         for (i, x) in self.accelerometer.noise_psd_m2_s4_hz.iter().enumerate() {
             non_negative(&format!("accelerometer.noise_psd_m2_s4_hz[{i}]"), *x)?;
         }
@@ -309,7 +331,11 @@ impl Vehicle {
         }
         let f = c.field_ned;
         if f[0].hypot(f[1]) <= 0.0 {
-            return invalid("compass.field_ned", f[0].hypot(f[1]), "the field needs a horizontal component to give a heading");
+            return invalid(
+                "compass.field_ned",
+                f[0].hypot(f[1]),
+                "the field needs a horizontal component to give a heading",
+            );
         }
         let r = &self.range_finder;
         positive("range_finder.a_cm", r.a_cm)?;
@@ -321,7 +347,11 @@ impl Vehicle {
         finite("range_finder.valid_range_cm[0]", r.valid_range_cm[0])?;
         finite("range_finder.valid_range_cm[1]", r.valid_range_cm[1])?;
         if r.valid_range_cm[0] >= r.valid_range_cm[1] {
-            return invalid("range_finder.valid_range_cm", r.valid_range_cm[0], "the lower bound must be below the upper bound");
+            return invalid(
+                "range_finder.valid_range_cm",
+                r.valid_range_cm[0],
+                "the lower bound must be below the upper bound",
+            );
         }
         non_negative("range_finder.noise_std_counts", r.noise_std_counts)?;
         non_negative("range_finder.ideal_noise_std_m", r.ideal_noise_std_m)?;
@@ -348,18 +378,34 @@ fn assumed_note(line: &str) -> Option<&'static str> {
 }
 
 fn invalid(field: &str, value: f64, rule: &'static str) -> Result<(), VehicleError> {
-    Err(VehicleError::Invalid { field: field.to_string(), value: value.to_string(), rule })
+    Err(VehicleError::Invalid {
+        field: field.to_string(),
+        value: value.to_string(),
+        rule,
+    })
 }
 fn finite(field: &str, x: f64) -> Result<(), VehicleError> {
-    if x.is_finite() { Ok(()) } else { invalid(field, x, "must be a finite number") }
+    if x.is_finite() {
+        Ok(())
+    } else {
+        invalid(field, x, "must be a finite number")
+    }
 }
 fn positive(field: &str, x: f64) -> Result<(), VehicleError> {
     finite(field, x)?;
-    if x > 0.0 { Ok(()) } else { invalid(field, x, "must be positive") }
+    if x > 0.0 {
+        Ok(())
+    } else {
+        invalid(field, x, "must be positive")
+    }
 }
 fn non_negative(field: &str, x: f64) -> Result<(), VehicleError> {
     finite(field, x)?;
-    if x >= 0.0 { Ok(()) } else { invalid(field, x, "must not be negative") }
+    if x >= 0.0 {
+        Ok(())
+    } else {
+        invalid(field, x, "must not be negative")
+    }
 }
 
 #[cfg(test)]
@@ -405,6 +451,11 @@ mod tests {
         let unknown = text.replace("tau_s = 0.162", "tau_s = 0.162\ntau_ms = 162");
         assert!(Vehicle::from_toml(&unknown).unwrap_err().to_string().contains("tau_ms"));
         let short = text.replace("position_m = [0.0, 0.0, -0.052]", "position_m = [0.0, -0.052]");
-        assert!(Vehicle::from_toml(&short).unwrap_err().to_string().contains("position_m"));
+        assert!(
+            Vehicle::from_toml(&short)
+                .unwrap_err()
+                .to_string()
+                .contains("position_m")
+        );
     }
 }

@@ -8,6 +8,7 @@
 use crate::types::{AttitudeEstimate, Float, Health, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 
+pub mod any;
 pub mod dcm_complementary;
 pub mod ekf;
 pub mod linear_kf;
