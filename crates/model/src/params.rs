@@ -281,7 +281,7 @@ impl Vehicle {
             );
         }
         let omega0 = self.hover_omega_rad_s();
-        if !(m.omega_max_rad_s > omega0) {
+        if m.omega_max_rad_s.is_nan() || m.omega_max_rad_s <= omega0 {
             return invalid(
                 "motors.omega_max_rad_s",
                 m.omega_max_rad_s,

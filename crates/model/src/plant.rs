@@ -1,0 +1,285 @@
+//! The nonlinear plant: rigid body (paper eq. 1–5) with quaternion attitude, plus
+//! the actuators (section II-D, eq. 12) whose rotor speeds are integrated states;
+//! one fixed-step RK4 step per call at the physics rate.
+//!
+//! Integrated vector (17 numbers, see [`flat`]):
+//! ```text
+//! ṗ_ned = R(q) v_body                                (1)
+//! v̇_body = F/m + R(q)ᵀ g − Ω × v_body                (3)
+//! q̇ = ½ q ⊗ (0, Ω)                                   (replaces 4: no gimbal lock)
+//! I Ω̇ = −Ω × I Ω + M                                 (2), M and F from (5)
+//! ω̇_i = (ω_ss,i − ω_i) / τ                           (12)
+//! ```
+//! The quaternion is renormalized after every step.
+
+use crate::actuators::Actuators;
+use crate::dynamics::{BodyAccelerations, body_accelerations, rotor_wrench};
+use crate::error::{ModelError, positive_arg};
+use crate::integrator::rk4_step;
+use crate::params::Vehicle;
+use crate::state::PlantState;
+use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
+
+/// Indices of the integrated 17-vector.
+pub mod flat {
+    /// position NED x, y, z (m)
+    pub const POS_NED: usize = 0;
+    /// velocity body u, v, w (m/s)
+    pub const VEL_BODY: usize = 3;
+    /// quaternion body-to-world w, x, y, z (scalar first)
+    pub const QUAT_WXYZ: usize = 6;
+    /// body rates p, q, r (rad/s)
+    pub const OMEGA_BODY: usize = 10;
+    /// rotor speeds ω1..ω4 (rad/s)
+    pub const MOTOR_OMEGA: usize = 13;
+    /// length
+    pub const LEN: usize = 17;
+}
+
+/// The flat integration vector.
+pub type FlatState = SVector<f64, { flat::LEN }>;
+
+/// What the accelerometer needs at the current state (see [`Plant::kinematics`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    /// Specific force at the centre of mass (m/s²), body: `S (P̈^I − g^I) = F^B / m`.
+    /// Level and at rest in hover it is `(0, 0, −g0)`.
+    pub specific_force_body: Vector3<f64>,
+    /// Angular acceleration Ω̇ (rad/s²), body (paper eq. 2).
+    pub omega_dot_body: Vector3<f64>,
+    /// Acceleration of the centre of mass, world NED (m/s²): `P̈^I`.
+    pub accel_ned: Vector3<f64>,
+}
+
+/// The simulated vehicle: parameters, state and actuators.
+#[derive(Clone, Debug)]
+pub struct Plant {
+    /// The vehicle's parameters.
+    pub vehicle: Vehicle,
+    /// The current state.
+    pub state: PlantState,
+    /// The PWM chain and motor lag; `actuators.quantize = false` drives the plant with
+    /// real-valued PWM (the trim PWM_0 is not an integer).
+    pub actuators: Actuators,
+    /// Steady-state speed commands ω_ss (rad/s) of the last step (ω0 on every motor before any).
+    omega_cmd_rad_s: [f64; 4],
+}
+
+impl Plant {
+    /// A plant in `state`, quantizer on. Does not validate the vehicle (an invalid one
+    /// gives meaningless physics); see [`Plant::try_new`].
+    pub fn new(vehicle: Vehicle, state: PlantState) -> Self {
+        let actuators = Actuators::new(&vehicle);
+        let w0 = vehicle.hover_omega_rad_s();
+        Plant {
+            vehicle,
+            state,
+            actuators,
+            omega_cmd_rad_s: [w0; 4],
+        }
+    }
+
+    /// [`Plant::new`] after [`Vehicle::validate`].
+    ///
+    /// # Errors
+    /// The vehicle's first broken rule.
+    pub fn try_new(vehicle: Vehicle, state: PlantState) -> Result<Self, ModelError> {
+        vehicle.validate()?;
+        Ok(Self::new(vehicle, state))
+    }
+
+    /// One RK4 step of `dt` (s) with the PWM commands (µs) as the speed controllers
+    /// receive them: quantized (unless `actuators.quantize` is off), clamped to
+    /// [pwm_min_us, pwm_max_us], dead zone, static curve, then the motor lag
+    /// integrated with the body. A NaN/inf command stops that motor.
+    ///
+    /// A `dt` that is not finite and positive leaves the state unchanged (see
+    /// [`Plant::try_step`] for an error instead).
+    pub fn step(&mut self, pwm_us: &[f64; 4], dt: f64) {
+        let cmd = self.actuators.omega_command_rad_s(pwm_us);
+        self.step_omega_command(&cmd, dt);
+    }
+
+    /// [`Plant::step`], returning an error for a bad `dt`.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidArgument`] when `dt` is not finite and positive.
+    pub fn try_step(&mut self, pwm_us: &[f64; 4], dt: f64) -> Result<(), ModelError> {
+        positive_arg("dt", dt)?;
+        self.step(pwm_us, dt);
+        Ok(())
+    }
+
+    /// One RK4 step of `dt` (s) with steady-state rotor speed commands ω_ss (rad/s)
+    /// given directly, bypassing quantizer, dead zone and static curve (the lag of
+    /// eq. 12 still applies). Negative or NaN commands are taken as 0.
+    /// A `dt` that is not finite and positive leaves the state unchanged.
+    pub fn step_omega_command(&mut self, omega_cmd_rad_s: &[f64; 4], dt: f64) {
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        let cmd = omega_cmd_rad_s.map(|w| if w > 0.0 { w } else { 0.0 });
+        self.omega_cmd_rad_s = cmd;
+        let x = to_flat(&self.state);
+        let x_next = rk4_step(&x, dt, |x| derivative(&self.vehicle, &self.actuators, &cmd, x));
+        self.state = from_flat(&x_next);
+    }
+
+    /// The steady-state speed commands ω_ss (rad/s) in force since the last step.
+    pub fn omega_command_rad_s(&self) -> [f64; 4] {
+        self.omega_cmd_rad_s
+    }
+
+    /// Specific force at the centre of mass and angular acceleration at the current
+    /// state (what the accelerometer model, paper eq. 8, needs). With the motor lag
+    /// the rotor forces are functions of the state (the rotor speeds), so the last
+    /// command does not enter.
+    pub fn kinematics(&self) -> Kinematics {
+        let acc = self.body_accelerations();
+        let r = self.state.q_body_to_world;
+        Kinematics {
+            specific_force_body: acc.specific_force_body,
+            omega_dot_body: acc.omega_dot_body,
+            accel_ned: r * acc.specific_force_body + Vector3::new(0.0, 0.0, self.vehicle.rigid_body.g0_m_s2),
+        }
+    }
+
+    /// Paper eq. (2)–(3) at the current state.
+    pub fn body_accelerations(&self) -> BodyAccelerations {
+        let s = &self.state;
+        let r = s.q_body_to_world.to_rotation_matrix().into_inner();
+        let wrench = rotor_wrench(&self.vehicle, &s.motor_omega_rad_s);
+        body_accelerations(&self.vehicle, &r, &s.vel_body, &s.omega_body, &wrench)
+    }
+}
+
+/// Pack a state into the integration vector.
+pub fn to_flat(s: &PlantState) -> FlatState {
+    let mut x = FlatState::zeros();
+    x.fixed_rows_mut::<3>(flat::POS_NED).copy_from(&s.pos_ned);
+    x.fixed_rows_mut::<3>(flat::VEL_BODY).copy_from(&s.vel_body);
+    let q = s.q_body_to_world.quaternion();
+    x[flat::QUAT_WXYZ] = q.w;
+    x[flat::QUAT_WXYZ + 1] = q.i;
+    x[flat::QUAT_WXYZ + 2] = q.j;
+    x[flat::QUAT_WXYZ + 3] = q.k;
+    x.fixed_rows_mut::<3>(flat::OMEGA_BODY).copy_from(&s.omega_body);
+    for i in 0..4 {
+        x[flat::MOTOR_OMEGA + i] = s.motor_omega_rad_s[i];
+    }
+    x
+}
+
+/// Unpack the integration vector; the quaternion is renormalized here.
+pub fn from_flat(x: &FlatState) -> PlantState {
+    PlantState {
+        pos_ned: x.fixed_rows::<3>(flat::POS_NED).into_owned(),
+        vel_body: x.fixed_rows::<3>(flat::VEL_BODY).into_owned(),
+        q_body_to_world: UnitQuaternion::new_normalize(flat_quaternion(x)),
+        omega_body: x.fixed_rows::<3>(flat::OMEGA_BODY).into_owned(),
+        motor_omega_rad_s: [0, 1, 2, 3].map(|i| x[flat::MOTOR_OMEGA + i]),
+    }
+}
+
+fn flat_quaternion(x: &FlatState) -> Quaternion<f64> {
+    Quaternion::new(
+        x[flat::QUAT_WXYZ],
+        x[flat::QUAT_WXYZ + 1],
+        x[flat::QUAT_WXYZ + 2],
+        x[flat::QUAT_WXYZ + 3],
+    )
+}
+
+/// Time derivative of the integration vector (the block comment at the top of this file).
+pub fn derivative(v: &Vehicle, act: &Actuators, omega_cmd_rad_s: &[f64; 4], x: &FlatState) -> FlatState {
+    let q = flat_quaternion(x);
+    // Inside an RK4 stage q drifts off the unit sphere by O(h⁵); rotate with its direction.
+    let r = UnitQuaternion::new_normalize(q).to_rotation_matrix().into_inner();
+    let vel_body: Vector3<f64> = x.fixed_rows::<3>(flat::VEL_BODY).into_owned();
+    let omega_body: Vector3<f64> = x.fixed_rows::<3>(flat::OMEGA_BODY).into_owned();
+    let motor = [0, 1, 2, 3].map(|i| x[flat::MOTOR_OMEGA + i]);
+    let acc = body_accelerations(v, &r, &vel_body, &omega_body, &rotor_wrench(v, &motor));
+    let q_dot = q * Quaternion::from_imag(omega_body) * 0.5; // q̇ = ½ q ⊗ (0, Ω)
+    let mut dx = FlatState::zeros();
+    dx.fixed_rows_mut::<3>(flat::POS_NED).copy_from(&(r * vel_body));
+    dx.fixed_rows_mut::<3>(flat::VEL_BODY).copy_from(&acc.vel_dot_body);
+    dx[flat::QUAT_WXYZ] = q_dot.w;
+    dx[flat::QUAT_WXYZ + 1] = q_dot.i;
+    dx[flat::QUAT_WXYZ + 2] = q_dot.j;
+    dx[flat::QUAT_WXYZ + 3] = q_dot.k;
+    dx.fixed_rows_mut::<3>(flat::OMEGA_BODY).copy_from(&acc.omega_dot_body);
+    for i in 0..4 {
+        dx[flat::MOTOR_OMEGA + i] = act.omega_dot(omega_cmd_rad_s[i], motor[i]);
+    }
+    dx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flat_round_trip() {
+        let v = Vehicle::default();
+        let mut s = PlantState::hover(&v).at_height(1.0);
+        s.vel_body = Vector3::new(0.1, -0.2, 0.3);
+        s.omega_body = Vector3::new(0.4, 0.5, -0.6);
+        s.q_body_to_world = UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3);
+        s.motor_omega_rad_s = [1.0, 2.0, 3.0, 4.0];
+        let back = from_flat(&to_flat(&s));
+        assert!((back.q_body_to_world.angle_to(&s.q_body_to_world)) < 1e-15);
+        assert_eq!(back.pos_ned, s.pos_ned);
+        assert_eq!(back.motor_omega_rad_s, s.motor_omega_rad_s);
+    }
+
+    #[test]
+    fn bad_dt_is_refused_and_leaves_the_state() {
+        let v = Vehicle::default();
+        let mut p = Plant::new(v.clone(), PlantState::hover(&v));
+        let before = p.state;
+        assert!(p.try_step(&[1300.0; 4], f64::NAN).is_err());
+        assert!(p.try_step(&[1300.0; 4], -1e-3).is_err());
+        p.step(&[1300.0; 4], 0.0);
+        assert_eq!(p.state, before);
+    }
+
+    #[test]
+    fn kinematics_specific_force_is_s_times_accel_minus_g() {
+        // accel_ned from a finite difference of the world velocity, vs S (P̈ − g) = F/m
+        let v = Vehicle::default();
+        let mut s = PlantState::hover(&v).with_euler(&hoverlab_flight::Euler {
+            roll: 0.2,
+            pitch: -0.1,
+            yaw: 0.5,
+        });
+        s.vel_body = Vector3::new(1.0, 0.5, -0.2);
+        s.omega_body = Vector3::new(0.3, -0.2, 0.1);
+        s.motor_omega_rad_s = [420.0, 400.0, 410.0, 390.0];
+        let mut p = Plant::new(v.clone(), s);
+        p.actuators.quantize = false;
+        let k = p.kinematics();
+        let h = 1e-4;
+        let cmd = p.state.motor_omega_rad_s;
+        let mut fwd = p.clone();
+        fwd.step_omega_command(&cmd, h);
+        let mut back = p.clone();
+        back.vel_body_reverse_step(&cmd, h);
+        let a_fd = (fwd.state.vel_ned() - back.state.vel_ned()) / (2.0 * h);
+        assert!((a_fd - k.accel_ned).norm() < 1e-6, "{a_fd} vs {}", k.accel_ned);
+        let f = p.state.q_body_to_world.inverse() * (a_fd - Vector3::new(0.0, 0.0, 9.81));
+        assert!(
+            (f - k.specific_force_body).norm() < 1e-6,
+            "{f} vs {}",
+            k.specific_force_body
+        );
+    }
+
+    impl Plant {
+        /// Test helper: a step backwards in time.
+        fn vel_body_reverse_step(&mut self, cmd: &[f64; 4], h: f64) {
+            let x = to_flat(&self.state);
+            let x_prev = rk4_step(&x, -h, |x| derivative(&self.vehicle, &self.actuators, cmd, x));
+            self.state = from_flat(&x_prev);
+        }
+    }
+}
