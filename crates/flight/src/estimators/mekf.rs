@@ -1,1 +1,935 @@
-//! (being written)
+//! Multiplicative (error-state) quaternion Kalman filter with gyro bias — valid
+//! at every attitude (no Euler angles inside), for f32 on a board and f64 in
+//! simulation.
+//!
+//! # State
+//! The nominal state is the attitude `q` (body-to-world, NED ← FRD) and the gyro
+//! bias `b` (rad/s, body). The filter's 6 error states ([`ATT`], [`BIAS`]) are
+//!
+//! ```text
+//! q_true = q ⊗ Exp(δθ)      δθ: body-frame rotation vector (rad), right-multiplicative
+//! b_true = b + δb           δb: rad/s
+//! ```
+//!
+//! with covariance `P` (6×6). After each step the error estimate is folded into
+//! `q` and `b` and reset to zero (the reset Jacobian `I − ½[δθ]×` is taken as `I`:
+//! `|δθ|` per step is a fraction of a degree).
+//!
+//! # Propagation (gyro)
+//! Gyro model `ω_m = ω + b + n_g`, bias random walk `ḃ = n_b`. With `ω = ω_m − b`
+//! held over the step and `φ = ω dt`:
+//!
+//! ```text
+//! q⁺ = q ⊗ Exp(φ)
+//! δθ⁺ = Log( Exp(−φ) Exp(δθ) Exp(φ − δb dt) ) ≈ R(φ)ᵀ δθ − J_r(φ) dt δb − J_r(φ) dt n_g
+//! δb⁺ = δb + n_b dt
+//! ```
+//!
+//! so `Φ = [[A, B], [0, I]]` with `A = R(φ)ᵀ = Exp(−[φ]×)` and `B = −J_r(φ) dt`, the right Jacobian of SO(3)
+//!
+//! ```text
+//! J_r(φ) = I − (1 − cos|φ|)/|φ|² [φ]× + (|φ| − sin|φ|)/|φ|³ [φ]×²
+//! ```
+//!
+//! and, with the white-noise densities `σ_g` (rad/s/√Hz) and `σ_b` (rad/s/√s),
+//! `Q = [[σ_g² dt + σ_b² dt³/3, −σ_b² dt²/2], [−σ_b² dt²/2, σ_b² dt]] ⊗ I₃` (the
+//! `J_r` factor on the noise is dropped: it is a rotation to first order and
+//! `σ_g² I` is isotropic). `P⁺ = Φ P Φᵀ + Q` is computed by 3×3 blocks
+//! ([`Mekf::propagate`]).
+//!
+//! # Measurements
+//! Every measurement is fused as scalars (sequentially, with the innovation of
+//! each corrected by the error estimate of the previous ones, which is exactly the
+//! batch update for a diagonal `R`), in the Joseph form
+//! `P ← (I − k h) P (I − k h)ᵀ + r k kᵀ`; after all updates `P` is
+//! re-symmetrized and its variances clamped ([`ATT_VAR_MIN`], [`ATT_VAR_MAX`],
+//! [`BIAS_VAR_MIN`], [`BIAS_VAR_MAX`]).
+//!
+//! * **Accelerometer** — the direction of gravity. Predicted unit specific force
+//!   `ĥ = −R̂ᵀ e_D` ([`specific_force_direction`]); with `R = R̂ Exp(δθ)`,
+//!   `h(δθ) = Exp(−[δθ]×) ĥ ≈ ĥ + ĥ × δθ`. Projected on an orthonormal basis
+//!   `(e₁, e₂)` of the plane normal to `ĥ` ([`tangent_basis`], `e₂ = ĥ × e₁`), the
+//!   measurement `z = a/|a|` gives `y = (e₁·z, e₂·z)` and
+//!   `H_θ = [−e₂ᵀ; e₁ᵀ]` (because `e₁ × ĥ = −e₂`, `e₂ × ĥ = e₁`),
+//!   ([`acc_jacobian`]); noise `r = σ_a²/(dt g²)` per axis. Gated when
+//!   `| |a| − g |` exceeds [`Params::acc_norm_gate`] and when the Mahalanobis
+//!   distance of `y` exceeds [`Params::acc_innovation_gate`] — the latter only
+//!   until the accelerometer has been rejected for [`Params::acc_max_rejection_time`],
+//!   after which it is fused again until an innovation passes the gate
+//!   (recovery from a diverged state).
+//! * **3-axis magnetometer** — heading only (it must never tilt the estimate:
+//!   magnetic disturbances are common, gravity is not). The reference field
+//!   (norm, dip, and horizontal direction in the world frame) is learned over
+//!   the first [`Params::mag_ref_learn_time`] after initialization. With
+//!   `w = R̂ m` the horizontal angle `α(w) = atan2(w_y, w_x)` and
+//!   `y = wrap(α_ref − α(w))`; with `φ = R̂ δθ` (world) and `dw = φ × w`,
+//!   `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²`
+//!   ([`mag_heading_jacobian`]). Only its component along world down is fused:
+//!   `H_θ = (∂α/∂φ · e_D) (R̂ᵀ e_D)ᵀ = (R̂ᵀ e_D)ᵀ`. Noise `r = σ_m²/(dt · n/|w|²)`.
+//!   Gated when the norm departs from the reference by more than
+//!   [`Params::mag_norm_gate`] (relative) or the dip by more than
+//!   [`Params::mag_dip_gate`]; after [`Params::mag_max_rejection_time`] of
+//!   continuous rejection the current field is re-learned as the new reference.
+//! * **2-axis compass** (paper eq. 10: a body-fixed sensor reading the body
+//!   x, y components of a horizontal north `N^I = e_N`). Predicted reading
+//!   `n̂ = R̂ᵀ e_N` ([`compass_angle`]), measured `z = atan2(y, x)`,
+//!   `h = atan2(n̂_y, n̂_x)`. With `dn = n̂ × δθ`,
+//!   `∂h/∂δθ = (n_x n_z, n_y n_z, −(n_x² + n_y²)) / (n_x² + n_y²)`
+//!   ([`compass_jacobian`]); level, this is `−ψ` of eq. (10). As for the
+//!   magnetometer only the heading component is fused. Rejected when
+//!   `n_x² + n_y² <` [`COMPASS_HORIZONTAL_MIN`] (the body is tilted so far that the
+//!   2 axes see little of the field).
+//! * **Rest** — a rest detector ([`RestDetector`]: low-pass mean and variance of
+//!   gyro and accelerometer over [`Params::rest_window`], held for
+//!   [`Params::rest_min_time`]) adds the zero-rate pseudo-measurement
+//!   `ω_m = b + n_g` (`H = [0, I]`), which learns the bias on all three axes,
+//!   heading included, even without a magnetometer.
+//!
+//! # Start-up
+//! On the first sample with a usable accelerometer the attitude is set by TRIAD
+//! (accelerometer + magnetometer/compass, [`crate::calibration::attitude_from_acc_mag`])
+//! and that sample's gyro is not integrated (it drives the step before t₀) —
+//! unless [`AttitudeEstimator::initialize`] was called first.
+//!
+//! # Example
+//! ```
+//! use hoverlab_flight::estimators::mekf::{Mekf, Params};
+//! use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
+//! use nalgebra::Vector3;
+//!
+//! let mut f = Mekf::new(Params::<f64>::default());
+//! let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
+//!     .with_mag(MagReading::Mag3(Vector3::new(0.5, 0.0, 0.8)));
+//! let mut est = f.update(&s);
+//! for _ in 0..100 {
+//!     est = f.update(&s);
+//! }
+//! assert!(est.q_body_to_world.angle() < 1e-6);
+//! assert!(est.heading_observable);
+//! ```
+
+use super::AttitudeEstimator;
+use crate::attitude::{euler_from_quaternion, wrap_pi};
+use crate::calibration::attitude_from_acc_mag;
+use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
+use nalgebra::{Matrix2, Matrix3, Matrix6, UnitQuaternion, Vector2, Vector3, Vector6};
+
+/// First index of the attitude error δθ (body rotation vector, rad) in the error state.
+pub const ATT: usize = 0;
+/// First index of the gyro-bias error δb (rad/s) in the error state.
+pub const BIAS: usize = 3;
+
+/// Smallest attitude error variance kept in `P` (rad²): (0.0006°)².
+pub const ATT_VAR_MIN: f64 = 1e-10;
+/// Largest attitude error variance kept in `P` (rad²): a heading never seen is
+/// about uniform on (−π, π] (variance π²/3); beyond this the linearization means nothing.
+pub const ATT_VAR_MAX: f64 = 4.0;
+/// Smallest gyro-bias variance kept in `P` ((rad/s)²): (0.0006 °/s)².
+pub const BIAS_VAR_MIN: f64 = 1e-10;
+/// Largest gyro-bias variance kept in `P` ((rad/s)²): (5.7 °/s)².
+pub const BIAS_VAR_MAX: f64 = 1e-2;
+/// Below this `|φ|` (rad) `J_r(φ)` is evaluated by its Taylor series (exact to f64 rounding there).
+pub const SERIES_ANGLE: f64 = 0.1;
+/// A compass (2 axes) is rejected when the horizontal field fraction it sees,
+/// `n_x² + n_y²`, is below this (tilt beyond 60°).
+pub const COMPASS_HORIZONTAL_MIN: f64 = 0.25;
+/// A magnetometer is rejected when the horizontal fraction of the field, `n/|w|²`,
+/// is below this (field within ~6° of vertical: no heading).
+pub const MAG_HORIZONTAL_MIN: f64 = 0.01;
+
+/// The tuning of [`Mekf`], in physical units. `Default` fits the fixture's
+/// inexpensive MEMS sensors (the class of the paper's) and stays robust on real
+/// flights; noise is given as densities, so it scales with `dt`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(bound(deserialize = "T: Float + serde::Deserialize<'de>")))]
+pub struct Params<T> {
+    /// Gyro white-noise density σ_g (rad/s/√Hz). The per-sample std is `σ_g/√dt`.
+    /// Default 0.005 (0.05 rad/s per sample at 100 Hz; 0.29 °/s/√Hz).
+    pub gyr_noise_density: T,
+    /// Gyro bias random walk σ_b (rad/s/√s). Default 1e-4.
+    pub gyr_bias_random_walk: T,
+    /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, DESIGN.md).
+    pub gyr_bias_init_std: T,
+    /// Initial attitude std per axis after TRIAD or [`AttitudeEstimator::initialize`] (rad). Default 0.0873 (5°).
+    pub attitude_init_std: T,
+    /// Accelerometer white-noise density σ_a (m/s²/√Hz), including vibration.
+    /// Per-sample std `σ_a/√dt`. Default 0.03 (0.3 m/s² per sample at 100 Hz).
+    pub acc_noise_density: T,
+    /// Gravity g (m/s²). Default 9.81.
+    pub gravity: T,
+    /// The accelerometer is not fused when `| |a| − g |` exceeds this (m/s²). Default 2.0.
+    pub acc_norm_gate: T,
+    /// The accelerometer is not fused when its innovation's Mahalanobis distance
+    /// exceeds this (standard deviations, 2 degrees of freedom). Default 4.0.
+    pub acc_innovation_gate: T,
+    /// After this long with the accelerometer rejected (s), the innovation gate is
+    /// lifted until an innovation passes it again (the norm gate stays). Default 2.0.
+    pub acc_max_rejection_time: T,
+    /// Magnetometer white-noise density σ_m, relative to the field's norm (1/√Hz).
+    /// Default 0.002 (2 % of the field per sample at 100 Hz).
+    pub mag_noise_density: T,
+    /// The reference field (norm, dip, horizontal direction) is learned over this
+    /// time after initialization or re-adoption (s). Default 1.0.
+    pub mag_ref_learn_time: T,
+    /// The magnetometer is rejected when `| |m|/|m_ref| − 1 |` exceeds this (relative). Default 0.1.
+    pub mag_norm_gate: T,
+    /// The magnetometer is rejected when its dip departs from the reference dip by more than this (rad).
+    /// Default 0.1745 (10°).
+    pub mag_dip_gate: T,
+    /// After this long with the magnetometer rejected (s), the current field is
+    /// re-learned as the new reference. Default 60 (as VQF).
+    pub mag_max_rejection_time: T,
+    /// 2-axis compass heading white-noise density (rad/√Hz). Default 0.00617
+    /// (the paper's 0.125 deg²/Hz).
+    pub compass_noise_density: T,
+    /// Rest detector: time constant of the low-pass mean and variance (s). Default 0.5.
+    pub rest_window: T,
+    /// Rest detector: the conditions must hold this long before rest is declared (s). Default 1.5.
+    pub rest_min_time: T,
+    /// Rest detector: allowed gyro std beyond its white noise (rad/s). Default 0.02 (1.1 °/s).
+    pub rest_gyr_std: T,
+    /// Rest detector: allowed accelerometer std beyond its white noise (m/s²). Default 0.2.
+    pub rest_acc_std: T,
+    /// Rest detector: largest bias-corrected mean rate at rest (rad/s). Default 0.035 (2 °/s).
+    pub rest_rate_max: T,
+    /// Std of the true rate allowed at rest, added to the gyro noise of the
+    /// zero-rate pseudo-measurement (rad/s). Default 0.002.
+    pub rest_rate_std: T,
+}
+
+impl<T: Float> Default for Params<T> {
+    fn default() -> Self {
+        Self {
+            gyr_noise_density: c(0.005),
+            gyr_bias_random_walk: c(1e-4),
+            gyr_bias_init_std: c(1f64.to_radians()),
+            attitude_init_std: c(5f64.to_radians()),
+            acc_noise_density: c(0.03),
+            gravity: c(9.81),
+            acc_norm_gate: c(2.0),
+            acc_innovation_gate: c(4.0),
+            acc_max_rejection_time: c(2.0),
+            mag_noise_density: c(0.002),
+            mag_ref_learn_time: c(1.0),
+            mag_norm_gate: c(0.1),
+            mag_dip_gate: c(10f64.to_radians()),
+            mag_max_rejection_time: c(60.0),
+            compass_noise_density: c::<T>(0.125).sqrt() * c::<T>(1f64.to_radians()),
+            rest_window: c(0.5),
+            rest_min_time: c(1.5),
+            rest_gyr_std: c(0.02),
+            rest_acc_std: c(0.2),
+            rest_rate_max: c(2f64.to_radians()),
+            rest_rate_std: c(0.002),
+        }
+    }
+}
+
+/// Quantities derived once from [`Params`] (squares, so the per-sample path has no powers).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Coefficients<T> {
+    /// σ_g² ((rad/s)²/Hz)
+    gyr_psd: T,
+    /// σ_b² ((rad/s)²/s)
+    bias_psd: T,
+    /// σ_a²/g² (1/Hz): direction noise density squared of the normalized accelerometer
+    acc_dir_psd: T,
+    /// acc_innovation_gate²
+    acc_gate2: T,
+    /// σ_m² (1/Hz)
+    mag_psd: T,
+    /// compass heading density² (rad²/Hz)
+    compass_psd: T,
+    /// cos of the dip gate
+    cos_dip_gate: T,
+    /// rest_gyr_std² ((rad/s)²)
+    rest_gyr_var: T,
+    /// 6 σ_g² ((rad/s)²/Hz): twice the 3-axis white-noise variance, times dt
+    rest_gyr_noise: T,
+    /// rest_acc_std² ((m/s²)²)
+    rest_acc_var: T,
+    /// 6 σ_a² ((m/s²)²/Hz)
+    rest_acc_noise: T,
+    /// rest_rate_max² ((rad/s)²)
+    rest_rate_max2: T,
+    /// rest_rate_std² ((rad/s)²)
+    rest_rate_var: T,
+}
+
+impl<T: Float> Coefficients<T> {
+    fn new(p: &Params<T>) -> Self {
+        Self {
+            gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
+            bias_psd: p.gyr_bias_random_walk * p.gyr_bias_random_walk,
+            acc_dir_psd: p.acc_noise_density * p.acc_noise_density / (p.gravity * p.gravity),
+            acc_gate2: p.acc_innovation_gate * p.acc_innovation_gate,
+            mag_psd: p.mag_noise_density * p.mag_noise_density,
+            compass_psd: p.compass_noise_density * p.compass_noise_density,
+            cos_dip_gate: p.mag_dip_gate.cos(),
+            rest_gyr_noise: c::<T>(6.0) * p.gyr_noise_density * p.gyr_noise_density,
+            rest_acc_noise: c::<T>(6.0) * p.acc_noise_density * p.acc_noise_density,
+            rest_gyr_var: p.rest_gyr_std * p.rest_gyr_std,
+            rest_acc_var: p.rest_acc_std * p.rest_acc_std,
+            rest_rate_max2: p.rest_rate_max * p.rest_rate_max,
+            rest_rate_var: p.rest_rate_std * p.rest_rate_std,
+        }
+    }
+}
+
+/// Rest detector: first-order low-pass mean and variance (time constant
+/// `rest_window`) of the gyro and the accelerometer; at rest when, for
+/// `rest_min_time`, the gyro variance is below `rest_gyr_std² + 2·3 σ_g²/dt`,
+/// the accelerometer variance below `rest_acc_std² + 2·3 σ_a²/dt` (allowance
+/// plus twice the white noise's expected variance, 3 axes), and the
+/// bias-corrected mean rate below `rest_rate_max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RestDetector<T: Float> {
+    gyr_mean: Vector3<T>,
+    acc_mean: Vector3<T>,
+    gyr_var: T,
+    acc_var: T,
+    /// time the rest conditions have held (s)
+    still_time: T,
+    /// samples seen, saturating at 2 (the first sets the means, the second the variances)
+    primed: u8,
+}
+
+impl<T: Float> RestDetector<T> {
+    /// A detector with no history.
+    pub fn new() -> Self {
+        Self {
+            gyr_mean: Vector3::zeros(),
+            acc_mean: Vector3::zeros(),
+            gyr_var: T::zero(),
+            acc_var: T::zero(),
+            still_time: T::zero(),
+            primed: 0,
+        }
+    }
+
+    /// How long the rest conditions have held (s).
+    pub fn still_time(&self) -> T {
+        self.still_time
+    }
+
+    /// Feed one sample (valid gyro and accelerometer); returns whether at rest.
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        p: &Params<T>,
+        k: &Coefficients<T>,
+        dt: T,
+        gyr: &Vector3<T>,
+        acc: &Vector3<T>,
+        bias: &Vector3<T>,
+    ) -> bool {
+        if self.primed == 0 {
+            self.gyr_mean = *gyr;
+            self.acc_mean = *acc;
+            self.primed = 1;
+            return false;
+        }
+        let alpha = (dt / (p.rest_window + dt)).min(T::one());
+        self.gyr_mean += (*gyr - self.gyr_mean) * alpha;
+        self.acc_mean += (*acc - self.acc_mean) * alpha;
+        let dg = (*gyr - self.gyr_mean).norm_squared();
+        let da = (*acc - self.acc_mean).norm_squared();
+        if self.primed == 1 {
+            self.gyr_var = dg;
+            self.acc_var = da;
+            self.primed = 2;
+        } else {
+            self.gyr_var += (dg - self.gyr_var) * alpha;
+            self.acc_var += (da - self.acc_var) * alpha;
+        }
+        let gyr_th = k.rest_gyr_var + k.rest_gyr_noise / dt;
+        let acc_th = k.rest_acc_var + k.rest_acc_noise / dt;
+        let still =
+            self.gyr_var < gyr_th && self.acc_var < acc_th && (self.gyr_mean - bias).norm_squared() < k.rest_rate_max2;
+        if still {
+            self.still_time += dt;
+        } else {
+            self.still_time = T::zero();
+        }
+        self.still_time >= p.rest_min_time
+    }
+}
+
+impl<T: Float> Default for RestDetector<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The learned magnetic reference and its gating state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MagReference<T: Float> {
+    /// running sum of unit field directions in the world frame
+    dir_sum_world: Vector3<T>,
+    /// running sum of field norms
+    norm_sum: T,
+    /// number of samples in the sums
+    count: T,
+    /// time spent learning (s)
+    learn_time: T,
+    /// mean norm (any unit)
+    norm: T,
+    /// sin of the dip (positive: field points down)
+    sin_dip: T,
+    /// cos of the dip
+    cos_dip: T,
+    /// heading of the horizontal field in the world frame (rad)
+    heading: T,
+    /// continuous time the magnetometer has been gated out (s)
+    rejected_time: T,
+    /// time since the last fused magnetic reading (s)
+    since_fused: T,
+    /// a magnetic reading was fused since the reset
+    ever_fused: bool,
+    /// the reference heading is learned too (after `initialize` or a re-adoption); after TRIAD
+    /// it is 0 by definition (TRIAD's north is the field's horizontal direction)
+    learn_heading: bool,
+}
+
+impl<T: Float> MagReference<T> {
+    fn new() -> Self {
+        Self {
+            dir_sum_world: Vector3::zeros(),
+            norm_sum: T::zero(),
+            count: T::zero(),
+            learn_time: T::zero(),
+            norm: T::zero(),
+            sin_dip: T::zero(),
+            cos_dip: T::one(),
+            heading: T::zero(),
+            rejected_time: T::zero(),
+            since_fused: T::zero(),
+            ever_fused: false,
+            learn_heading: true,
+        }
+    }
+
+    /// Start learning a new reference (keeps the fusion history).
+    fn relearn(&mut self) {
+        self.dir_sum_world = Vector3::zeros();
+        self.norm_sum = T::zero();
+        self.count = T::zero();
+        self.learn_time = T::zero();
+        self.rejected_time = T::zero();
+    }
+
+    fn learning(&self, p: &Params<T>) -> bool {
+        self.learn_time < p.mag_ref_learn_time
+    }
+
+    /// Add one field sample (`w` = field in the world frame by the current estimate).
+    fn learn(&mut self, w: &Vector3<T>, dt: T) {
+        let nrm = w.norm();
+        self.dir_sum_world += w / nrm;
+        self.norm_sum += nrm;
+        self.count += T::one();
+        self.learn_time += dt;
+        let d = self.dir_sum_world / self.count;
+        self.norm = self.norm_sum / self.count;
+        let dn = d.norm();
+        self.sin_dip = d.z / dn;
+        self.cos_dip = (d.x * d.x + d.y * d.y).sqrt() / dn;
+        if self.learn_heading {
+            self.heading = d.y.atan2(d.x);
+        }
+    }
+}
+
+/// Everything of [`Mekf`] that evolves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct State<T: Float> {
+    q: UnitQuaternion<T>,
+    bias: Vector3<T>,
+    p: Matrix6<T>,
+    initialized: bool,
+    acc_rejected_time: T,
+    acc_recovering: bool,
+    mag: MagReference<T>,
+    rest: RestDetector<T>,
+    flags: EstimateFlags,
+    health: Health,
+}
+
+/// The multiplicative quaternion Kalman filter (see the module docs for the model).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mekf<T: Float> {
+    params: Params<T>,
+    coef: Coefficients<T>,
+    state: State<T>,
+}
+
+impl<T: Float> Mekf<T> {
+    /// A filter with the given tuning; it initializes itself from its first sample.
+    pub fn new(params: Params<T>) -> Self {
+        let coef = Coefficients::new(&params);
+        let state = Self::initial_state(&params, UnitQuaternion::identity(), Vector3::zeros(), false);
+        Self { params, coef, state }
+    }
+
+    /// The tuning.
+    pub fn params(&self) -> &Params<T> {
+        &self.params
+    }
+
+    /// The error covariance `P` (6×6, indices [`ATT`], [`BIAS`]).
+    pub fn covariance(&self) -> &Matrix6<T> {
+        &self.state.p
+    }
+
+    /// Whether the filter has an attitude yet (from TRIAD or [`AttitudeEstimator::initialize`]).
+    pub fn is_initialized(&self) -> bool {
+        self.state.initialized
+    }
+
+    fn initial_state(p: &Params<T>, q: UnitQuaternion<T>, bias: Vector3<T>, initialized: bool) -> State<T> {
+        let mut cov = Matrix6::zeros();
+        let att_var = p.attitude_init_std * p.attitude_init_std;
+        let bias_var = p.gyr_bias_init_std * p.gyr_bias_init_std;
+        for i in 0..3 {
+            cov[(ATT + i, ATT + i)] = att_var;
+            cov[(BIAS + i, BIAS + i)] = bias_var;
+        }
+        State {
+            q,
+            bias,
+            p: cov,
+            initialized,
+            acc_rejected_time: T::zero(),
+            acc_recovering: false,
+            mag: MagReference::new(),
+            rest: RestDetector::new(),
+            flags: EstimateFlags::default(),
+            health: Health::default(),
+        }
+    }
+
+    /// `P ← Φ P Φᵀ + Q` by 3×3 blocks (module docs, "Propagation"), and `q ← q ⊗ Exp(ω dt)`.
+    fn propagate(&mut self, omega: &Vector3<T>, dt: T) {
+        let (a, b, dq) = error_transition(omega, dt);
+        let p = &mut self.state.p;
+        let ptt = p.fixed_view::<3, 3>(ATT, ATT).into_owned();
+        let ptb = p.fixed_view::<3, 3>(ATT, BIAS).into_owned();
+        let pbb = p.fixed_view::<3, 3>(BIAS, BIAS).into_owned();
+        // Pθb⁺ = A Pθb + B Pbb ;  Pθθ⁺ = (A Pθθ + B Pbθ) Aᵀ + Pθb⁺ Bᵀ
+        let x = a * ptb + b * pbb;
+        let y = a * ptt + b * ptb.transpose();
+        let mut ptt_new = y * a.transpose() + x * b.transpose();
+        let mut ptb_new = x;
+        let mut pbb_new = pbb;
+        let k = &self.coef;
+        let q_tt = k.gyr_psd * dt + k.bias_psd * dt * dt * dt / c::<T>(3.0);
+        let q_tb = -k.bias_psd * dt * dt / c::<T>(2.0);
+        let q_bb = k.bias_psd * dt;
+        for i in 0..3 {
+            ptt_new[(i, i)] += q_tt;
+            ptb_new[(i, i)] += q_tb;
+            pbb_new[(i, i)] += q_bb;
+        }
+        p.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&ptt_new);
+        p.fixed_view_mut::<3, 3>(ATT, BIAS).copy_from(&ptb_new);
+        p.fixed_view_mut::<3, 3>(BIAS, ATT).copy_from(&ptb_new.transpose());
+        p.fixed_view_mut::<3, 3>(BIAS, BIAS).copy_from(&pbb_new);
+        self.state.q *= dq;
+    }
+
+    /// The accelerometer update (module docs); returns whether it was fused.
+    fn fuse_acc(&mut self, acc: &Vector3<T>, dt: T, dx: &mut Vector6<T>) -> bool {
+        let nrm = acc.norm();
+        if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
+            self.state.health.gated_acc += 1;
+            return false;
+        }
+        let z = acc / nrm;
+        let h = specific_force_direction(&self.state.q);
+        let (e1, e2) = tangent_basis(&h);
+        let hj = acc_jacobian(&e1, &e2);
+        let y = Vector2::new(e1.dot(&z), e2.dot(&z));
+        let r = self.coef.acc_dir_psd / dt;
+        // innovation covariance S = H Pθθ Hᵀ + r I (2×2) for the gate
+        let ptt = self.state.p.fixed_view::<3, 3>(ATT, ATT);
+        let ph0 = ptt * hj.row(0).transpose();
+        let ph1 = ptt * hj.row(1).transpose();
+        let s = Matrix2::new(
+            hj.row(0).dot(&ph0.transpose()) + r,
+            hj.row(0).dot(&ph1.transpose()),
+            hj.row(1).dot(&ph0.transpose()),
+            hj.row(1).dot(&ph1.transpose()) + r,
+        );
+        let det = s.m11 * s.m22 - s.m12 * s.m21;
+        let d2 = (s.m22 * y.x * y.x - (s.m12 + s.m21) * y.x * y.y + s.m11 * y.y * y.y) / det;
+        if !(d2 <= self.coef.acc_gate2) && !self.state.acc_recovering {
+            self.state.health.gated_acc += 1;
+            return false;
+        }
+        if d2 <= self.coef.acc_gate2 {
+            self.state.acc_recovering = false;
+        }
+        fuse_scalar(&mut self.state.p, dx, ATT, &hj.row(0).transpose(), y.x, r);
+        fuse_scalar(&mut self.state.p, dx, ATT, &hj.row(1).transpose(), y.y, r);
+        true
+    }
+
+    /// The 3-axis magnetometer update (module docs); returns whether it was fused.
+    fn fuse_mag3(&mut self, m: &Vector3<T>, dt: T, dx: &mut Vector6<T>) -> bool {
+        let p = &self.params;
+        let st = &mut self.state;
+        let w = st.q * m;
+        let w2 = w.norm_squared();
+        let n = w.x * w.x + w.y * w.y;
+        if st.mag.learning(p) {
+            st.mag.learn(&w, dt);
+        } else {
+            let nrm = w2.sqrt();
+            let norm_ok = (nrm / st.mag.norm - T::one()).abs() <= p.mag_norm_gate;
+            // |dip − dip_ref| ≤ gate  ⇔  cos(dip − dip_ref) ≥ cos(gate) (dips in [−90°, 90°])
+            let cos_diff = (n.sqrt() * st.mag.cos_dip + w.z * st.mag.sin_dip) / nrm;
+            let dip_ok = cos_diff >= self.coef.cos_dip_gate;
+            if !(norm_ok && dip_ok) {
+                st.health.gated_mag += 1;
+                st.mag.rejected_time += dt;
+                if st.mag.rejected_time >= p.mag_max_rejection_time {
+                    // re-adopt: the field has changed for good; learn it from this sample on
+                    st.mag.relearn();
+                    st.mag.learn_heading = true;
+                    st.mag.learn(&w, dt);
+                } else {
+                    return false;
+                }
+            } else {
+                st.mag.rejected_time = T::zero();
+            }
+        }
+        if !(n > c::<T>(MAG_HORIZONTAL_MIN) * w2) {
+            st.health.gated_mag += 1;
+            return false;
+        }
+        let y = wrap_pi(st.mag.heading - w.y.atan2(w.x));
+        // heading-only: H_θ = (R̂ᵀ e_D)ᵀ (module docs)
+        let down_body = st.q.inverse_transform_vector(&Vector3::z());
+        let r = self.coef.mag_psd / dt * w2 / n;
+        fuse_scalar(&mut st.p, dx, ATT, &down_body, y, r);
+        true
+    }
+
+    /// The 2-axis compass update (module docs); returns whether it was fused.
+    fn fuse_compass(&mut self, x: T, y: T, dt: T, dx: &mut Vector6<T>) -> bool {
+        let st = &mut self.state;
+        let nb = st.q.inverse_transform_vector(&Vector3::x());
+        let n2 = nb.x * nb.x + nb.y * nb.y;
+        if !(n2 >= c::<T>(COMPASS_HORIZONTAL_MIN)) {
+            st.health.gated_mag += 1;
+            return false;
+        }
+        let innovation = wrap_pi(y.atan2(x) - nb.y.atan2(nb.x));
+        let hj = compass_jacobian(&st.q);
+        // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
+        let u = st.q.inverse_transform_vector(&Vector3::z());
+        let h = u * hj.dot(&u);
+        let r = self.coef.compass_psd / dt;
+        fuse_scalar(&mut st.p, dx, ATT, &h, innovation, r);
+        true
+    }
+
+    /// Zero-rate pseudo-measurement at rest: `ω_m = b + n` (`H = [0, I]`).
+    fn fuse_zero_rate(&mut self, gyr: &Vector3<T>, dt: T, dx: &mut Vector6<T>) {
+        let r = self.coef.gyr_psd / dt + self.coef.rest_rate_var;
+        let y = gyr - self.state.bias;
+        for i in 0..3 {
+            let mut h = Vector3::zeros();
+            h[i] = T::one();
+            fuse_scalar(&mut self.state.p, dx, BIAS, &h, y[i], r);
+        }
+    }
+
+    /// Fold the error estimate into `q`, `b`; re-symmetrize and clamp `P`.
+    fn apply_correction(&mut self, dx: &Vector6<T>) {
+        let st = &mut self.state;
+        let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
+        st.q *= UnitQuaternion::from_scaled_axis(dtheta);
+        st.q = UnitQuaternion::new_normalize(st.q.into_inner());
+        st.bias += dx.fixed_rows::<3>(BIAS);
+        condition_covariance(&mut st.p);
+    }
+
+    fn start(&mut self, sample: &ImuSample<T>) -> bool {
+        if !usable_vector(&sample.acc_body) {
+            return false;
+        }
+        let Some((q, heading_from_mag)) = attitude_from_acc_mag(&sample.acc_body, &sample.mag) else {
+            return false;
+        };
+        let health = self.state.health;
+        self.state = Self::initial_state(&self.params, q, Vector3::zeros(), true);
+        self.state.health = health;
+        // TRIAD's north is the field's horizontal direction: the reference heading is 0
+        self.state.mag.learn_heading = !heading_from_mag;
+        true
+    }
+
+    /// The output, from the state.
+    fn output(&self) -> AttitudeEstimate<T> {
+        let st = &self.state;
+        let p = &st.p;
+        let heading_observable = st.mag.ever_fused
+            && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
+        AttitudeEstimate {
+            q_body_to_world: st.q,
+            euler: euler_from_quaternion(&st.q),
+            gyro_bias: Some(st.bias),
+            attitude_std: Some(Vector3::new(
+                p[(ATT, ATT)].sqrt(),
+                p[(ATT + 1, ATT + 1)].sqrt(),
+                p[(ATT + 2, ATT + 2)].sqrt(),
+            )),
+            rates_body: None,
+            heading_observable,
+            flags: st.flags,
+        }
+    }
+}
+
+impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
+    fn name(&self) -> &'static str {
+        "mekf"
+    }
+
+    fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
+        let mut flags = EstimateFlags::default();
+        let dt = sample.dt;
+        let gyr_ok = usable_or_zero(&sample.gyr_body) && dt.is_finite() && dt > T::zero();
+        let acc_ok = usable_vector(&sample.acc_body);
+        let mag_valid = match sample.mag {
+            MagReading::None => None,
+            MagReading::Compass2 { x, y } => Some(x.is_finite() && y.is_finite() && x * x + y * y > c(1e-20)),
+            MagReading::Mag3(m) => Some(usable_vector(&m)),
+        };
+        if !acc_ok {
+            self.state.health.skipped_acc += 1;
+        }
+        if mag_valid == Some(false) {
+            self.state.health.skipped_mag += 1;
+        }
+        if !gyr_ok {
+            // a bad gyro (or dt) holds the state
+            self.state.health.skipped_gyr += 1;
+            flags.gyr_rejected = true;
+            flags.acc_rejected = true;
+            flags.mag_rejected = true;
+            self.state.flags = flags;
+            return self.output();
+        }
+        if !self.state.initialized {
+            let started = self.start(sample);
+            flags.acc_rejected = !started;
+            flags.mag_rejected = true;
+            self.state.flags = flags;
+            return self.output();
+        }
+
+        let omega = sample.gyr_body - self.state.bias;
+        self.propagate(&omega, dt);
+
+        let mut dx = Vector6::zeros();
+        let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, dt, &mut dx);
+        if acc_fused {
+            self.state.acc_rejected_time = T::zero();
+        } else {
+            self.state.acc_rejected_time += dt;
+            if self.state.acc_rejected_time >= self.params.acc_max_rejection_time {
+                self.state.acc_recovering = true;
+            }
+        }
+        flags.acc_rejected = !acc_fused;
+
+        let mag_fused = match (sample.mag, mag_valid) {
+            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, dt, &mut dx),
+            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, dt, &mut dx),
+            _ => false,
+        };
+        flags.mag_rejected = !mag_fused;
+        if mag_fused {
+            self.state.mag.ever_fused = true;
+            self.state.mag.since_fused = T::zero();
+        } else {
+            self.state.mag.since_fused += dt;
+        }
+
+        if acc_ok {
+            let bias = self.state.bias;
+            let (p, k) = (&self.params, &self.coef);
+            flags.at_rest = self
+                .state
+                .rest
+                .update(p, k, dt, &sample.gyr_body, &sample.acc_body, &bias);
+            if flags.at_rest {
+                self.fuse_zero_rate(&sample.gyr_body, dt, &mut dx);
+            }
+        }
+        self.apply_correction(&dx);
+        self.state.flags = flags;
+        self.output()
+    }
+
+    fn estimate(&self) -> AttitudeEstimate<T> {
+        self.output()
+    }
+
+    fn initialize(&mut self, q_body_to_world: UnitQuaternion<T>, gyro_bias: Vector3<T>) {
+        let health = self.state.health;
+        self.state = Self::initial_state(&self.params, q_body_to_world, gyro_bias, true);
+        self.state.health = health;
+    }
+
+    fn reset(&mut self) {
+        self.state = Self::initial_state(&self.params, UnitQuaternion::identity(), Vector3::zeros(), false);
+    }
+
+    fn health(&self) -> Health {
+        self.state.health
+    }
+}
+
+/// A gyro sample is usable when finite (zero is a valid rate).
+fn usable_or_zero<T: Float>(v: &Vector3<T>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// The error-state transition of one gyro step with the bias-corrected rate `omega` (rad/s):
+/// `(A, B, Exp(ω dt))` with `A = R(φ)ᵀ`, `B = −J_r(φ) dt`, `φ = ω dt` (module docs).
+pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Matrix3<T>, UnitQuaternion<T>) {
+    let phi = omega * dt;
+    let angle2 = phi.norm_squared();
+    let angle = angle2.sqrt();
+    let dq = UnitQuaternion::from_scaled_axis(phi);
+    let a = dq.to_rotation_matrix().into_inner().transpose();
+    // J_r(φ) = I − c1 [φ]× + c2 [φ]×²
+    let (c1, c2) = if angle < c::<T>(SERIES_ANGLE) {
+        let a4 = angle2 * angle2;
+        (
+            c::<T>(0.5) - angle2 / c::<T>(24.0) + a4 / c::<T>(720.0),
+            c::<T>(1.0 / 6.0) - angle2 / c::<T>(120.0) + a4 / c::<T>(5040.0),
+        )
+    } else {
+        let (s, co) = angle.sin_cos();
+        ((T::one() - co) / angle2, (angle - s) / (angle2 * angle))
+    };
+    let k = phi.cross_matrix();
+    let jr = Matrix3::identity() - k * c1 + k * k * c2;
+    (a, -jr * dt, dq)
+}
+
+/// The predicted unit specific force in the body frame, `−R(q)ᵀ e_D` (level: `(0, 0, −1)`).
+pub fn specific_force_direction<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
+    -q.inverse_transform_vector(&Vector3::z())
+}
+
+/// An orthonormal basis `(e₁, e₂)` of the plane normal to the unit vector `h`, `e₂ = h × e₁`.
+/// `e₁` is built from the body axis least aligned with `h`, so it is well conditioned at every attitude.
+pub fn tangent_basis<T: Float>(h: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+    let (ax, ay, az) = (h.x.abs(), h.y.abs(), h.z.abs());
+    let axis = if ax <= ay && ax <= az {
+        Vector3::x()
+    } else if ay <= az {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let e1 = h.cross(&axis).normalize();
+    let e2 = h.cross(&e1);
+    (e1, e2)
+}
+
+/// The accelerometer's measurement Jacobian on δθ, `H_θ = [−e₂ᵀ; e₁ᵀ]` (module docs).
+pub fn acc_jacobian<T: Float>(e1: &Vector3<T>, e2: &Vector3<T>) -> nalgebra::Matrix2x3<T> {
+    nalgebra::Matrix2x3::from_rows(&[(-e2).transpose(), e1.transpose()])
+}
+
+/// The accelerometer model projected on the tangent basis: `(e₁·h, e₂·h)` with `h = −R(q)ᵀ e_D`.
+pub fn acc_model<T: Float>(q: &UnitQuaternion<T>, e1: &Vector3<T>, e2: &Vector3<T>) -> Vector2<T> {
+    let h = specific_force_direction(q);
+    Vector2::new(e1.dot(&h), e2.dot(&h))
+}
+
+/// The horizontal angle (rad) of the body-frame field `m_body` seen in the world
+/// frame through `q`: `α = atan2(w_y, w_x)`, `w = R(q) m`.
+pub fn mag_heading<T: Float>(q: &UnitQuaternion<T>, m_body: &Vector3<T>) -> T {
+    let w = q * m_body;
+    w.y.atan2(w.x)
+}
+
+/// `∂α/∂δθ` of [`mag_heading`] for `q ⊗ Exp(δθ)` (body-frame δθ): `(∂α/∂φ) R(q)` with
+/// `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²` (module docs).
+pub fn mag_heading_jacobian<T: Float>(q: &UnitQuaternion<T>, m_body: &Vector3<T>) -> Vector3<T> {
+    let w = q * m_body;
+    let n = w.x * w.x + w.y * w.y;
+    let g_world = Vector3::new(-w.z * w.x / n, -w.z * w.y / n, T::one());
+    // row vector g_worldᵀ R  ⇔  column Rᵀ g_world
+    q.inverse_transform_vector(&g_world)
+}
+
+/// The 2-axis compass model: the angle of the predicted reading `atan2(n_y, n_x)`, `n = R(q)ᵀ e_N`.
+pub fn compass_angle<T: Float>(q: &UnitQuaternion<T>) -> T {
+    let n = q.inverse_transform_vector(&Vector3::x());
+    n.y.atan2(n.x)
+}
+
+/// `∂h/∂δθ` of [`compass_angle`]: `(n_x n_z, n_y n_z, −(n_x² + n_y²)) / (n_x² + n_y²)` (module docs).
+pub fn compass_jacobian<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
+    let n = q.inverse_transform_vector(&Vector3::x());
+    let h2 = n.x * n.x + n.y * n.y;
+    Vector3::new(n.x * n.z / h2, n.y * n.z / h2, -T::one())
+}
+
+/// One scalar measurement `y = hᵀ δx_block + v`, `v ~ N(0, r)`, where `h` acts on
+/// the 3 error states starting at `block` ([`ATT`] or [`BIAS`]); updates the
+/// accumulated error estimate `dx` and `P` in the Joseph form
+/// `P ← (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ`, computed as
+/// `M = P − k uᵀ` (`u = P h`, so `hᵀ P = uᵀ`), then `P = M − (M h) kᵀ + r k kᵀ`.
+fn fuse_scalar<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, block: usize, h: &Vector3<T>, y: T, r: T) {
+    let u: Vector6<T> = p.fixed_columns::<3>(block) * h;
+    let s = h.dot(&u.fixed_rows::<3>(block)) + r;
+    let k = u / s;
+    let innovation = y - h.dot(&dx.fixed_rows::<3>(block));
+    *dx += k * innovation;
+    let m = *p - k * u.transpose();
+    let mh: Vector6<T> = m.fixed_columns::<3>(block) * h;
+    *p = m - mh * k.transpose() + (k * r) * k.transpose();
+}
+
+/// Re-symmetrize `P` and keep its variances in `[min, max]`: a variance above its
+/// maximum scales its row and column (`P ← D P D`, which keeps `P` positive
+/// semi-definite); one below its minimum is raised.
+fn condition_covariance<T: Float>(p: &mut Matrix6<T>) {
+    let half: T = c(0.5);
+    for i in 0..6 {
+        for j in (i + 1)..6 {
+            let v = (p[(i, j)] + p[(j, i)]) * half;
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+    for i in 0..6 {
+        let (lo, hi) = if i < BIAS {
+            (c::<T>(ATT_VAR_MIN), c::<T>(ATT_VAR_MAX))
+        } else {
+            (c::<T>(BIAS_VAR_MIN), c::<T>(BIAS_VAR_MAX))
+        };
+        let v = p[(i, i)];
+        if v > hi {
+            let s = (hi / v).sqrt();
+            for j in 0..6 {
+                p[(i, j)] *= s;
+                p[(j, i)] *= s;
+            }
+        } else if !(v >= lo) {
+            p[(i, i)] = lo;
+        }
+    }
+}
