@@ -40,7 +40,7 @@ pub fn specific_force_at(
 /// due to its movement is not significant"). The full physics, [`specific_force_at`],
 /// includes it; with it the tilt terms cancel at first order (a quadrotor without drag
 /// cannot sense tilt with its accelerometer alone), which is why the paper's C (13c)
-/// only arises from this approximation. Used by [`crate::linearize`].
+/// only arises from this approximation. Used by [`crate::linearize()`].
 pub fn paper_quasi_static_reading(
     s_world_to_body: &Matrix3<f64>,
     g0_m_s2: f64,
