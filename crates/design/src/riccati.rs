@@ -1,0 +1,436 @@
+//! Algebraic Riccati equations, continuous (CARE) and discrete (DARE), of any
+//! size, by the structure-preserving doubling algorithm (SDA).
+//!
+//! ```text
+//! CARE:  Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0
+//! DARE:  Aᵀ X A − X − Aᵀ X B (R + Bᵀ X B)⁻¹ Bᵀ X A + Q = 0
+//! ```
+//!
+//! Both solvers return the stabilizing solution `X = Xᵀ ≥ 0` with the
+//! Frobenius norm of the residual of the equation above, evaluated at the
+//! returned `X` (the same formulas as the scipy fixtures).
+//!
+//! # Algorithms
+//!
+//! * **DARE** — SDA of E. K.-W. Chu, H.-Y. Fan, W.-W. Lin and C.-S. Wang,
+//!   "Structure-preserving algorithms for periodic discrete-time algebraic
+//!   Riccati equations", *Int. J. Control* 77(8):767–788, 2004. With
+//!   `G = B R⁻¹ Bᵀ`, start from `A₀ = A, G₀ = G, H₀ = Q` and iterate
+//!   ```text
+//!   W     = I + G_k H_k
+//!   A_k+1 = A_k W⁻¹ A_k
+//!   G_k+1 = G_k + A_k W⁻¹ G_k A_kᵀ
+//!   H_k+1 = H_k + A_kᵀ H_k W⁻¹ A_k
+//!   ```
+//!   `H_k → X` quadratically, the error shrinking like `ρ(A − B K)^(2^k)`.
+//!   `G_k, H_k` stay symmetric positive semidefinite, so `W` is never singular.
+//! * **CARE** — SDA of E. K.-W. Chu, H.-Y. Fan and W.-W. Lin, "A
+//!   structure-preserving doubling algorithm for continuous-time algebraic
+//!   Riccati equations", *Linear Algebra Appl.* 396:55–80, 2005. A Cayley
+//!   transform with a shift γ > 0 maps the Hamiltonian's stable eigenvalues λ to
+//!   `(λ + γ)/(λ − γ)`, inside the unit disk, and brings the CARE to the form above:
+//!   ```text
+//!   A_γ = A − γI,  W_γ = A_γᵀ + Q A_γ⁻¹ G
+//!   A₀ = I + 2γ W_γ⁻ᵀ,  G₀ = 2γ A_γ⁻¹ G W_γ⁻¹,  H₀ = 2γ W_γ⁻¹ Q A_γ⁻¹
+//!   ```
+//!   (`A₀ = I + 2γ V_γ⁻¹` with `V_γ = A_γ + G A_γ⁻ᵀ Q = W_γᵀ`), then the same doubling.
+//!   See also T.-M. Huang, R.-C. Li and W.-W. Lin, *Structure-Preserving
+//!   Doubling Algorithms for Nonlinear Matrix Equations*, SIAM 2018.
+//!
+//! An optional **Newton refinement** step follows (Kleinman 1968 for the CARE,
+//! Hewer 1971 for the DARE): the correction `ΔX` solves the Lyapunov (Stein)
+//! equation of the closed loop with the residual as right-hand side, itself by
+//! doubling (squared Smith iteration, after a Cayley transform for the
+//! Lyapunov case). It is kept only when it lowers the residual.
+//!
+//! The solvers check their input first (shapes, finiteness, symmetric
+//! positive semidefinite Q, symmetric positive definite R, stabilizability of
+//! (A, B) and detectability of (A, Q^½) by the PBH test): each failure is its
+//! own [`DesignError`] variant.
+
+use crate::checks::{self, Time};
+use crate::error::{DesignError, Result};
+use nalgebra::DMatrix;
+
+/// Knobs of the Riccati solvers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RiccatiOptions {
+    /// Stop the doubling when `‖H_k+1 − H_k‖₁ ≤ tol · ‖H_k+1‖₁`. Default 1e-14.
+    pub tol: f64,
+    /// Iteration cap of the doubling (and of each refinement's inner doubling);
+    /// reaching it is [`DesignError::NoConvergence`]. Default 100 (SDA converges
+    /// quadratically: 10–20 iterations are typical).
+    pub max_iter: usize,
+    /// Newton refinement steps after the doubling (each kept only if it lowers
+    /// the residual). Default 1.
+    pub refine_steps: usize,
+    /// Cayley shift γ > 0 of the CARE solver; `None` picks it from the data
+    /// (see [`care_shift`]).
+    pub cayley_shift: Option<f64>,
+}
+
+impl Default for RiccatiOptions {
+    fn default() -> Self {
+        Self {
+            tol: 1e-14,
+            max_iter: 100,
+            refine_steps: 1,
+            cayley_shift: None,
+        }
+    }
+}
+
+/// The stabilizing solution of a Riccati equation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RiccatiSolution {
+    /// The solution `X = Xᵀ ≥ 0`.
+    pub x: DMatrix<f64>,
+    /// Frobenius norm of the residual of the equation at `x`.
+    pub residual: f64,
+    /// Doubling iterations used.
+    pub iterations: usize,
+    /// Newton refinement steps kept.
+    pub refinements: usize,
+}
+
+fn one_norm(m: &DMatrix<f64>) -> f64 {
+    (0..m.ncols())
+        .map(|j| m.column(j).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+fn symmetrize(m: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
+/// Check the shapes and the weights of a Riccati problem; returns (n, m).
+fn check_problem(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(usize, usize)> {
+    let n = a.nrows();
+    checks::expect_shape("A", a, n, n)?;
+    let m = b.ncols();
+    checks::expect_shape("B", b, n, m)?;
+    checks::expect_finite("A", a)?;
+    checks::expect_finite("B", b)?;
+    checks::check_state_weight("Q", q, n)?;
+    checks::check_input_weight("R", r, m)?;
+    Ok((n, m))
+}
+
+/// `B R⁻¹ Bᵀ`, symmetric positive semidefinite by construction (`R = L Lᵀ`,
+/// `G = (B L⁻ᵀ)(B L⁻ᵀ)ᵀ`).
+fn gain_matrix(b: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let l = r.clone().cholesky().ok_or(DesignError::NotPositiveDefinite {
+        matrix: "R",
+        min_eigenvalue: f64::NAN,
+    })?;
+    // Solve L Y = Bᵀ: Y = L⁻¹ Bᵀ, then G = Yᵀ Y.
+    let y = l
+        .l_dirty()
+        .solve_lower_triangular(&b.transpose())
+        .ok_or(DesignError::Singular {
+            what: "the Cholesky factor of R",
+        })?;
+    Ok(y.tr_mul(&y))
+}
+
+/// The doubling iteration shared by both equations (module docs).
+fn doubling(
+    mut ak: DMatrix<f64>,
+    mut gk: DMatrix<f64>,
+    mut hk: DMatrix<f64>,
+    opts: &RiccatiOptions,
+    algorithm: &'static str,
+) -> Result<(DMatrix<f64>, usize)> {
+    let n = ak.nrows();
+    let id = DMatrix::<f64>::identity(n, n);
+    let mut last_change = f64::NAN;
+    for k in 1..=opts.max_iter {
+        let w = &id + &gk * &hk;
+        let lu = w.lu();
+        // [W⁻¹ A_k, W⁻¹ G_k] in one solve.
+        let mut rhs = DMatrix::zeros(n, 2 * n);
+        rhs.view_mut((0, 0), (n, n)).copy_from(&ak);
+        rhs.view_mut((0, n), (n, n)).copy_from(&gk);
+        let sol = lu.solve(&rhs).ok_or(DesignError::Singular {
+            what: "I + G_k H_k of the doubling",
+        })?;
+        let winv_a = sol.columns(0, n);
+        let winv_g = sol.columns(n, n);
+        let a_next = &ak * winv_a;
+        let mut g_next = &gk + &ak * winv_g * ak.transpose();
+        let mut h_next = &hk + ak.transpose() * (&hk * winv_a);
+        symmetrize(&mut g_next);
+        symmetrize(&mut h_next);
+        if !h_next.iter().all(|v| v.is_finite()) {
+            return Err(DesignError::NoConvergence {
+                algorithm,
+                iterations: k,
+                last_change: f64::NAN,
+            });
+        }
+        let change = one_norm(&(&h_next - &hk));
+        let size = one_norm(&h_next);
+        last_change = change / size.max(f64::MIN_POSITIVE);
+        ak = a_next;
+        gk = g_next;
+        hk = h_next;
+        if change <= opts.tol * size {
+            return Ok((hk, k));
+        }
+    }
+    Err(DesignError::NoConvergence {
+        algorithm,
+        iterations: opts.max_iter,
+        last_change,
+    })
+}
+
+/// Solve the Stein equation `X = Mᵀ X M + S` for a Schur-stable `M` by
+/// squared Smith doubling: `X = Σ (Mᵀ)^k S M^k`.
+fn stein(mut m: DMatrix<f64>, mut s: DMatrix<f64>, opts: &RiccatiOptions) -> Option<DMatrix<f64>> {
+    for _ in 0..opts.max_iter {
+        let inc = m.transpose() * &s * &m;
+        let change = one_norm(&inc);
+        s += inc;
+        if change <= opts.tol * one_norm(&s).max(f64::MIN_POSITIVE) {
+            symmetrize(&mut s);
+            return Some(s);
+        }
+        m = &m * &m;
+        if !m.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+    }
+    None
+}
+
+/// CARE residual `Aᵀ X + X A − X G X + Q` with `G = B R⁻¹ Bᵀ`.
+fn care_residual_matrix(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> DMatrix<f64> {
+    let xa = x * a;
+    let mut res = xa.transpose() + xa - x * g * x + q;
+    symmetrize(&mut res);
+    res
+}
+
+/// Frobenius norm of the CARE residual `Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q` (any X).
+pub fn care_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
+    match gain_matrix(b, r) {
+        Ok(g) => care_residual_matrix(a, &g, q, x).norm(),
+        Err(_) => f64::NAN,
+    }
+}
+
+/// DARE residual `Aᵀ X A − X − Aᵀ X B (R + Bᵀ X B)⁻¹ Bᵀ X A + Q`.
+fn dare_residual_matrix(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    x: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let xa = x * a;
+    let bxa = b.transpose() * &xa;
+    let s = r + b.transpose() * x * b;
+    let k = s.cholesky()?.solve(&bxa);
+    let mut res = a.transpose() * &xa - x - bxa.transpose() * k + q;
+    symmetrize(&mut res);
+    Some(res)
+}
+
+/// Frobenius norm of the DARE residual `Aᵀ X A − X − Aᵀ X B (R + Bᵀ X B)⁻¹ Bᵀ X A + Q` (any X).
+pub fn dare_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, x: &DMatrix<f64>) -> f64 {
+    dare_residual_matrix(a, b, q, r, x).map_or(f64::NAN, |m| m.norm())
+}
+
+/// The Cayley shift γ of the CARE solver when none is given: the geometric
+/// mean of two bounds on the Hamiltonian's eigenvalue moduli, `‖A‖_F + √(‖G‖_F ‖Q‖_F)`
+/// from above and its 1/100 from below (the convergence rate depends on
+/// γ only logarithmically), and at least 1e-3 of the upper one, or 1 for a zero problem.
+pub fn care_shift(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> f64 {
+    let upper = a.norm() + (g.norm() * q.norm()).sqrt();
+    if upper > 0.0 && upper.is_finite() {
+        upper / 10.0
+    } else {
+        1.0
+    }
+}
+
+/// Solve the CARE `Aᵀ X + X A − X B R⁻¹ Bᵀ X + Q = 0` for its stabilizing solution
+/// (SDA after a Cayley transform; module docs).
+///
+/// # Errors
+/// Shapes ([`DesignError::DimensionMismatch`]), NaN/inf, Q not symmetric PSD,
+/// R not symmetric PD, (A, B) not stabilizable, (A, Q^½) not detectable, no
+/// convergence within `opts.max_iter`: each its own variant.
+///
+/// # Example
+/// ```
+/// use nalgebra::dmatrix;
+/// use hoverlab_design::riccati::{care, RiccatiOptions};
+/// // Double integrator, Q = I, R = 1: X = [[√3, 1], [1, √3]].
+/// let a = dmatrix![0.0, 1.0; 0.0, 0.0];
+/// let b = dmatrix![0.0; 1.0];
+/// let sol = care(&a, &b, &nalgebra::DMatrix::identity(2, 2), &dmatrix![1.0], &RiccatiOptions::default()).unwrap();
+/// let s3 = 3f64.sqrt();
+/// assert!((sol.x[(0, 0)] - s3).abs() < 1e-12 && (sol.x[(0, 1)] - 1.0).abs() < 1e-12);
+/// assert!(sol.residual < 1e-12);
+/// ```
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    opts: &RiccatiOptions,
+) -> Result<RiccatiSolution> {
+    check_problem(a, b, q, r)?;
+    checks::check_stabilizable(a, b, Time::Continuous)?;
+    checks::check_detectable(a, q, Time::Continuous)?;
+    let g = gain_matrix(b, r)?;
+    care_with_gain(a, &g, q, opts)
+}
+
+/// The CARE solver on `G = B R⁻¹ Bᵀ` directly, without the input checks.
+pub(crate) fn care_with_gain(
+    a: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    opts: &RiccatiOptions,
+) -> Result<RiccatiSolution> {
+    let n = a.nrows();
+    let id = DMatrix::<f64>::identity(n, n);
+    let gamma = match opts.cayley_shift {
+        Some(s) if s.is_finite() && s > 0.0 => s,
+        _ => care_shift(a, g, q),
+    };
+    // Cayley transform (Chu, Fan, Lin 2005).
+    let a_gamma = a - &id * gamma;
+    let a_gamma_lu = a_gamma.clone().lu();
+    let ag_inv_g = a_gamma_lu.solve(g).ok_or(DesignError::Singular {
+        what: "A − γI of the Cayley transform",
+    })?;
+    let w_gamma = a_gamma.transpose() + q * &ag_inv_g;
+    let w_lu = w_gamma.clone().lu();
+    // A₀ = I + 2γ W_γ⁻ᵀ; G₀ = 2γ A_γ⁻¹ G W_γ⁻¹; H₀ = 2γ W_γ⁻¹ Q A_γ⁻¹.
+    let w_inv = w_lu.try_inverse().ok_or(DesignError::Singular {
+        what: "W_γ = A_γᵀ + Q A_γ⁻¹ G of the Cayley transform",
+    })?;
+    let a_gamma_inv = a_gamma_lu.try_inverse().ok_or(DesignError::Singular {
+        what: "A − γI of the Cayley transform",
+    })?;
+    let a0 = &id + w_inv.transpose() * (2.0 * gamma);
+    let mut g0 = ag_inv_g * &w_inv * (2.0 * gamma);
+    let mut h0 = &w_inv * q * &a_gamma_inv * (2.0 * gamma);
+    symmetrize(&mut g0);
+    symmetrize(&mut h0);
+    let (mut x, iterations) = doubling(a0, g0, h0, opts, "SDA (CARE)")?;
+    let mut res = care_residual_matrix(a, g, q, &x);
+    let mut residual = res.norm();
+    let mut refinements = 0;
+    for _ in 0..opts.refine_steps {
+        // Kleinman: (A − G X)ᵀ ΔX + ΔX (A − G X) = −Res(X). Cayley with γ:
+        // ΔX = Mᵀ ΔX M + 2γ Uᵀ Res U, M = (A_c − γI)⁻¹(A_c + γI), U = (A_c − γI)⁻¹.
+        let ac = a - g * &x;
+        let Some(u) = (&ac - &id * gamma).try_inverse() else {
+            break;
+        };
+        let m = &u * (&ac + &id * gamma);
+        let rhs = u.transpose() * &res * &u * (2.0 * gamma);
+        let Some(dx) = stein(m, rhs, opts) else { break };
+        let x_new = &x + dx;
+        let res_new = care_residual_matrix(a, g, q, &x_new);
+        let r_new = res_new.norm();
+        if r_new < residual {
+            x = x_new;
+            res = res_new;
+            residual = r_new;
+            refinements += 1;
+        } else {
+            break;
+        }
+    }
+    Ok(RiccatiSolution {
+        x,
+        residual,
+        iterations,
+        refinements,
+    })
+}
+
+/// Solve the DARE `Aᵀ X A − X − Aᵀ X B (R + Bᵀ X B)⁻¹ Bᵀ X A + Q = 0` for its
+/// stabilizing solution (SDA; module docs).
+///
+/// # Errors
+/// As [`care`], with stability meaning |λ| < 1.
+///
+/// # Example
+/// ```
+/// use nalgebra::dmatrix;
+/// use hoverlab_design::riccati::{dare, RiccatiOptions};
+/// // Scalar a = 2, b = 1, q = 1, r = 1: x² − 4x − 1 = 0, x = 2 + √5.
+/// let sol = dare(&dmatrix![2.0], &dmatrix![1.0], &dmatrix![1.0], &dmatrix![1.0], &RiccatiOptions::default()).unwrap();
+/// assert!((sol.x[(0, 0)] - (2.0 + 5f64.sqrt())).abs() < 1e-12);
+/// ```
+pub fn dare(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    opts: &RiccatiOptions,
+) -> Result<RiccatiSolution> {
+    check_problem(a, b, q, r)?;
+    checks::check_stabilizable(a, b, Time::Discrete)?;
+    checks::check_detectable(a, q, Time::Discrete)?;
+    let g = gain_matrix(b, r)?;
+    dare_with_gain(a, b, r, &g, q, opts)
+}
+
+/// The DARE solver without the input checks.
+pub(crate) fn dare_with_gain(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    g: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    opts: &RiccatiOptions,
+) -> Result<RiccatiSolution> {
+    let (mut x, iterations) = doubling(a.clone(), g.clone(), q.clone(), opts, "SDA (DARE)")?;
+    let mut res = dare_residual_matrix(a, b, q, r, &x).ok_or(DesignError::Singular {
+        what: "R + Bᵀ X B at the DARE solution",
+    })?;
+    let mut residual = res.norm();
+    let mut refinements = 0;
+    for _ in 0..opts.refine_steps {
+        // Hewer: ΔX = A_cᵀ ΔX A_c + Res(X), A_c = A − B (R + Bᵀ X B)⁻¹ Bᵀ X A.
+        let s = r + b.transpose() * &x * b;
+        let Some(chol) = s.cholesky() else { break };
+        let k = chol.solve(&(b.transpose() * &x * a));
+        let ac = a - b * k;
+        let Some(dx) = stein(ac, res.clone(), opts) else { break };
+        let x_new = &x + dx;
+        let Some(res_new) = dare_residual_matrix(a, b, q, r, &x_new) else {
+            break;
+        };
+        let r_new = res_new.norm();
+        if r_new < residual {
+            x = x_new;
+            res = res_new;
+            residual = r_new;
+            refinements += 1;
+        } else {
+            break;
+        }
+    }
+    Ok(RiccatiSolution {
+        x,
+        residual,
+        iterations,
+        refinements,
+    })
+}
