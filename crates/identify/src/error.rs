@@ -1,0 +1,92 @@
+//! Why an identification refused its data: every variant says what is wrong
+//! with the data and, where there is one, the line of the input file.
+
+use thiserror::Error;
+
+/// An identification step could not use its input.
+///
+/// The message names the column, the line (1-based, the header is line 1) or
+/// the property of the data that is missing, so the user can fix the
+/// measurement rather than the code.
+#[derive(Clone, Debug, Error, PartialEq)]
+#[non_exhaustive]
+pub enum IdentifyError {
+    /// The file has no header line.
+    #[error("the input is empty: the first line must be a header naming the columns ({expected})")]
+    Empty {
+        /// the columns the step reads
+        expected: String,
+    },
+    /// A column the step needs is not in the header.
+    #[error("missing column `{column}` (the header has: {header})")]
+    MissingColumn {
+        /// the column that was looked for
+        column: String,
+        /// the header as read
+        header: String,
+    },
+    /// A data line has a different number of fields than the header.
+    #[error("line {line}: {found} fields, but the header has {expected}")]
+    FieldCount {
+        /// 1-based line number in the file
+        line: usize,
+        /// fields found on the line
+        found: usize,
+        /// fields in the header
+        expected: usize,
+    },
+    /// A field is not a number.
+    #[error("line {line}, column `{column}`: `{text}` is not a number")]
+    NotANumber {
+        /// 1-based line number in the file
+        line: usize,
+        /// column name
+        column: String,
+        /// the field as written
+        text: String,
+    },
+    /// A field is NaN or infinite.
+    #[error("line {line}, column `{column}`: the value is {value}; every measurement must be a finite number")]
+    NonFinite {
+        /// 1-based line number in the file
+        line: usize,
+        /// column name
+        column: String,
+        /// the value read
+        value: f64,
+    },
+    /// Not enough points for the fit.
+    #[error("{what}: {got} usable points, at least {need} are needed")]
+    TooFewPoints {
+        /// the fit or curve concerned
+        what: String,
+        /// the minimum
+        need: usize,
+        /// how many there are
+        got: usize,
+    },
+    /// The data cannot determine the parameters: constant, non-monotonic, no
+    /// step, out of range. The message says which and where.
+    #[error("{0}")]
+    BadData(String),
+    /// The nonlinear least-squares iteration did not settle within its cap.
+    #[error("{what}: Levenberg-Marquardt did not converge in {iterations} iterations (last cost {cost:e})")]
+    NotConverged {
+        /// the fit concerned
+        what: String,
+        /// the iteration cap reached
+        iterations: usize,
+        /// the sum of squared residuals at the last accepted point
+        cost: f64,
+    },
+    /// The SVG plot could not be drawn.
+    #[error("plot: {0}")]
+    Plot(String),
+    /// A TOML fragment could not be merged into the vehicle file, or the merged
+    /// vehicle broke a rule of `Vehicle::validate`.
+    #[error("merging into the vehicle file: {0}")]
+    Merge(String),
+}
+
+/// Result of an identification step.
+pub type Result<T> = std::result::Result<T, IdentifyError>;
