@@ -122,6 +122,76 @@ pub fn linearize(v: &Vehicle) -> LinearModel {
     }
 }
 
+/// State names of [`linearize_with_motor_lag`]: the 12 of eq. (13), then the rotor speeds.
+pub const STATE_NAMES_WITH_LAG: [&str; 16] = [
+    "U", "V", "W", "P", "Q", "R", "X", "Y", "Z", "phi", "theta", "psi", "omega1", "omega2", "omega3", "omega4",
+];
+
+/// Eq. (13) extended with the motor lag of eq. (12): 16 states, the 12 of the paper
+/// then the rotor-speed deviations ω1..ω4 (rad/s), same inputs and outputs.
+///
+/// ```text
+/// ẋ12 = A x12 + (∂f/∂ω) δω,    δω̇ = (K δPWM − δω) / τ,   K = diag(k_i)
+/// ```
+/// The paper's 12-state model neglects τ = 0.162 s; this one lets a design check
+/// what the lag does to a gain. D is zero (Ω̇ is now a function of the rotor states).
+/// `omega0_rad_s` and `pwm0_us` are the trim as in [`linearize`].
+pub fn linearize_with_motor_lag(v: &Vehicle) -> LinearModel {
+    const N: usize = x12::LEN + 4;
+    let act = Actuators::new(v);
+    let u0 = v.motors.pwm0_us;
+    let w0 = v.hover_omega_rad_s();
+    let split = |x: &SVector<f64, N>| {
+        let x12v: SVector<f64, 12> = x.fixed_rows::<12>(0).into_owned();
+        let w = [0, 1, 2, 3].map(|i| w0 + x[x12::LEN + i]);
+        (x12v, w)
+    };
+    let f = |x: &SVector<f64, N>, u: &[f64; 4]| {
+        let (x12v, w) = split(x);
+        let mut dx = SVector::<f64, N>::zeros();
+        dx.fixed_rows_mut::<12>(0).copy_from(&derivative_x12(v, &x12v, &w));
+        let w_ss = static_speeds(&act, u);
+        for i in 0..4 {
+            dx[x12::LEN + i] = act.omega_dot(w_ss[i], w[i]);
+        }
+        dx
+    };
+    let y = |x: &SVector<f64, N>| {
+        let (x12v, w) = split(x);
+        outputs_at_speeds(v, &x12v, &w)
+    };
+    let x0 = SVector::<f64, N>::zeros();
+    let mut a = DMatrix::zeros(N, N);
+    let mut c = DMatrix::zeros(y6::LEN, N);
+    for j in 0..N {
+        // rotor-speed states are O(100) rad/s: a larger step keeps rounding down
+        let h = if j < x12::LEN { STATE_STEP } else { 1e3 * STATE_STEP };
+        let (mut xp, mut xm) = (x0, x0);
+        xp[j] += h;
+        xm[j] -= h;
+        a.set_column(j, &((f(&xp, &u0) - f(&xm, &u0)) / (2.0 * h)));
+        c.set_column(j, &((y(&xp) - y(&xm)) / (2.0 * h)));
+    }
+    let mut b = DMatrix::zeros(N, 4);
+    for j in 0..4 {
+        let (mut up, mut um) = (u0, u0);
+        up[j] += INPUT_STEP_US;
+        um[j] -= INPUT_STEP_US;
+        b.set_column(j, &((f(&x0, &up) - f(&x0, &um)) / (2.0 * INPUT_STEP_US)));
+    }
+    LinearModel {
+        states: STATE_NAMES_WITH_LAG.to_vec(),
+        inputs: INPUT_NAMES.to_vec(),
+        outputs: y6::NAMES.to_vec(),
+        a,
+        b,
+        c,
+        d: DMatrix::zeros(y6::LEN, 4),
+        omega0_rad_s: w0,
+        pwm0_us: u0,
+    }
+}
+
 /// [`linearize`] after [`Vehicle::validate`].
 ///
 /// # Errors
@@ -167,6 +237,11 @@ fn static_speeds(act: &Actuators, u: &[f64; 4]) -> [f64; 4] {
 
 /// The noise-free outputs Y of eq. (13) at a 12-state and PWM input.
 fn outputs(v: &Vehicle, act: &Actuators, x: &SVector<f64, 12>, u: &[f64; 4]) -> SVector<f64, 6> {
+    outputs_at_speeds(v, x, &static_speeds(act, u))
+}
+
+/// The noise-free outputs Y of eq. (13) at a 12-state and rotor speeds (rad/s).
+fn outputs_at_speeds(v: &Vehicle, x: &SVector<f64, 12>, motor_omega_rad_s: &[f64; 4]) -> SVector<f64, 6> {
     let euler = Euler {
         roll: x[x12::PHI],
         pitch: x[x12::THETA],
@@ -177,7 +252,7 @@ fn outputs(v: &Vehicle, act: &Actuators, x: &SVector<f64, 12>, u: &[f64; 4]) -> 
         .into_inner()
         .transpose();
     let omega_body = Vector3::new(x[x12::P], x[x12::Q], x[x12::R]);
-    let dx = derivative_x12(v, x, &static_speeds(act, u));
+    let dx = derivative_x12(v, x, motor_omega_rad_s);
     let omega_dot_body = Vector3::new(dx[x12::P], dx[x12::Q], dx[x12::R]);
     let r = Vector3::from(v.accelerometer.position_m);
     let a_bar = paper_quasi_static_reading(&s_world_to_body, v.rigid_body.g0_m_s2, &omega_body, &omega_dot_body, &r);

@@ -49,6 +49,8 @@ pub struct Kinematics {
     pub omega_dot_body: Vector3<f64>,
     /// Acceleration of the centre of mass, world NED (m/s²): `P̈^I`.
     pub accel_ned: Vector3<f64>,
+    /// Gravity g0 (m/s²), for models that need `g^I` (the quasi-static accelerometer).
+    pub g0_m_s2: f64,
 }
 
 /// The simulated vehicle: parameters, state and actuators.
@@ -141,6 +143,7 @@ impl Plant {
             specific_force_body: acc.specific_force_body,
             omega_dot_body: acc.omega_dot_body,
             accel_ned: r * acc.specific_force_body + Vector3::new(0.0, 0.0, self.vehicle.rigid_body.g0_m_s2),
+            g0_m_s2: self.vehicle.rigid_body.g0_m_s2,
         }
     }
 

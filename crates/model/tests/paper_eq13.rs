@@ -255,3 +255,41 @@ fn linearization_predicts_a_small_nonlinear_step() {
         plant.state.vel_body.z
     );
 }
+
+#[test]
+fn motor_lag_model_reduces_to_eq13_in_steady_state() {
+    // With the lag, the rotor block is −I/τ with input K/τ; in steady state
+    // δω = K δPWM, so (∂f/∂ω) K must give back the static B of eq. (13).
+    use hoverlab_model::linearize_with_motor_lag;
+    let v = Vehicle::default();
+    let m12 = model();
+    let m16 = linearize_with_motor_lag(&v);
+    assert_eq!(m16.a.shape(), (16, 16));
+    assert_abs("A16[:12,:12]", &m16.a.view((0, 0), (12, 12)).into_owned(), &m12.a, 1e-6);
+    let tau = v.motors.tau_s;
+    let k = v.motors.gain_rad_s_per_us;
+    for (i, k_i) in k.iter().enumerate() {
+        for j in 0..4 {
+            let expect_a = if i == j { -1.0 / tau } else { 0.0 };
+            let expect_b = if i == j { k_i / tau } else { 0.0 };
+            assert!(
+                (m16.a[(12 + i, 12 + j)] - expect_a).abs() < 1e-6,
+                "A16[{},{}]",
+                12 + i,
+                12 + j
+            );
+            assert!((m16.b[(12 + i, j)] - expect_b).abs() < 1e-6, "B16[{},{j}]", 12 + i);
+        }
+    }
+    assert!(
+        m16.b.view((0, 0), (12, 4)).amax() < 1e-9,
+        "PWM acts only through the rotors"
+    );
+    let k_diag = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&k));
+    let b_static = m16.a.view((0, 12), (12, 4)) * &k_diag;
+    let e = (&b_static - &m12.b).amax();
+    assert!(e < 1e-6 * m12.b.amax(), "steady-state B differs by {e:e}");
+    let d_static = m16.c.view((0, 12), (6, 4)) * &k_diag;
+    assert!((&d_static - &m12.d).amax() < 1e-8, "steady-state D");
+    assert!((m16.c.view((0, 0), (6, 12)).into_owned() - &m12.c).amax() < 1e-6);
+}

@@ -18,7 +18,7 @@
 use super::noise::{SensorStream, sensor_rng, standard_normal, white_noise_std};
 use crate::params::Accelerometer;
 use crate::plant::Kinematics;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand_chacha::ChaCha20Rng;
 
 /// Specific force at the point `r_body` (m) of the body, paper eq. (8) without noise,
@@ -53,9 +53,25 @@ pub fn paper_quasi_static_reading(
         - omega_body.cross(&omega_body.cross(r_body))
 }
 
+/// Which centre-of-mass term the simulated accelerometer uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum AccelModel {
+    /// The physics (default): `f_cm = S (P̈^I − g^I) = F^B / m`, the vehicle's own
+    /// translational acceleration included. A drag-free quadrotor's accelerometer then
+    /// reads about `(0, 0, −T/m)` at any tilt: tilt is only seen through transients.
+    #[default]
+    Physical,
+    /// The paper's near-hover model, eq. (8) as the paper simulates it: gravity only,
+    /// `f_cm = −S g^I` (in the specific-force sign), the translational acceleration
+    /// neglected. Use it to reproduce the paper's estimator tables.
+    QuasiStatic,
+}
+
 /// An accelerometer with its own random stream.
 #[derive(Clone, Debug)]
 pub struct AccelerometerSensor {
+    /// Centre-of-mass term (default [`AccelModel::Physical`]).
+    pub model: AccelModel,
     /// Position r of the sensor from the centre of mass, body (m).
     pub position_body_m: Vector3<f64>,
     /// Per-axis white-noise std per sample (m/s²).
@@ -68,6 +84,7 @@ impl AccelerometerSensor {
     /// An accelerometer sampled at `rate_hz`.
     pub fn new(p: &Accelerometer, rate_hz: f64, noise: bool, seed: u64, trial: u64) -> Self {
         AccelerometerSensor {
+            model: AccelModel::Physical,
             position_body_m: Vector3::from(p.position_m),
             noise_std_m_s2: Vector3::from(p.noise_psd_m2_s4_hz.map(|psd| white_noise_std(psd, rate_hz))),
             noise,
@@ -75,14 +92,18 @@ impl AccelerometerSensor {
         }
     }
 
-    /// One sample (m/s², body, specific force).
-    pub fn measure(&mut self, kin: &Kinematics, omega_body: &Vector3<f64>) -> Vector3<f64> {
-        let f = specific_force_at(
-            &kin.specific_force_body,
-            omega_body,
-            &kin.omega_dot_body,
-            &self.position_body_m,
-        );
+    /// One sample (m/s², body, specific force) at attitude `q_body_to_world`.
+    pub fn measure(
+        &mut self,
+        kin: &Kinematics,
+        omega_body: &Vector3<f64>,
+        q_body_to_world: &UnitQuaternion<f64>,
+    ) -> Vector3<f64> {
+        let f_cm = match self.model {
+            AccelModel::Physical => kin.specific_force_body,
+            AccelModel::QuasiStatic => -q_body_to_world.inverse_transform_vector(&Vector3::new(0.0, 0.0, kin.g0_m_s2)),
+        };
+        let f = specific_force_at(&f_cm, omega_body, &kin.omega_dot_body, &self.position_body_m);
         if !self.noise {
             return f;
         }
@@ -102,6 +123,7 @@ mod tests {
             specific_force_body: f,
             omega_dot_body: wd,
             accel_ned: Vector3::zeros(),
+            g0_m_s2: 9.81,
         }
     }
 
@@ -115,7 +137,7 @@ mod tests {
         let n = 100_000;
         let (mut s, mut s2) = (Vector3::zeros(), Vector3::zeros());
         for _ in 0..n {
-            let e = a.measure(&k, &Vector3::zeros()) - truth;
+            let e = a.measure(&k, &Vector3::zeros(), &UnitQuaternion::identity()) - truth;
             s += e;
             s2 += e.component_mul(&e);
         }
@@ -144,6 +166,21 @@ mod tests {
         // spin about x with r along z: centripetal points from the axis to... −r ω²
         let f = specific_force_at(&Vector3::zeros(), &Vector3::new(2.0, 0.0, 0.0), &Vector3::zeros(), &r);
         assert!((f - Vector3::new(0.0, 0.0, 0.052 * 4.0)).norm() < 1e-15, "{f}");
+    }
+
+    #[test]
+    fn quasi_static_model_sees_tilt_and_physical_does_not() {
+        // tilted 10° in roll, thrust = m g (the drag-free vehicle accelerates sideways)
+        let v = Vehicle::default();
+        let mut a = AccelerometerSensor::new(&v.accelerometer, 100.0, false, 0, 0);
+        let q = UnitQuaternion::from_euler_angles(10f64.to_radians(), 0.0, 0.0);
+        let k = kin(Vector3::new(0.0, 0.0, -9.81), Vector3::zeros());
+        let f = a.measure(&k, &Vector3::zeros(), &q);
+        assert!((f - Vector3::new(0.0, 0.0, -9.81)).norm() < 1e-12);
+        a.model = AccelModel::QuasiStatic;
+        let f = a.measure(&k, &Vector3::zeros(), &q);
+        // −S g: f_y = −g cos θ sin φ (reads "up" tilted toward −y body)
+        assert!((f.y + 9.81 * 10f64.to_radians().sin()).abs() < 1e-12, "{f}");
     }
 
     #[test]

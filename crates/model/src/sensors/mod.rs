@@ -101,11 +101,20 @@ impl SensorSuite {
         Ok(Self::new(v, config, seed, trial))
     }
 
+    /// The same suite with the accelerometer's centre-of-mass term set (default
+    /// [`accelerometer::AccelModel::Physical`]; `QuasiStatic` is the paper's eq. 8 as simulated).
+    pub fn with_accel_model(mut self, model: accelerometer::AccelModel) -> Self {
+        self.accelerometer.model = model;
+        self
+    }
+
     /// Sample every sensor at the plant's current state (call at `config.rate_hz`).
     pub fn sample(&mut self, plant: &Plant) -> SensorReadings {
         let s = &plant.state;
         let (gyr_body, gyro_bias_true) = self.gyro.measure(&s.omega_body);
-        let acc_body = self.accelerometer.measure(&plant.kinematics(), &s.omega_body);
+        let acc_body = self
+            .accelerometer
+            .measure(&plant.kinematics(), &s.omega_body, &s.q_body_to_world);
         SensorReadings {
             gyr_body,
             acc_body,
