@@ -1,0 +1,162 @@
+//! The paper's filters on the shared synthetic fixtures (tests/data/README.md):
+//! accuracy on the clean file, on the noisy one, and f32-vs-f64 parity.
+
+mod paper_common;
+
+use hoverlab_flight::AttitudeEstimator;
+use hoverlab_flight::estimators::dcm_complementary::{self, DcmComplementary};
+use hoverlab_flight::estimators::ekf::{self, Ekf};
+use hoverlab_flight::estimators::linear_kf::{self, LinearKf};
+use hoverlab_flight::estimators::passive_complementary::{self, PassiveComplementary};
+use hoverlab_flight::types::{Float, c};
+use nalgebra::UnitQuaternion;
+use paper_common::{Mag, Row, max_diff_deg, rmse_deg, run};
+
+/// Every filter of this suite, by name, with its default (paper) tuning.
+const PAPER_FILTERS: [&str; 6] = [
+    "dcm-complementary",
+    "passive-complementary",
+    "passive-complementary-bias",
+    "ekf",
+    "ekf-bias",
+    "linear-kf",
+];
+
+fn run_named<T: Float>(name: &str, rows: &[Row], mag: Mag) -> Vec<UnitQuaternion<f64>> {
+    match name {
+        "dcm-complementary" => run::<T, _>(
+            &mut DcmComplementary::new(dcm_complementary::Params::default()),
+            rows,
+            mag,
+        ),
+        "passive-complementary" => run::<T, _>(
+            &mut PassiveComplementary::new(passive_complementary::Params::default()),
+            rows,
+            mag,
+        ),
+        "passive-complementary-bias" => run::<T, _>(&mut PassiveComplementary::with_bias(), rows, mag),
+        "ekf" => run::<T, _>(&mut Ekf::paper(), rows, mag),
+        "ekf-bias" => run::<T, _>(&mut Ekf::paper_bias(), rows, mag),
+        "linear-kf" => run::<T, _>(&mut LinearKf::new(linear_kf::Params::default()), rows, mag),
+        _ => unreachable!("{name}"),
+    }
+}
+
+/// The EKF tuned from the fixture's documented noise (gyro σ 0.05 rad/s, accelerometer
+/// σ 0.3 m/s², magnetometer σ 0.02 of a unit field → heading σ ≈ 0.02 rad), not the paper's.
+fn ekf_sensor_tuned<T: Float>(bias: bool) -> Ekf<T> {
+    Ekf::new(ekf::Params::from_sensor_noise(
+        bias,
+        c(0.01),
+        c(0.05),
+        c(0.3),
+        c(0.02),
+        c(2e-5),
+        c(1e-4),
+    ))
+}
+
+#[test]
+fn every_paper_filter_but_the_linear_kf_follows_the_clean_truth_within_0_3_deg() {
+    let rows = paper_common::clean();
+    let mut failures = Vec::new();
+    for mag in [Mag::Mag3, Mag::Compass2] {
+        for name in PAPER_FILTERS.iter().filter(|n| **n != "linear-kf") {
+            let rmse = rmse_deg(&run_named::<f64>(name, &rows, mag), &rows, 0.0);
+            println!("clean, {mag:?}: {name:<28} total RMSE {rmse:.4}°");
+            if !(rmse <= 0.3) {
+                failures.push(format!("{name} ({mag:?}): {rmse:.4}°"));
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "RMSE above 0.3° on the clean fixture: {failures:?}"
+    );
+}
+
+#[test]
+fn ekf_bias_stays_within_1_deg_on_the_noisy_fixture_after_5_s() {
+    let rows = paper_common::noisy();
+    let rmse = rmse_deg(
+        &run::<f64, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
+        &rows,
+        5.0,
+    );
+    println!("noisy, skip 5 s: ekf-bias (sensor-noise tuning) total RMSE {rmse:.4}°");
+    assert!(rmse <= 1.0, "ekf-bias total RMSE {rmse:.4}° > 1.0°");
+}
+
+#[test]
+fn figures_on_the_noisy_fixture_for_every_paper_filter() {
+    // The report's table: every filter at its paper tuning (and the EKFs also at the
+    // sensor-noise tuning). Asserted only to be finite and below a loose sanity
+    // bound (the paper's tunings are noisy, and the linear KF cannot pass 57° of heading).
+    let rows = paper_common::noisy();
+    for name in PAPER_FILTERS {
+        let rmse = rmse_deg(&run_named::<f64>(name, &rows, Mag::Mag3), &rows, 5.0);
+        println!("noisy, skip 5 s, Mag3: {name:<28} total RMSE {rmse:.4}°");
+        assert!(
+            rmse.is_finite() && (name == "linear-kf" || rmse < 10.0),
+            "{name}: {rmse}"
+        );
+    }
+    for bias in [false, true] {
+        let rmse = rmse_deg(
+            &run::<f64, _>(&mut ekf_sensor_tuned(bias), &rows, Mag::Mag3),
+            &rows,
+            5.0,
+        );
+        println!("noisy, skip 5 s, Mag3: ekf (bias {bias}, sensor-noise tuning) total RMSE {rmse:.4}°");
+        assert!(rmse.is_finite());
+    }
+}
+
+#[test]
+fn f32_and_f64_agree_within_0_05_deg_on_the_noisy_fixture() {
+    let rows = paper_common::noisy();
+    let mut failures = Vec::new();
+    for name in PAPER_FILTERS {
+        let a = run_named::<f64>(name, &rows, Mag::Mag3);
+        let b = run_named::<f32>(name, &rows, Mag::Mag3);
+        let d = max_diff_deg(&a, &b);
+        println!("{name:<28} max |f32 − f64| {d:.5}°");
+        if !(d <= 0.05) {
+            failures.push(format!("{name}: {d:.5}°"));
+        }
+    }
+    let d = max_diff_deg(
+        &run::<f64, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
+        &run::<f32, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
+    );
+    println!("ekf-bias (sensor tuning)      max |f32 − f64| {d:.5}°");
+    if !(d <= 0.05) {
+        failures.push(format!("ekf-bias sensor tuning: {d:.5}°"));
+    }
+    assert!(
+        failures.is_empty(),
+        "f32 and f64 differ by more than 0.05°: {failures:?}"
+    );
+}
+
+#[test]
+fn names_are_the_filter_kinds() {
+    let names = [
+        DcmComplementary::<f64>::new(Default::default()).name(),
+        PassiveComplementary::<f64>::new(Default::default()).name(),
+        PassiveComplementary::<f64>::with_bias().name(),
+        LinearKf::<f64>::new(Default::default()).name(),
+        Ekf::<f64>::paper().name(),
+        Ekf::<f64>::paper_bias().name(),
+    ];
+    assert_eq!(names, PAPER_FILTERS_IN_KIND_ORDER);
+}
+
+const PAPER_FILTERS_IN_KIND_ORDER: [&str; 6] = [
+    "dcm-complementary",
+    "passive-complementary",
+    "passive-complementary-bias",
+    "linear-kf",
+    "ekf",
+    "ekf-bias",
+];
