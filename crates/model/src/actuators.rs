@@ -223,6 +223,27 @@ impl Actuators {
         (omega_cmd_rad_s - omega_rad_s) / self.tau_s
     }
 
+    /// Inverse static curves: the PWM (µs, unquantized) giving each steady-state speed.
+    ///
+    /// # Errors
+    /// [`ModelError::UnreachableSpeed`] for the first motor whose speed the curve cannot give.
+    ///
+    /// # Example
+    /// ```
+    /// use hoverlab_model::{Actuators, Vehicle};
+    /// let v = Vehicle::default();
+    /// let a = Actuators::new(&v);
+    /// let pwm = a.pwm_for_omega_us(&[v.hover_omega_rad_s(); 4]).unwrap();
+    /// for i in 0..4 { assert!((pwm[i] - v.motors.pwm0_us[i]).abs() < 1e-9); }
+    /// ```
+    pub fn pwm_for_omega_us(&self, omega_rad_s: &[f64; 4]) -> Result<[f64; 4], ModelError> {
+        let mut out = [0.0; 4];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.curves[i].pwm_for_omega_us(omega_rad_s[i])?;
+        }
+        Ok(out)
+    }
+
     /// Static gains dω_ss/dPWM at PWM_0 ((rad/s)/µs): the k_i of Table II, by construction.
     pub fn static_gains_at_trim(&self) -> [f64; 4] {
         self.curves.map(|c| c.slope(c.pwm0_us))
