@@ -11,6 +11,9 @@
 //! | motor step | Fig. 6, eq. (12) | [`motor_step`] | first-order time constant τ (and gain, delay) |
 //! | sensor noise | section II-C | [`noise`] | Welch PSD per axis, Allan deviation, bias check |
 //!
+//! [`synth`] simulates each bench measurement with the model's own actuator and
+//! sensor code (crates/model), for tests and for rehearsing a procedure.
+//!
 //! CSV input is read by column name ([`Table`]); a bad file is an
 //! [`IdentifyError`] naming the line and what is wrong, never a panic.
 #![forbid(unsafe_code)]
@@ -25,6 +28,7 @@ pub mod motor_step;
 pub mod noise;
 pub mod plot;
 pub mod range_finder;
+pub mod synth;
 pub mod table;
 
 pub use error::{IdentifyError, Result};

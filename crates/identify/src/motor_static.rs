@@ -88,6 +88,18 @@ impl MotorStaticData {
             lines: (2..points.len() + 2).collect(),
         }
     }
+
+    /// The points as CSV with the header `motor,pwm_us,omega_rad_s`.
+    pub fn to_csv(&self) -> String {
+        let mut s = format!("{}\n", Self::COLUMNS);
+        for i in 0..self.motor.len() {
+            s.push_str(&format!(
+                "{},{},{}\n",
+                self.motor[i], self.pwm_us[i], self.omega_rad_s[i]
+            ));
+        }
+        s
+    }
 }
 
 /// Tuning of [`fit_motor_static`].

@@ -67,6 +67,15 @@ impl MotorStepData {
             lines: (2..samples.len() + 2).collect(),
         }
     }
+
+    /// The samples as CSV with the header `t_s,pwm_us,omega_rad_s`.
+    pub fn to_csv(&self) -> String {
+        let mut s = format!("{}\n", Self::COLUMNS);
+        for i in 0..self.t_s.len() {
+            s.push_str(&format!("{},{},{}\n", self.t_s[i], self.pwm_us[i], self.omega_rad_s[i]));
+        }
+        s
+    }
 }
 
 /// The fitted first-order step response (paper Fig. 6, eq. 12).

@@ -96,7 +96,27 @@ impl NoiseData {
         })
     }
 
-    fn channel(&self, name: &str) -> Option<&[f64]> {
+    /// The samples as CSV: `t_s` then the channels, in SI (hoverlab's CSV schema).
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("t_s");
+        for (name, _) in &self.channels {
+            s.push(',');
+            s.push_str(name);
+        }
+        s.push('\n');
+        for k in 0..self.t_s.len() {
+            s.push_str(&self.t_s[k].to_string());
+            for (_, x) in &self.channels {
+                s.push(',');
+                s.push_str(&x[k].to_string());
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// The samples of channel `name`, if present.
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
         self.channels.iter().find(|c| c.0 == name).map(|c| c.1.as_slice())
     }
 }

@@ -73,6 +73,15 @@ impl RangeFinderData {
     pub fn is_empty(&self) -> bool {
         self.adc.is_empty()
     }
+
+    /// The points as CSV with the header `distance_cm,adc`.
+    pub fn to_csv(&self) -> String {
+        let mut s = format!("{}\n", Self::COLUMNS);
+        for (z, a) in self.distance_cm.iter().zip(&self.adc) {
+            s.push_str(&format!("{z},{a}\n"));
+        }
+        s
+    }
 }
 
 /// The fitted Fig. 3 curve `z_cm = a / (adc + b) + c`, with standard errors.
