@@ -1,0 +1,293 @@
+//! `hoverlab paper`: every experiment of the paper over `seeds` trials, reduced to
+//! the numbers of its tables (with mean ± std over seeds) and the runs of trial 0
+//! for the figures.
+
+use crate::closed_loop::{RunError, RunOptions, RunOutput};
+use crate::design::{DesignError, Designed};
+use crate::experiments::{self, HeldResult, euler_error_stats_deg, fig15_settling_time_s, held_still, run_trials};
+use crate::metrics::{ErrorStats, OverSeeds};
+use hoverlab_flight::estimators::FilterKind;
+use hoverlab_model::Vehicle;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One angle's statistics, averaged over seeds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct AngleStats {
+    /// mean error (deg), mean over seeds
+    pub mean_deg: f64,
+    /// error standard deviation (deg), mean over seeds
+    pub std_deg: f64,
+    /// mean absolute error (deg), mean over seeds
+    pub mae_deg: f64,
+    /// standard deviation over seeds of the three numbers above
+    pub seed_std: SeedStd,
+}
+
+/// Standard deviation over seeds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct SeedStd {
+    /// of the mean error (deg)
+    pub mean_deg: f64,
+    /// of the error std (deg)
+    pub std_deg: f64,
+    /// of the mean absolute error (deg)
+    pub mae_deg: f64,
+}
+
+/// Roll, pitch, yaw statistics of one estimator.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct EulerTable {
+    /// φ
+    pub roll: AngleStats,
+    /// θ
+    pub pitch: AngleStats,
+    /// ψ
+    pub yaw: AngleStats,
+}
+
+fn reduce(per_seed: &[[ErrorStats; 3]]) -> EulerTable {
+    let one = |k: usize| {
+        let m: Vec<f64> = per_seed.iter().map(|s| s[k].mean).collect();
+        let s: Vec<f64> = per_seed.iter().map(|s| s[k].std).collect();
+        let a: Vec<f64> = per_seed.iter().map(|s| s[k].mae).collect();
+        let (m, s, a) = (OverSeeds::of(&m), OverSeeds::of(&s), OverSeeds::of(&a));
+        AngleStats {
+            mean_deg: m.mean,
+            std_deg: s.mean,
+            mae_deg: a.mean,
+            seed_std: SeedStd {
+                mean_deg: m.std,
+                std_deg: s.std,
+                mae_deg: a.std,
+            },
+        }
+    };
+    EulerTable {
+        roll: one(0),
+        pitch: one(1),
+        yaw: one(2),
+    }
+}
+
+/// A held-still table row, averaged over seeds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct HeldRow {
+    /// the attitude held (deg)
+    pub true_deg: [f64; 3],
+    /// mean estimate (deg), mean over seeds
+    pub mean_estimate_deg: [f64; 3],
+    /// error std (deg), mean over seeds
+    pub std_deg: [f64; 3],
+    /// std over seeds of the error std (deg)
+    pub std_deg_seed_std: [f64; 3],
+}
+
+fn reduce_held(rows: &[HeldResult]) -> HeldRow {
+    let k3 = |f: &dyn Fn(&HeldResult, usize) -> f64| {
+        [0, 1, 2].map(|k| OverSeeds::of(&rows.iter().map(|r| f(r, k)).collect::<Vec<_>>()))
+    };
+    let m = k3(&|r, k| r.mean_estimate_deg[k]);
+    let s = k3(&|r, k| r.error[k].std);
+    HeldRow {
+        true_deg: rows[0].true_deg,
+        mean_estimate_deg: m.map(|o| o.mean),
+        std_deg: s.map(|o| o.mean),
+        std_deg_seed_std: s.map(|o| o.std),
+    }
+}
+
+/// Fig. 7's closed-loop facts.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Fig7Summary {
+    /// every eigenvalue of A − B K in the open left half-plane
+    pub closed_loop_stable: bool,
+    /// the largest real part of the closed-loop eigenvalues
+    pub max_real_eigenvalue: f64,
+    /// closed-loop eigenvalues (re, im)
+    pub closed_loop_eigenvalues: Vec<[f64; 2]>,
+    /// final |X − X_ref|, |Y − Y_ref|, |Z − Z_ref| of trial 0 (m)
+    pub final_position_error_m: [f64; 3],
+}
+
+/// Fig. 15's facts for one range-finder model.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Fig15Summary {
+    /// settling time (s): height within 5 cm of 1 m and every angle within 1°, to the end; mean over seeds that settle
+    pub settling_time_s: Option<f64>,
+    /// seeds whose run settled
+    pub settled_seeds: usize,
+    /// whether the range finder saturated (any sample, any seed)
+    pub range_finder_saturated: bool,
+    /// saturated samples of trial 0
+    pub saturated_samples_trial0: usize,
+}
+
+/// Everything `summary.json` holds.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Table III: every estimator on Fig. 7's flight
+    pub table3: BTreeMap<String, EulerTable>,
+    /// the largest |ψ̂| of the linear KF (deg), max over seeds
+    pub linear_kf_max_abs_yaw_deg: f64,
+    /// the largest true |ψ| in Fig. 7's flight (deg)
+    pub true_max_abs_yaw_deg: f64,
+    /// Table IV: held level
+    pub table4: BTreeMap<String, HeldRow>,
+    /// Table V: held level, at φ = 10°, at θ = 10°
+    pub table5: BTreeMap<String, HeldRow>,
+    /// Table VI: headings 0, 10, 90, 180°
+    pub table6: BTreeMap<String, HeldRow>,
+    /// Table VII: attitude error with estimator feedback, per feedback estimator
+    pub table7: BTreeMap<String, EulerTable>,
+    /// Fig. 7
+    pub fig7: Fig7Summary,
+    /// Fig. 15 with the real range finder (primary) and the idealized one
+    pub fig15: Fig15Summary,
+    /// Fig. 15 with the paper's idealized range finder
+    pub fig15_ideal: Fig15Summary,
+    /// number of seeds
+    pub seeds: u64,
+    /// wall-clock time of the whole job (s) — the only field that varies between runs
+    pub elapsed_s: f64,
+}
+
+/// The runs of trial 0 that the figures plot.
+pub struct FigureRuns {
+    /// Fig. 7, 8, 9, 12
+    pub fig7: RunOutput,
+    /// Fig. 14 with EKF and MEKF feedback
+    pub table7: Vec<RunOutput>,
+    /// Fig. 15 real and ideal range finder
+    pub fig15: Vec<RunOutput>,
+}
+
+/// Why the paper job failed.
+#[derive(Debug, thiserror::Error)]
+pub enum PaperError {
+    /// design failed
+    #[error(transparent)]
+    Design(#[from] DesignError),
+    /// a run failed
+    #[error(transparent)]
+    Run(#[from] RunError),
+}
+
+/// How many runs `run_paper` makes (for a progress bar).
+pub fn run_count(seeds: u64) -> u64 {
+    // fig7, 2 × table7, 2 × fig15, 1 + 2 + 4 held tests
+    seeds * (1 + 2 + 2 + 7)
+}
+
+/// Run every experiment with `seeds` trials each.
+pub fn run_paper(
+    vehicle: &Vehicle,
+    seeds: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Summary, FigureRuns), PaperError> {
+    let start = std::time::Instant::now();
+    let seeds = seeds.max(1);
+    let fig7_sc = experiments::fig7();
+    let designed = Designed::paper(vehicle, fig7_sc.rates.control_hz)?;
+    let rec = RunOptions { record: true };
+
+    // Fig. 7 and Table III
+    let fig7_runs = run_trials(&fig7_sc, vehicle, &designed, seeds, rec, progress)?;
+    let mut table3 = BTreeMap::new();
+    for k in FilterKind::ALL {
+        let per: Vec<[ErrorStats; 3]> = fig7_runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
+        if !per.is_empty() {
+            table3.insert(k.name().to_string(), reduce(&per));
+        }
+    }
+    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees();
+    let linear_kf_max_abs_yaw_deg = fig7_runs
+        .iter()
+        .filter_map(|r| r.filter(FilterKind::LinearKf).map(|f| max_abs(&f.estimate[2])))
+        .fold(0.0, f64::max);
+    let true_max_abs_yaw_deg = fig7_runs.iter().map(|r| max_abs(&r.truth_euler[2])).fold(0.0, f64::max);
+    let max_real = designed.eig12.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
+    let r0 = &fig7_runs[0];
+    let last = r0.t.len().saturating_sub(1);
+    let final_ref = fig7_sc.reference_at(fig7_sc.duration_s, &[0.0; 12]);
+    let fig7 = Fig7Summary {
+        closed_loop_stable: max_real < 0.0 && !fig7_runs.iter().any(|r| r.diverged),
+        max_real_eigenvalue: max_real,
+        closed_loop_eigenvalues: designed.eig12.iter().map(|e| [e.0, e.1]).collect(),
+        final_position_error_m: [0, 1, 2].map(|k| (r0.truth_pos[k][last] - final_ref[6 + k]).abs()),
+    };
+
+    // Tables IV–VI
+    let held = |euler: [f64; 3], trial_base: u64| -> Result<HeldRow, RunError> {
+        let rows = (0..seeds)
+            .map(|s| {
+                let r = held_still(vehicle, euler, 20.0, FilterKind::Ekf, 1, trial_base + s);
+                progress();
+                r
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(reduce_held(&rows))
+    };
+    let mut table4 = BTreeMap::new();
+    table4.insert("level".to_string(), held([0.0, 0.0, 0.0], 1000)?);
+    let mut table5 = BTreeMap::new();
+    table5.insert("roll_10".to_string(), held([10.0, 0.0, 0.0], 2000)?);
+    table5.insert("pitch_10".to_string(), held([0.0, 10.0, 0.0], 3000)?);
+    let mut table6 = BTreeMap::new();
+    for (i, yaw) in [0.0, 10.0, 90.0, 180.0].into_iter().enumerate() {
+        table6.insert(
+            format!("yaw_{}", yaw as i64),
+            held([0.0, 0.0, yaw], 4000 + 1000 * i as u64)?,
+        );
+    }
+
+    // Table VII, Fig. 14
+    let mut table7 = BTreeMap::new();
+    let mut table7_runs = Vec::new();
+    for k in [FilterKind::Ekf, FilterKind::Mekf] {
+        let runs = run_trials(&experiments::table7(k), vehicle, &designed, seeds, rec, progress)?;
+        let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
+        table7.insert(k.name().to_string(), reduce(&per));
+        table7_runs.push(runs.into_iter().next().expect("at least one seed"));
+    }
+
+    // Fig. 15
+    let mut fig15s = Vec::new();
+    let mut fig15_runs = Vec::new();
+    for ideal in [false, true] {
+        let runs = run_trials(&experiments::fig15(ideal), vehicle, &designed, seeds, rec, progress)?;
+        let times: Vec<f64> = runs.iter().filter_map(fig15_settling_time_s).collect();
+        fig15s.push(Fig15Summary {
+            settling_time_s: if times.is_empty() {
+                None
+            } else {
+                Some(OverSeeds::of(&times).mean)
+            },
+            settled_seeds: times.len(),
+            range_finder_saturated: runs.iter().any(|r| r.range_saturated_samples > 0),
+            saturated_samples_trial0: runs[0].range_saturated_samples,
+        });
+        fig15_runs.push(runs.into_iter().next().expect("at least one seed"));
+    }
+
+    let summary = Summary {
+        table3,
+        linear_kf_max_abs_yaw_deg,
+        true_max_abs_yaw_deg,
+        table4,
+        table5,
+        table6,
+        table7,
+        fig7,
+        fig15: fig15s[0],
+        fig15_ideal: fig15s[1],
+        seeds,
+        elapsed_s: start.elapsed().as_secs_f64(),
+    };
+    let figures = FigureRuns {
+        fig7: fig7_runs.into_iter().next().expect("at least one seed"),
+        table7: table7_runs,
+        fig15: fig15_runs,
+    };
+    Ok((summary, figures))
+}
