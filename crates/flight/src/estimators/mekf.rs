@@ -564,11 +564,13 @@ impl<T: Float> Mekf<T> {
         );
         let det = s.m11 * s.m22 - s.m12 * s.m21;
         let d2 = (s.m22 * y.x * y.x - (s.m12 + s.m21) * y.x * y.y + s.m11 * y.y * y.y) / det;
-        if !(d2 <= self.coef.acc_gate2) && !self.state.acc_recovering {
+        // written so that a NaN distance fails the gate
+        let passes = d2 <= self.coef.acc_gate2;
+        if !passes && !self.state.acc_recovering {
             self.state.health.gated_acc += 1;
             return false;
         }
-        if d2 <= self.coef.acc_gate2 {
+        if passes {
             self.state.acc_recovering = false;
         }
         fuse_scalar(&mut self.state.p, dx, ATT, &hj.row(0).transpose(), y.x, r);
@@ -606,7 +608,8 @@ impl<T: Float> Mekf<T> {
                 st.mag.rejected_time = T::zero();
             }
         }
-        if !(n > c::<T>(MAG_HORIZONTAL_MIN) * w2) {
+        let horizontal_enough = n > c::<T>(MAG_HORIZONTAL_MIN) * w2;
+        if !horizontal_enough {
             st.health.gated_mag += 1;
             return false;
         }
@@ -623,7 +626,8 @@ impl<T: Float> Mekf<T> {
         let st = &mut self.state;
         let nb = st.q.inverse_transform_vector(&Vector3::x());
         let n2 = nb.x * nb.x + nb.y * nb.y;
-        if !(n2 >= c::<T>(COMPASS_HORIZONTAL_MIN)) {
+        let horizontal_enough = n2 >= c::<T>(COMPASS_HORIZONTAL_MIN);
+        if !horizontal_enough {
             st.health.gated_mag += 1;
             return false;
         }
@@ -928,7 +932,7 @@ fn condition_covariance<T: Float>(p: &mut Matrix6<T>) {
                 p[(i, j)] *= s;
                 p[(j, i)] *= s;
             }
-        } else if !(v >= lo) {
+        } else if v < lo || !v.is_finite() {
             p[(i, i)] = lo;
         }
     }

@@ -1,0 +1,277 @@
+//! MEKF scenarios: a truth is set, simulated seconds are run through the
+//! simulator of `common`, and the outcome is checked (GIVEN / WHEN / THEN).
+//! Noise is the fixture's (gyro 0.05 rad/s, accelerometer 0.3 m/s², field 2 %
+//! per sample at 100 Hz) unless a test says otherwise.
+
+mod common;
+
+use common::{MagMode, Noise, Sim, drive, error_deg};
+use hoverlab_flight::estimators::mekf::{Mekf, Params};
+use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
+use nalgebra::{UnitQuaternion, Vector3};
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+
+fn mekf() -> Mekf<f64> {
+    Mekf::new(Params::default())
+}
+
+/// Start `f` from the simulator's current truth sample (TRIAD).
+fn start(f: &mut Mekf<f64>, sim: &mut Sim) {
+    let s = sim.sample_now();
+    f.update(&s);
+}
+
+/// Heading (deg) of the body x axis projected on the horizontal plane.
+fn heading_deg(q: &UnitQuaternion<f64>) -> f64 {
+    let x = q * Vector3::x();
+    x.y.atan2(x.x) / DEG
+}
+
+fn tilt_error_deg(q_est: &UnitQuaternion<f64>, q_true: &UnitQuaternion<f64>) -> f64 {
+    let z = Vector3::z();
+    q_est
+        .inverse_transform_vector(&z)
+        .angle(&q_true.inverse_transform_vector(&z))
+        / DEG
+}
+
+#[test]
+fn a_1_deg_per_s_gyro_bias_is_learned_within_30_s_at_rest() {
+    // GIVEN a level vehicle at rest, no magnetometer (so the heading-axis bias is only
+    // observable through the rest detector), and a gyro bias of 1 °/s on every axis
+    let mut sim = Sim::new(1, Noise::FIXTURE, MagMode::None);
+    let bias = Vector3::new(1.0, -1.0, 1.0) * DEG;
+    sim.bias = bias;
+    let mut f = mekf();
+    start(&mut f, &mut sim);
+    // WHEN 30 s pass
+    let (est, _) = drive(&mut f, &mut sim, 30.0, 0.0, |_| Vector3::zeros());
+    // THEN the rest detector is on and the bias is known to 0.1 °/s on every axis
+    let b = est.gyro_bias.unwrap();
+    println!("bias after 30 s: {:?} °/s (true {:?})", b / DEG, bias / DEG);
+    assert!(est.flags.at_rest, "rest not detected");
+    for i in 0..3 {
+        assert!(
+            (b[i] - bias[i]).abs() < 0.1 * DEG,
+            "bias[{i}] {:.4} °/s, true {:.4}",
+            b[i] / DEG,
+            bias[i] / DEG
+        );
+    }
+    assert!(!est.heading_observable);
+}
+
+#[test]
+fn a_90_deg_heading_turn_is_tracked() {
+    // GIVEN a level vehicle with a 3-axis magnetometer, settled for 5 s
+    let mut sim = Sim::new(2, Noise::FIXTURE, MagMode::Mag3);
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866); // 60° dip, as in Europe
+    let mut f = mekf();
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    // WHEN it turns 90° right about its (vertical) z axis in 3 s, then holds for 5 s
+    let (_, worst_turn) = drive(&mut f, &mut sim, 3.0, 3.0, |_| Vector3::new(0.0, 0.0, 30.0 * DEG));
+    let (est, worst_hold) = drive(&mut f, &mut sim, 5.0, 5.0, |_| Vector3::zeros());
+    // THEN the heading follows: within 2° during the turn, within 1° at the end, at 90°
+    let err = error_deg(&est.q_body_to_world, &sim.q);
+    let heading = heading_deg(&est.q_body_to_world);
+    println!("turn: worst {worst_turn:.3}°, hold worst {worst_hold:.3}°, final {err:.3}°, heading {heading:.2}°");
+    assert!(worst_turn < 2.0, "error during the turn {worst_turn:.3}°");
+    assert!(err < 1.0, "final error {err:.3}°");
+    assert!((heading - 90.0).abs() < 1.0, "heading {heading:.3}°");
+    assert!(est.heading_observable);
+}
+
+#[test]
+fn a_level_two_axis_compass_gives_heading_within_1_deg() {
+    // GIVEN a level vehicle at rest at heading 40° with a 2-axis compass, and a filter
+    // told it is at heading 0 (initialize)
+    let mut sim = Sim::new(3, Noise::FIXTURE, MagMode::Compass2);
+    sim.q = UnitQuaternion::from_euler_angles(0.0, 0.0, 40.0 * DEG);
+    let mut f = mekf();
+    f.initialize(UnitQuaternion::identity(), Vector3::zeros());
+    // WHEN 10 s pass
+    let (est, worst_last_5s) = drive(&mut f, &mut sim, 10.0, 5.0, |_| Vector3::zeros());
+    // THEN the heading is 40° within 1° over the last 5 s
+    let heading = heading_deg(&est.q_body_to_world);
+    println!("compass heading {heading:.3}° (true 40°), worst error over the last 5 s {worst_last_5s:.3}°");
+    assert!((heading - 40.0).abs() < 1.0, "heading {heading:.3}°");
+    assert!(worst_last_5s < 1.0, "worst error {worst_last_5s:.3}°");
+    assert!(est.heading_observable);
+}
+
+#[test]
+fn a_pitch_through_plus_minus_90_deg_and_a_full_roll_flip_do_not_break_the_mekf() {
+    // GIVEN a settled filter with a 3-axis magnetometer (dip 60°)
+    let mut sim = Sim::new(4, Noise::FIXTURE, MagMode::Mag3);
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    let mut f = mekf();
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    // WHEN it pitches up through +90° to +110°, down through −90° to −110°, back to level
+    // (45 °/s), then rolls a full 360° (90 °/s) with a yaw rate of 20 °/s
+    let q = 45.0 * DEG;
+    let (_, w1) = drive(&mut f, &mut sim, 110.0 / 45.0, 1e9, |_| Vector3::new(0.0, q, 0.0));
+    let (_, w2) = drive(&mut f, &mut sim, 220.0 / 45.0, 1e9, |_| Vector3::new(0.0, -q, 0.0));
+    let (_, w3) = drive(&mut f, &mut sim, 110.0 / 45.0, 1e9, |_| Vector3::new(0.0, q, 0.0));
+    let (_, w4) = drive(&mut f, &mut sim, 4.0, 1e9, |_| {
+        Vector3::new(90.0 * DEG, 0.0, 20.0 * DEG)
+    });
+    let (est, _) = drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    // THEN the error stays small throughout and is back under 1° after 5 s at rest
+    let worst = w1.max(w2).max(w3).max(w4);
+    let err = error_deg(&est.q_body_to_world, &sim.q);
+    println!("pitch/roll: worst during manoeuvres {worst:.3}° ({w1:.3}, {w2:.3}, {w3:.3}, {w4:.3}), final {err:.3}°");
+    assert!(est.q_body_to_world.coords.iter().all(|x| x.is_finite()));
+    assert!(worst < 3.0, "worst error during the manoeuvres {worst:.3}°");
+    assert!(err < 1.0, "final error {err:.3}°");
+    let std = est.attitude_std.unwrap();
+    assert!(
+        std.iter().all(|s| s.is_finite() && *s > 0.0 && *s < 5.0 * DEG),
+        "attitude std {std:?}"
+    );
+}
+
+#[test]
+fn nan_rows_do_not_reach_the_state() {
+    // GIVEN a filter on a slowly turning vehicle
+    let mut sim = Sim::new(5, Noise::FIXTURE, MagMode::Mag3);
+    let mut f = mekf();
+    start(&mut f, &mut sim);
+    let (mut bad_gyr, mut bad_acc, mut bad_mag) = (0, 0, 0);
+    let mut worst: f64 = 0.0;
+    // WHEN every 7th gyro is NaN, every 5th accelerometer is inf, every 3rd magnetometer is NaN,
+    // and every 11th sample has a zero accelerometer
+    for k in 0..3000 {
+        let w = Vector3::new(0.2 * (k as f64 * 0.01).sin(), 0.1, 0.05);
+        let mut s: ImuSample<f64> = sim.step(w);
+        if k % 7 == 0 {
+            // the truth moved, the filter is told nothing: hold, and make the truth hold too
+            sim.q *= UnitQuaternion::from_scaled_axis(-w * sim.dt);
+            s.gyr_body.y = f64::NAN;
+            bad_gyr += 1;
+        } else {
+            if k % 5 == 0 {
+                s.acc_body.x = f64::INFINITY;
+                bad_acc += 1;
+            } else if k % 11 == 0 {
+                s.acc_body = Vector3::zeros();
+                bad_acc += 1;
+            }
+            if k % 3 == 0 {
+                s.mag = MagReading::Mag3(Vector3::new(f64::NAN, 0.0, 0.0));
+                bad_mag += 1;
+            }
+        }
+        let est = f.update(&s);
+        // THEN every output is finite and the error stays small
+        assert!(
+            est.q_body_to_world.coords.iter().all(|x| x.is_finite()),
+            "non-finite q at {k}"
+        );
+        assert!(
+            est.gyro_bias.unwrap().iter().all(|x| x.is_finite()),
+            "non-finite bias at {k}"
+        );
+        assert!(
+            est.attitude_std.unwrap().iter().all(|x| x.is_finite()),
+            "non-finite std at {k}"
+        );
+        assert!(k % 7 != 0 || est.flags.gyr_rejected);
+        if k >= 200 {
+            // after the start-up transient of the single-sample TRIAD
+            worst = worst.max(error_deg(&est.q_body_to_world, &sim.q));
+        }
+    }
+    let h = f.health();
+    println!("health {h:?}, worst error {worst:.3}°");
+    // AND the skips are counted per sensor (rows with a bad gyro also skip their other sensors' counts
+    // only if those were bad too; here they are not)
+    assert_eq!(h.skipped_gyr, bad_gyr);
+    assert_eq!(h.skipped_acc, bad_acc);
+    assert_eq!(h.skipped_mag, bad_mag);
+    assert!(worst < 2.0, "worst error {worst:.3}°");
+}
+
+#[test]
+fn a_2_g_accelerometer_burst_is_gated() {
+    // GIVEN a level vehicle at rest with a magnetometer, settled for 5 s, and the same
+    // filter with its accelerometer gates opened (to show what the burst would do)
+    let mut sim = Sim::new(6, Noise::FIXTURE, MagMode::Mag3);
+    let mut f = mekf();
+    let mut open = Mekf::new(Params {
+        acc_norm_gate: f64::INFINITY,
+        acc_innovation_gate: f64::INFINITY,
+        ..Params::default()
+    });
+    let s0 = sim.sample_now();
+    f.update(&s0);
+    open.update(&s0);
+    for _ in 0..500 {
+        let s = sim.step(Vector3::zeros());
+        f.update(&s);
+        open.update(&s);
+    }
+    // WHEN it is shaken by a 2 g north acceleration for 1 s
+    let mut rejected = 0;
+    let mut last = f.estimate();
+    let mut last_open = open.estimate();
+    for _ in 0..100 {
+        let s = sim.step_with(Vector3::zeros(), Vector3::new(2.0 * common::G, 0.0, 0.0));
+        last = f.update(&s);
+        last_open = open.update(&s);
+        rejected += last.flags.acc_rejected as u32;
+    }
+    // THEN every burst sample is rejected and the tilt is unaffected
+    let tilt = tilt_error_deg(&last.q_body_to_world, &sim.q);
+    let tilt_open = tilt_error_deg(&last_open.q_body_to_world, &sim.q);
+    println!("2 g burst: {rejected}/100 rejected, tilt error {tilt:.3}° (gates open: {tilt_open:.3}°)");
+    assert_eq!(rejected, 100);
+    assert!(tilt < 0.5, "tilt error after the burst {tilt:.3}°");
+    assert!(
+        tilt_open > 2.0,
+        "the ungated filter should have been pulled ({tilt_open:.3}°)"
+    );
+    assert!(f.health().gated_acc >= 100);
+}
+
+#[test]
+fn a_magnetic_disturbance_is_rejected_then_readopted_after_the_max_rejection_time() {
+    // GIVEN a level vehicle at rest with a magnetometer, settled for 10 s, and a good
+    // MEMS gyro (0.005 rad/s per sample: the fixture's 0.05 rad/s alone random-walks the
+    // heading by 0.005 rad/s/√Hz · √60 s = 2.2° (1σ) over the 60 s of rejection)
+    let noise = Noise {
+        gyr: 0.005,
+        ..Noise::FIXTURE
+    };
+    let mut sim = Sim::new(7, noise, MagMode::Mag3);
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    let mut f = mekf();
+    let max_rejection = f.params().mag_max_rejection_time;
+    let learn = f.params().mag_ref_learn_time;
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 10.0, 0.0, |_| Vector3::zeros());
+    // WHEN a permanent disturbance makes the field 1.5× stronger and turns it 30° east
+    sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, 30.0 * DEG) * Vector3::new(0.5, 0.0, 0.866) * 1.5;
+    let steps_rejected = ((max_rejection - 0.5) / sim.dt) as usize;
+    let mut all_rejected = true;
+    let mut worst: f64 = 0.0;
+    for _ in 0..steps_rejected {
+        let est = f.update(&sim.step(Vector3::zeros()));
+        all_rejected &= est.flags.mag_rejected;
+        worst = worst.max(error_deg(&est.q_body_to_world, &sim.q));
+    }
+    // THEN it is rejected for the whole max rejection time, and the heading holds
+    println!("disturbed: all rejected {all_rejected}, worst error {worst:.3}°");
+    assert!(all_rejected, "a disturbed sample was fused before {max_rejection} s");
+    assert!(worst < 1.0, "worst error while rejecting {worst:.3}°");
+    // AND after it, the new field is re-adopted (fused again) without a heading jump
+    let (est, worst_after) = drive(&mut f, &mut sim, 1.0 + learn + 5.0, 5.0, |_| Vector3::zeros());
+    println!(
+        "re-adopted: mag rejected {}, worst error over the last 5 s {worst_after:.3}°",
+        est.flags.mag_rejected
+    );
+    assert!(!est.flags.mag_rejected, "the new field was not re-adopted");
+    assert!(worst_after < 1.0, "error after re-adoption {worst_after:.3}°");
+}
