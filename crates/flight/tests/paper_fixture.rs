@@ -64,7 +64,7 @@ fn every_paper_filter_but_the_linear_kf_follows_the_clean_truth_within_0_3_deg()
         for name in PAPER_FILTERS.iter().filter(|n| **n != "linear-kf") {
             let rmse = rmse_deg(&run_named::<f64>(name, &rows, mag), &rows, 0.0);
             println!("clean, {mag:?}: {name:<28} total RMSE {rmse:.4}°");
-            if !(rmse <= 0.3) {
+            if rmse.is_nan() || rmse > 0.3 {
                 failures.push(format!("{name} ({mag:?}): {rmse:.4}°"));
             }
         }
@@ -121,7 +121,7 @@ fn f32_and_f64_agree_within_0_05_deg_on_the_noisy_fixture() {
         let b = run_named::<f32>(name, &rows, Mag::Mag3);
         let d = max_diff_deg(&a, &b);
         println!("{name:<28} max |f32 − f64| {d:.5}°");
-        if !(d <= 0.05) {
+        if d.is_nan() || d > 0.05 {
             failures.push(format!("{name}: {d:.5}°"));
         }
     }
@@ -130,7 +130,7 @@ fn f32_and_f64_agree_within_0_05_deg_on_the_noisy_fixture() {
         &run::<f32, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
     );
     println!("ekf-bias (sensor tuning)      max |f32 − f64| {d:.5}°");
-    if !(d <= 0.05) {
+    if d.is_nan() || d > 0.05 {
         failures.push(format!("ekf-bias sensor tuning: {d:.5}°"));
     }
     assert!(

@@ -441,6 +441,7 @@ impl<T: Float> AttitudeEstimator<T> for LinearKf<T> {
     }
 
     fn reset(&mut self) {
+        self.coef = Coefficients::new(&self.params);
         self.state = Self::initial_state(&self.coef);
     }
 

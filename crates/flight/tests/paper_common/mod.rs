@@ -83,14 +83,19 @@ pub fn to_f64<T: Float>(q: &UnitQuaternion<T>) -> UnitQuaternion<f64> {
 }
 
 /// Initialize from the first row's accelerometer and magnetometer (TRIAD, no
-/// truth used), zero bias, then run every row; the estimates, as f64.
+/// truth used; the attitude at t_0), zero bias, then update with rows 1.. (row k's
+/// gyro drives t_{k−1} → t_k). The estimates for every row (row 0: the initial one), as f64.
 pub fn run<T: Float, E: AttitudeEstimator<T>>(est: &mut E, rows: &[Row], mag: Mag) -> Vec<UnitQuaternion<f64>> {
     let first = sample::<T>(&rows[0], mag);
     let (q0, _) = attitude_from_acc_mag(&first.acc_body, &first.mag).expect("first row usable");
     est.initialize(q0, Vector3::zeros());
-    rows.iter()
-        .map(|r| to_f64(&est.update(&sample::<T>(r, mag)).q_body_to_world))
-        .collect()
+    let mut out = vec![to_f64(&est.estimate().q_body_to_world)];
+    out.extend(
+        rows[1..]
+            .iter()
+            .map(|r| to_f64(&est.update(&sample::<T>(r, mag)).q_body_to_world)),
+    );
+    out
 }
 
 /// Total error angle (deg) = 2 acos |w| of q_est ⊗ q_ref⁻¹.

@@ -1,0 +1,514 @@
+//! Scenarios for the paper's filters: bad readings never reach the state, the
+//! EKF through θ = ±90°, the linear KF's 57° heading bound, snapshots, reset,
+//! no magnetometer, and the start-up calibration.
+
+mod paper_common;
+
+use hoverlab_flight::attitude::quaternion_from_euler;
+use hoverlab_flight::calibration::{CalibrationError, CalibrationParams, StartupCalibration};
+use hoverlab_flight::estimators::dcm_complementary::DcmComplementary;
+use hoverlab_flight::estimators::ekf::{self, Ekf};
+use hoverlab_flight::estimators::linear_kf::LinearKf;
+use hoverlab_flight::estimators::passive_complementary::PassiveComplementary;
+use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, Euler, ImuSample, MagReading};
+use nalgebra::{UnitQuaternion, Vector3};
+use paper_common::{Mag, Row, error_deg, rmse_deg, sample, to_f64};
+
+const G: f64 = 9.81;
+
+fn all_filters() -> Vec<Box<dyn AttitudeEstimator<f64>>> {
+    vec![
+        Box::new(DcmComplementary::new(Default::default())),
+        Box::new(PassiveComplementary::new(Default::default())),
+        Box::new(PassiveComplementary::with_bias()),
+        Box::new(LinearKf::new(Default::default())),
+        Box::new(Ekf::paper()),
+        Box::new(Ekf::paper_bias()),
+    ]
+}
+
+fn finite(e: &AttitudeEstimate<f64>) -> bool {
+    let q = e.q_body_to_world.coords;
+    q.iter().all(|v| v.is_finite())
+        && [e.euler.roll, e.euler.pitch, e.euler.yaw].iter().all(|v| v.is_finite())
+        && e.attitude_std.is_none_or(|s| s.iter().all(|v| v.is_finite()))
+        && e.gyro_bias.is_none_or(|b| b.iter().all(|v| v.is_finite()))
+}
+
+/// The clean fixture with bad readings injected: (row, what) pairs.
+fn corrupt(rows: &[Row], k: usize) -> (ImuSample<f64>, &'static str) {
+    let mut s = sample::<f64>(&rows[k], Mag::Mag3);
+    let what = match k {
+        1000..=1009 => {
+            s.gyr_body.y = f64::NAN;
+            "gyr"
+        }
+        1500..=1504 => {
+            s.gyr_body.x = f64::INFINITY;
+            "gyr"
+        }
+        2000..=2009 => {
+            s.acc_body.z = f64::NAN;
+            "acc"
+        }
+        2500..=2504 => {
+            s.acc_body = Vector3::zeros();
+            "acc"
+        }
+        3000..=3009 => {
+            s.mag = MagReading::Mag3(Vector3::new(f64::NAN, 0.0, 0.0));
+            "mag"
+        }
+        3500..=3504 => {
+            s.mag = MagReading::Compass2 {
+                x: f64::NEG_INFINITY,
+                y: 0.0,
+            };
+            "mag"
+        }
+        _ => "",
+    };
+    (s, what)
+}
+
+#[test]
+fn nan_inf_and_zero_readings_never_reach_the_state() {
+    let rows = paper_common::clean();
+    for mut f in all_filters() {
+        let name = f.name();
+        let (q0, _) =
+            hoverlab_flight::calibration::attitude_from_acc_mag(&rows[0].acc, &MagReading::Mag3(rows[0].mag)).unwrap();
+        f.initialize(q0, Vector3::zeros());
+        let mut prev = f.estimate();
+        let mut est = vec![to_f64(&prev.q_body_to_world)];
+        for k in 1..rows.len() {
+            let (s, what) = corrupt(&rows, k);
+            let e = f.update(&s);
+            assert!(finite(&e), "{name}: non-finite estimate at row {k} ({what}): {e:?}");
+            match what {
+                "gyr" if name != "linear-kf" => {
+                    assert!(e.flags.gyr_rejected, "{name}: row {k} gyro not flagged");
+                    assert_eq!(
+                        e.q_body_to_world, prev.q_body_to_world,
+                        "{name}: a bad gyro must hold the state"
+                    );
+                }
+                "gyr" => assert!(e.flags.gyr_rejected, "{name}: row {k} gyro not flagged"),
+                "acc" => assert!(e.flags.acc_rejected, "{name}: row {k} accelerometer not flagged"),
+                "mag" => assert!(e.flags.mag_rejected, "{name}: row {k} magnetometer not flagged"),
+                _ => {}
+            }
+            prev = e;
+            est.push(to_f64(&e.q_body_to_world));
+        }
+        let h = f.health();
+        assert_eq!(
+            (h.skipped_gyr, h.skipped_acc, h.skipped_mag),
+            (15, 15, 15),
+            "{name}: health {h:?}"
+        );
+        if name != "linear-kf" {
+            // a held gyro loses the motion of those steps (the rule): the filter must
+            // recover; 5 s after the last bad row (t = 35.04 s) it is back on the truth
+            let all = rmse_deg(&est, &rows, 0.0);
+            let after = rmse_deg(&est, &rows, 40.0);
+            println!("{name}: RMSE with bad rows {all:.4}° overall, {after:.4}° from t = 40 s");
+            assert!(after <= 0.3, "{name}: RMSE {after:.4}° after the bad rows");
+        }
+    }
+}
+
+/// Pitch up at a constant 0.5 rad/s from level for 6 s: θ passes +90° at t = π s
+/// (the attitude then reads θ = 180° − 0.5 t, φ = ψ = 180°). Exact gyro,
+/// accelerometer and 3-axis magnetometer.
+fn loop_through_vertical() -> Vec<(ImuSample<f64>, UnitQuaternion<f64>)> {
+    let dt = 0.01;
+    let rate = 0.5;
+    (1..=600)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let q = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), rate * t);
+            let acc = q.inverse() * Vector3::new(0.0, 0.0, -G);
+            let mag = q.inverse() * Vector3::new(1.0, 0.0, 0.0);
+            let s = ImuSample::new(dt, Vector3::new(0.0, rate, 0.0), acc).with_mag(MagReading::Mag3(mag));
+            (s, q)
+        })
+        .collect()
+}
+
+#[test]
+fn ekf_through_pitch_90_deg_clamps_flags_and_stays_finite() {
+    for mut f in [Ekf::<f64>::paper(), Ekf::paper_bias()] {
+        let name = f.name();
+        let mut flagged = 0;
+        let mut worst_after = 0.0f64;
+        for (k, (s, q)) in loop_through_vertical().iter().enumerate() {
+            let e = f.update(s);
+            assert!(finite(&e), "{name}: non-finite estimate at step {k}: {e:?}");
+            assert!(
+                e.euler.pitch.abs() <= std::f64::consts::FRAC_PI_2 + 1e-12,
+                "{name}: θ {}",
+                e.euler.pitch
+            );
+            if e.flags.gimbal_clamped {
+                flagged += 1;
+            }
+            if k >= 400 {
+                worst_after = worst_after.max(error_deg(&e.q_body_to_world, q));
+            }
+        }
+        println!(
+            "{name}: {flagged} clamped steps, {} in Health; worst error 2 s after the vertical {worst_after:.3}°",
+            f.health().gimbal_clamps
+        );
+        assert!(flagged > 0, "{name}: θ passed 90° without a gimbal flag");
+        assert_eq!(f.health().gimbal_clamps, flagged, "{name}");
+        assert!(
+            worst_after < 1.0,
+            "{name}: did not recover after the vertical, {worst_after:.3}°"
+        );
+    }
+}
+
+/// Level, heading ramps 0 → 120° in 10 s and holds 5 s; the paper's 2-axis compass.
+fn heading_ramp() -> Vec<(ImuSample<f64>, f64)> {
+    let dt = 0.01;
+    let rate = 12f64.to_radians();
+    (1..=1500)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let (w, psi) = if t <= 10.0 {
+                (rate, rate * t)
+            } else {
+                (0.0, rate * 10.0)
+            };
+            let s = ImuSample::new(dt, Vector3::new(0.0, 0.0, w), Vector3::new(0.0, 0.0, -G)).with_mag(
+                MagReading::Compass2 {
+                    x: psi.cos(),
+                    y: -psi.sin(),
+                },
+            );
+            (s, psi)
+        })
+        .collect()
+}
+
+#[test]
+fn linear_kf_heading_saturates_near_57_deg_while_the_ekf_follows() {
+    let mut kf = LinearKf::<f64>::new(Default::default());
+    let mut ekf = Ekf::<f64>::paper();
+    let (mut max_kf, mut max_truth, mut last_ekf) = (f64::MIN, f64::MIN, 0.0);
+    for (s, psi) in heading_ramp() {
+        max_kf = max_kf.max(kf.update(&s).euler.yaw.to_degrees());
+        last_ekf = ekf.update(&s).euler.yaw.to_degrees();
+        max_truth = max_truth.max(psi.to_degrees());
+    }
+    println!("truth reaches {max_truth:.1}°, linear KF at most {max_kf:.2}°, EKF ends at {last_ekf:.2}°");
+    assert!(max_truth > 119.0);
+    assert!(
+        (50.0..=60.0).contains(&max_kf),
+        "linear KF max heading {max_kf:.2}° (expected ≈ 57°)"
+    );
+    assert!((last_ekf - 120.0).abs() < 1.0, "EKF heading {last_ekf:.2}°");
+    assert_eq!(kf.samples_without_pwm(), 1500, "samples without PWM are counted");
+    assert!(kf.last_pwm_missing());
+}
+
+#[test]
+fn linear_kf_uses_the_pwm_input() {
+    // Motor 2 above PWM_0, motor 4 below: a roll moment (B row Ṗ = 1.0851 u2 − 1.0743 u4).
+    let p = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
+    let kf = LinearKf::new(p);
+    let (ad, bd) = kf.discrete_model(0.01);
+    // A is nilpotent: Ad = I + A dt, Bd = B dt + A B dt²/2 exactly
+    assert!((ad[(3, 0)] - 0.01).abs() < 1e-15 && (ad[(3, 3)] - 1.0).abs() < 1e-15);
+    assert!((bd[(0, 1)] - 1.0851 * 0.01).abs() < 1e-15, "{}", bd[(0, 1)]);
+    assert!((bd[(3, 1)] - 1.0851 * 0.5e-4).abs() < 1e-15, "{}", bd[(3, 1)]);
+    let mut kf = LinearKf::new(p);
+    let mut pwm = p.pwm0_us;
+    pwm[1] += 10.0;
+    pwm[3] -= 10.0;
+    // no sensors but the gyro reading zero would fight the model: give no sensor at all but PWM
+    let s = ImuSample::new(0.01, Vector3::new(f64::NAN, f64::NAN, f64::NAN), Vector3::zeros()).with_pwm_us(pwm);
+    for _ in 0..10 {
+        kf.update(&s);
+    }
+    let rate_p = kf.state_vector()[0];
+    let expected = (1.0851 + 1.0743) * 10.0 * 0.1;
+    println!("P after 0.1 s of roll command: {rate_p:.4} rad/s (model {expected:.4})");
+    assert!((rate_p - expected).abs() < 1e-9, "P {rate_p} vs {expected}");
+    assert_eq!(kf.samples_without_pwm(), 0);
+}
+
+#[test]
+fn a_clone_is_a_snapshot_that_continues_exactly_and_reset_returns_to_new() {
+    let rows = paper_common::noisy();
+    for mut f in all_filters() {
+        let name = f.name();
+        let fresh = f.estimate();
+        for r in &rows[..3000] {
+            f.update(&sample(r, Mag::Mag3));
+        }
+        // Box<dyn …> is not Clone: compare two runs of the same type through the concrete types below
+        f.reset();
+        assert_eq!(f.estimate(), fresh, "{name}: reset is not the state after construction");
+        assert_eq!(f.health(), Default::default(), "{name}: reset keeps Health");
+    }
+    fn check<E: AttitudeEstimator<f64> + Clone + PartialEq + std::fmt::Debug>(mut f: E, rows: &[Row]) {
+        let new = f.clone();
+        for r in &rows[..3000] {
+            f.update(&sample(r, Mag::Mag3));
+        }
+        let mut snapshot = f.clone();
+        for r in &rows[3000..] {
+            let a = f.update(&sample(r, Mag::Mag3));
+            let b = snapshot.update(&sample(r, Mag::Mag3));
+            assert_eq!(a, b, "{}: snapshot diverged", f.name());
+        }
+        f.reset();
+        assert_eq!(f, new, "{}: reset differs from construction", f.name());
+    }
+    check(DcmComplementary::new(Default::default()), &rows);
+    check(PassiveComplementary::new(Default::default()), &rows);
+    check(PassiveComplementary::with_bias(), &rows);
+    check(LinearKf::new(Default::default()), &rows);
+    check(Ekf::paper(), &rows);
+    check(Ekf::paper_bias(), &rows);
+}
+
+#[test]
+fn without_magnetometer_heading_is_gyro_only_and_tilt_is_still_right() {
+    let rows = paper_common::clean();
+    let mut f = Ekf::<f64>::paper();
+    let q0 = rows[0].q_true;
+    f.initialize(q0, Vector3::zeros());
+    let mut worst_tilt = 0.0f64;
+    let mut e = f.estimate();
+    for r in &rows[1..] {
+        e = f.update(&sample(r, Mag::None));
+        let down_est = e.q_body_to_world.inverse() * Vector3::z();
+        let down_true = r.q_true.inverse() * Vector3::z();
+        worst_tilt = worst_tilt.max(down_est.angle(&down_true).to_degrees());
+    }
+    println!("ekf without magnetometer: worst tilt error {worst_tilt:.4}°");
+    assert!(!e.heading_observable);
+    assert!(e.flags.mag_rejected);
+    assert_eq!(
+        f.health().skipped_mag,
+        0,
+        "an absent magnetometer is not a skipped reading"
+    );
+    assert!(worst_tilt < 0.3, "tilt error {worst_tilt:.4}°");
+    // and with the compass back, the heading is observable again
+    let e = f.update(&sample(&rows[0], Mag::Compass2));
+    assert!(e.heading_observable);
+}
+
+#[test]
+fn ekf_bias_learns_the_fixture_gyro_bias() {
+    let rows = paper_common::noisy();
+    let mut f = Ekf::<f64>::new(ekf::Params::from_sensor_noise(true, 0.01, 0.05, 0.3, 0.02, 2e-5, 1e-4));
+    paper_common::run::<f64, _>(&mut f, &rows, Mag::Mag3);
+    let b = f.estimate().gyro_bias.unwrap();
+    println!("ekf-bias (sensor tuning) bias after 60 s: {b:?} (truth 0.02 rad/s each)");
+    assert!((b - Vector3::repeat(0.02)).amax() < 0.005, "bias {b:?}");
+    // the paper's λi = 5 makes this estimate noisy: compare its mean over the last 30 s
+    let mut f = PassiveComplementary::<f64>::with_bias();
+    let (q0, _) =
+        hoverlab_flight::calibration::attitude_from_acc_mag(&rows[0].acc, &MagReading::Mag3(rows[0].mag)).unwrap();
+    f.initialize(q0, Vector3::zeros());
+    let mut sum = Vector3::zeros();
+    for r in &rows[1..] {
+        let b = f.update(&sample(r, Mag::Mag3)).gyro_bias.unwrap();
+        if r.t >= 30.0 {
+            sum += b;
+        }
+    }
+    let b = sum / 3000.0;
+    println!("passive-complementary-bias mean bias over 30–60 s: {b:?}");
+    assert!((b - Vector3::repeat(0.02)).amax() < 0.005, "bias {b:?}");
+}
+
+/// A deterministic pseudo-noise in [−1, 1] (no rand in the flight crate's dev-deps).
+fn noise(k: usize, axis: usize) -> f64 {
+    let x = ((k * 3 + axis) as f64 * 12.9898).sin() * 43758.5453;
+    2.0 * (x - x.floor()) - 1.0
+}
+
+fn rest_samples(n: usize, bias: Vector3<f64>, att: &Euler<f64>, mag: bool) -> Vec<ImuSample<f64>> {
+    let q = quaternion_from_euler(att);
+    (0..n)
+        .map(|k| {
+            let nz = |a: usize| Vector3::new(noise(k, a), noise(k, a + 1), noise(k, a + 2));
+            let gyr = bias + nz(0) * 0.05;
+            let acc = q.inverse() * Vector3::new(0.0, 0.0, -G) + nz(3) * 0.5;
+            let s = ImuSample::new(0.01, gyr, acc);
+            if mag {
+                s.with_mag(MagReading::Mag3(
+                    q.inverse() * Vector3::new(0.5, 0.0, 0.8) + nz(6) * 0.01,
+                ))
+            } else {
+                s
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn calibration_at_rest_gives_bias_and_attitude_and_initializes_every_filter() {
+    let bias = Vector3::new(0.012, -0.017, 0.008);
+    let att = Euler {
+        roll: 0.05,
+        pitch: -0.08,
+        yaw: 2.0,
+    };
+    let mut cal = StartupCalibration::new(CalibrationParams::<f64>::default());
+    for s in rest_samples(300, bias, &att, true) {
+        cal.push(&s);
+    }
+    let r = cal.finish().expect("at rest");
+    let e = r.euler();
+    println!(
+        "calibration: bias error {:.2e} rad/s, roll {:.3}°, pitch {:.3}°, yaw {:.3}°",
+        (r.gyro_bias - bias).norm(),
+        e.roll.to_degrees(),
+        e.pitch.to_degrees(),
+        e.yaw.to_degrees()
+    );
+    assert!((r.gyro_bias - bias).norm() < 0.005);
+    assert!(error_deg(&r.q_body_to_world, &quaternion_from_euler(&att)) < 1.0);
+    assert!(r.heading_observable && r.samples == 300);
+    for mut f in all_filters() {
+        r.apply(f.as_mut());
+        let err = error_deg(&f.estimate().q_body_to_world, &r.q_body_to_world);
+        assert!(err < 1e-9, "{}: initialize gave {err}°", f.name());
+    }
+    // ekf-bias starts its bias state at the calibration's
+    let mut f = Ekf::<f64>::paper_bias();
+    r.apply(&mut f);
+    assert_eq!(f.estimate().gyro_bias, Some(r.gyro_bias));
+}
+
+#[test]
+fn calibration_refuses_motion_short_windows_and_reports_heading_without_mag() {
+    let level = Euler::default();
+    let p = CalibrationParams::<f64>::default();
+    // too few samples, too short
+    let mut cal = StartupCalibration::new(p);
+    for s in rest_samples(20, Vector3::zeros(), &level, true) {
+        cal.push(&s);
+    }
+    assert_eq!(cal.finish(), Err(CalibrationError::TooFewSamples));
+    let mut cal = StartupCalibration::new(p);
+    for s in rest_samples(150, Vector3::zeros(), &level, true) {
+        cal.push(&s);
+    }
+    assert_eq!(cal.finish(), Err(CalibrationError::TooShort));
+    // turning at 0.5 rad/s about z: the mean gyro is no bias
+    let mut cal = StartupCalibration::new(p);
+    for s in rest_samples(300, Vector3::new(0.0, 0.0, 0.5), &level, true) {
+        cal.push(&s);
+    }
+    assert_eq!(cal.finish(), Err(CalibrationError::GyroBiasTooLarge));
+    // tilting by 60° during the window (gyro and accelerometer consistent)
+    let mut cal = StartupCalibration::new(p);
+    let tilt_rate = 60f64.to_radians() / 3.0;
+    for (k, mut s) in rest_samples(300, Vector3::zeros(), &level, true)
+        .into_iter()
+        .enumerate()
+    {
+        let a = tilt_rate * 0.01 * k as f64;
+        s.acc_body = Vector3::new(G * a.sin(), 0.0, -G * a.cos());
+        s.gyr_body.y += tilt_rate;
+        cal.push(&s);
+    }
+    let err = cal.finish().unwrap_err();
+    println!("tilting window: {err}");
+    assert!(
+        matches!(err, CalibrationError::GyroBiasTooLarge | CalibrationError::AccNotAtRest),
+        "{err:?}"
+    );
+    // the accelerometer alone sees a shake: alternating ±5 m/s² along x
+    let mut cal = StartupCalibration::new(p);
+    for (k, mut s) in rest_samples(300, Vector3::zeros(), &level, true)
+        .into_iter()
+        .enumerate()
+    {
+        s.acc_body.x += if k % 2 == 0 { 5.0 } else { -5.0 };
+        cal.push(&s);
+    }
+    assert_eq!(cal.finish(), Err(CalibrationError::AccNotAtRest));
+    // NaN samples are ignored; no magnetometer gives heading 0, not observable
+    let mut cal = StartupCalibration::new(p);
+    for (k, mut s) in rest_samples(
+        300,
+        Vector3::zeros(),
+        &Euler {
+            roll: 0.1,
+            pitch: 0.0,
+            yaw: 1.0,
+        },
+        false,
+    )
+    .into_iter()
+    .enumerate()
+    {
+        if k % 10 == 0 {
+            s.gyr_body.x = f64::NAN;
+        }
+        cal.push(&s);
+    }
+    let r = cal.finish().expect("at rest");
+    assert_eq!(r.samples, 270);
+    assert!(!r.heading_observable);
+    assert!(
+        r.euler().yaw.abs() < 1e-12 && (r.euler().roll - 0.1).abs() < 0.01,
+        "{:?}",
+        r.euler()
+    );
+}
+
+#[test]
+fn paper_presets_are_the_printed_numbers() {
+    let p = ekf::Params::<f64>::paper();
+    assert_eq!((p.q_k, p.p0, p.bias), ([0.02, 0.02, 2.0], [0.0; 3], false));
+    assert_eq!(p.r_k, [0.09325, 0.08853, 0.245, 0.3012, 0.1961, 0.295]);
+    let f = ekf::Params::<f64>::paper_feedback();
+    assert_eq!(f.q_k, [0.05, 0.05, 0.1]);
+    assert_eq!(f.r_k, [0.2, 0.2, 0.05, 0.05, 0.1, 0.01]);
+    assert!(ekf::Params::<f64>::paper_bias().bias);
+    let l = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
+    assert_eq!(l.q_k, [0.001, 0.001, 1.0, 0.001, 0.001, 10.0]);
+    assert_eq!(l.p0, [1.0; 6]);
+    let pc = hoverlab_flight::estimators::passive_complementary::Params::<f64>::default();
+    assert_eq!((pc.k_mag, pc.k_acc, pc.k_bias), (0.5, 0.6, 5.0));
+    assert_eq!(
+        hoverlab_flight::estimators::dcm_complementary::Params::<f64>::default().time_constant,
+        0.8
+    );
+}
+
+#[test]
+fn dcm_low_and_high_pass_sum_to_one_across_the_heading_wrap() {
+    // Both attitudes agree (exact data): the output must equal them at every step,
+    // including when ψ crosses ±180° (the paper's atan discontinuity).
+    let dt = 0.01;
+    let rate = 1.0; // rad/s about z, starting at ψ = 170°
+    let mut f = DcmComplementary::<f64>::new(Default::default());
+    let start = 170f64.to_radians();
+    f.initialize(
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), start),
+        Vector3::zeros(),
+    );
+    let mut worst = 0.0f64;
+    for k in 1..=300 {
+        let psi = start + rate * dt * k as f64;
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), psi);
+        let s = ImuSample::new(dt, Vector3::new(0.0, 0.0, rate), Vector3::new(0.0, 0.0, -G))
+            .with_mag(MagReading::Mag3(q.inverse() * Vector3::x()));
+        let e = f.update(&s);
+        worst = worst.max(error_deg(&e.q_body_to_world, &q));
+    }
+    println!("dcm-complementary across the ψ wrap: worst error {worst:.5}°");
+    assert!(worst < 0.01, "worst error {worst}°");
+}
