@@ -9,8 +9,8 @@ use hoverlab_flight::estimators::ekf::{self, Ekf};
 use hoverlab_flight::estimators::linear_kf::{self, LinearKf};
 use hoverlab_flight::estimators::passive_complementary::{self, PassiveComplementary};
 use hoverlab_flight::types::{Float, c};
-use nalgebra::UnitQuaternion;
-use paper_common::{Mag, Row, max_diff_deg, rmse_deg, run};
+use nalgebra::{UnitQuaternion, Vector3};
+use paper_common::{Mag, Row, max_diff_deg, rmse_deg, run, run_with_bias};
 
 /// Every filter of this suite, by name, with its default (paper) tuning.
 const PAPER_FILTERS: [&str; 6] = [
@@ -23,23 +23,26 @@ const PAPER_FILTERS: [&str; 6] = [
 ];
 
 fn run_named<T: Float>(name: &str, rows: &[Row], mag: Mag) -> Vec<UnitQuaternion<f64>> {
+    run_named_with_bias::<T>(name, rows, mag, Vector3::zeros())
+}
+
+/// Build a filter by name at its default (paper) tuning.
+fn build<T: Float>(name: &str) -> Box<dyn AttitudeEstimator<T>> {
     match name {
-        "dcm-complementary" => run::<T, _>(
-            &mut DcmComplementary::new(dcm_complementary::Params::default()),
-            rows,
-            mag,
-        ),
-        "passive-complementary" => run::<T, _>(
-            &mut PassiveComplementary::new(passive_complementary::Params::default()),
-            rows,
-            mag,
-        ),
-        "passive-complementary-bias" => run::<T, _>(&mut PassiveComplementary::with_bias(), rows, mag),
-        "ekf" => run::<T, _>(&mut Ekf::paper(), rows, mag),
-        "ekf-bias" => run::<T, _>(&mut Ekf::paper_bias(), rows, mag),
-        "linear-kf" => run::<T, _>(&mut LinearKf::new(linear_kf::Params::default()), rows, mag),
+        "dcm-complementary" => Box::new(DcmComplementary::new(dcm_complementary::Params::default())),
+        "passive-complementary" => Box::new(PassiveComplementary::new(passive_complementary::Params::default())),
+        "passive-complementary-bias" => Box::new(PassiveComplementary::with_bias()),
+        "ekf" => Box::new(Ekf::paper()),
+        "ekf-bias" => Box::new(Ekf::paper_bias()),
+        "linear-kf" => Box::new(LinearKf::new(linear_kf::Params::default())),
         _ => unreachable!("{name}"),
     }
+}
+
+/// `run_named`, initialized with a gyro bias (as the start-up calibration would give it).
+fn run_named_with_bias<T: Float>(name: &str, rows: &[Row], mag: Mag, b: Vector3<f64>) -> Vec<UnitQuaternion<f64>> {
+    let mut f = build::<T>(name);
+    run_with_bias::<T, _>(f.as_mut(), rows, mag, b)
 }
 
 /// The EKF tuned from the fixture's documented noise (gyro σ 0.05 rad/s, accelerometer
@@ -95,11 +98,12 @@ fn figures_on_the_noisy_fixture_for_every_paper_filter() {
     let rows = paper_common::noisy();
     for name in PAPER_FILTERS {
         let rmse = rmse_deg(&run_named::<f64>(name, &rows, Mag::Mag3), &rows, 5.0);
-        println!("noisy, skip 5 s, Mag3: {name:<28} total RMSE {rmse:.4}°");
-        assert!(
-            rmse.is_finite() && (name == "linear-kf" || rmse < 10.0),
-            "{name}: {rmse}"
-        );
+        // the fixture's bias (0.02 rad/s) given at initialization, as a start-up calibration would
+        let calibrated = run_named_with_bias::<f64>(name, &rows, Mag::Mag3, Vector3::repeat(0.02));
+        let rmse_cal = rmse_deg(&calibrated, &rows, 5.0);
+        println!("noisy, skip 5 s, Mag3: {name:<28} total RMSE {rmse:.4}° (bias given at start: {rmse_cal:.4}°)");
+        let sane = |r: f64| r.is_finite() && (name == "linear-kf" || r < 10.0);
+        assert!(sane(rmse) && sane(rmse_cal), "{name}: {rmse}, {rmse_cal}");
     }
     for bias in [false, true] {
         let rmse = rmse_deg(

@@ -118,12 +118,11 @@ fn nan_inf_and_zero_readings_never_reach_the_state() {
     }
 }
 
-/// Pitch up at a constant 0.5 rad/s from level for 6 s: θ passes +90° at t = π s
-/// (the attitude then reads θ = 180° − 0.5 t, φ = ψ = 180°). Exact gyro,
+/// Pitch at a constant ±0.5 rad/s from level for 6 s: θ passes ±90° at t = π s
+/// (the attitude then reads θ = ±(180° − 0.5 t), φ = ψ = 180°). Exact gyro,
 /// accelerometer and 3-axis magnetometer.
-fn loop_through_vertical() -> Vec<(ImuSample<f64>, UnitQuaternion<f64>)> {
+fn loop_through_vertical(rate: f64) -> Vec<(ImuSample<f64>, UnitQuaternion<f64>)> {
     let dt = 0.01;
-    let rate = 0.5;
     (1..=600)
         .map(|k| {
             let t = k as f64 * dt;
@@ -136,37 +135,68 @@ fn loop_through_vertical() -> Vec<(ImuSample<f64>, UnitQuaternion<f64>)> {
         .collect()
 }
 
+/// Pitch up to exactly 90° and hold there 3 s while turning slowly about body x
+/// (0.05 rad/s), the worst case for T(Φ): the state sits on the singularity.
+fn hold_at_vertical() -> Vec<(ImuSample<f64>, UnitQuaternion<f64>)> {
+    let dt = 0.01;
+    let up = std::f64::consts::FRAC_PI_2;
+    let mut q = UnitQuaternion::identity();
+    (1..=(157 + 300))
+        .map(|k| {
+            let w = if k <= 157 {
+                Vector3::new(0.0, up / 1.57, 0.0)
+            } else {
+                Vector3::new(0.05, 0.0, 0.0)
+            };
+            q *= UnitQuaternion::from_scaled_axis(w * dt);
+            let acc = q.inverse() * Vector3::new(0.0, 0.0, -G);
+            let mag = q.inverse() * Vector3::new(1.0, 0.0, 0.0);
+            (ImuSample::new(dt, w, acc).with_mag(MagReading::Mag3(mag)), q)
+        })
+        .collect()
+}
+
 #[test]
 fn ekf_through_pitch_90_deg_clamps_flags_and_stays_finite() {
-    for mut f in [Ekf::<f64>::paper(), Ekf::paper_bias()] {
-        let name = f.name();
-        let mut flagged = 0;
-        let mut worst_after = 0.0f64;
-        for (k, (s, q)) in loop_through_vertical().iter().enumerate() {
-            let e = f.update(s);
-            assert!(finite(&e), "{name}: non-finite estimate at step {k}: {e:?}");
-            assert!(
-                e.euler.pitch.abs() <= std::f64::consts::FRAC_PI_2 + 1e-12,
-                "{name}: θ {}",
-                e.euler.pitch
+    for (label, run, settle) in [
+        ("pitch up through +90°", loop_through_vertical(0.5), 400),
+        ("pitch down through −90°", loop_through_vertical(-0.5), 400),
+        ("held at +90°", hold_at_vertical(), usize::MAX),
+    ] {
+        // the paper's tunings trust the accelerometer and compass; the sensor-noise
+        // tuning trusts the prediction, where T(Φ) is clamped
+        let sensor_tuned = Ekf::new(ekf::Params::from_sensor_noise(true, 0.01, 0.05, 0.3, 0.02, 2e-5, 1e-4));
+        for mut f in [Ekf::<f64>::paper(), Ekf::paper_bias(), sensor_tuned] {
+            let name = f.name();
+            let mut flagged = 0;
+            let mut worst_after = 0.0f64;
+            let mut worst = 0.0f64;
+            for (k, (s, q)) in run.iter().enumerate() {
+                let e = f.update(s);
+                assert!(finite(&e), "{name}, {label}: non-finite estimate at step {k}: {e:?}");
+                assert!(
+                    e.euler.pitch.abs() <= std::f64::consts::FRAC_PI_2 + 1e-12,
+                    "{name}: θ {}",
+                    e.euler.pitch
+                );
+                if e.flags.gimbal_clamped {
+                    flagged += 1;
+                }
+                let err = error_deg(&e.q_body_to_world, q);
+                worst = worst.max(err);
+                if k >= settle {
+                    worst_after = worst_after.max(err);
+                }
+            }
+            println!(
+                "{name}, {label}: {flagged} clamped steps ({} in Health); worst error {worst:.3}°, \
+                 2 s after the vertical {worst_after:.3}°",
+                f.health().gimbal_clamps
             );
-            if e.flags.gimbal_clamped {
-                flagged += 1;
-            }
-            if k >= 400 {
-                worst_after = worst_after.max(error_deg(&e.q_body_to_world, q));
-            }
+            assert!(flagged > 0, "{name}, {label}: θ reached 90° without a gimbal flag");
+            assert_eq!(f.health().gimbal_clamps, flagged, "{name}");
+            assert!(worst_after < 1.0, "{name}, {label}: did not recover, {worst_after:.3}°");
         }
-        println!(
-            "{name}: {flagged} clamped steps, {} in Health; worst error 2 s after the vertical {worst_after:.3}°",
-            f.health().gimbal_clamps
-        );
-        assert!(flagged > 0, "{name}: θ passed 90° without a gimbal flag");
-        assert_eq!(f.health().gimbal_clamps, flagged, "{name}");
-        assert!(
-            worst_after < 1.0,
-            "{name}: did not recover after the vertical, {worst_after:.3}°"
-        );
     }
 }
 

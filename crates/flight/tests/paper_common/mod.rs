@@ -85,10 +85,24 @@ pub fn to_f64<T: Float>(q: &UnitQuaternion<T>) -> UnitQuaternion<f64> {
 /// Initialize from the first row's accelerometer and magnetometer (TRIAD, no
 /// truth used; the attitude at t_0), zero bias, then update with rows 1.. (row k's
 /// gyro drives t_{k−1} → t_k). The estimates for every row (row 0: the initial one), as f64.
-pub fn run<T: Float, E: AttitudeEstimator<T>>(est: &mut E, rows: &[Row], mag: Mag) -> Vec<UnitQuaternion<f64>> {
+pub fn run<T: Float, E: AttitudeEstimator<T> + ?Sized>(
+    est: &mut E,
+    rows: &[Row],
+    mag: Mag,
+) -> Vec<UnitQuaternion<f64>> {
+    run_with_bias(est, rows, mag, Vector3::zeros())
+}
+
+/// [`run`], with the filter initialized with this gyro bias (rad/s), as a start-up calibration would.
+pub fn run_with_bias<T: Float, E: AttitudeEstimator<T> + ?Sized>(
+    est: &mut E,
+    rows: &[Row],
+    mag: Mag,
+    gyro_bias: Vector3<f64>,
+) -> Vec<UnitQuaternion<f64>> {
     let first = sample::<T>(&rows[0], mag);
     let (q0, _) = attitude_from_acc_mag(&first.acc_body, &first.mag).expect("first row usable");
-    est.initialize(q0, Vector3::zeros());
+    est.initialize(q0, v3(&gyro_bias));
     let mut out = vec![to_f64(&est.estimate().q_body_to_world)];
     out.extend(
         rows[1..]
