@@ -7,7 +7,7 @@
 //! the initial attitude. [`StartupCalibration`] accumulates those seconds and
 //! [`StartupCalibration::finish`] returns a [`Calibration`] (or a
 //! [`CalibrationError`] saying which test failed); every estimator takes it
-//! through [`AttitudeEstimator::initialize`](crate::AttitudeEstimator::initialize)
+//! through [`AttitudeEstimator::initialize`]
 //! ([`Calibration::apply`]).
 //!
 //! # Vector observations

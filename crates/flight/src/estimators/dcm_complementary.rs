@@ -1,5 +1,5 @@
 //! `dcm-complementary`: the paper's first complementary filter, eq. (15)–(18),
-//! after Premerlani's DCM (paper ref. [7]).
+//! after Premerlani's DCM (paper ref. \[7\]).
 //!
 //! # The two attitudes
 //! - **Sensor attitude** `X_acc`: the compass gives the first column of `S`

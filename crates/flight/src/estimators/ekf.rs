@@ -1,5 +1,5 @@
 //! `ekf` and `ekf-bias`: the paper's extended Kalman filter on Euler angles,
-//! eq. (22)–(23), with the gyro as input (after its reference [9]).
+//! eq. (22)–(23), with the gyro as input (after its reference \[9\]).
 //!
 //! # Model
 //! State `x = [φ, θ, ψ]` (`ekf`) or `[φ, θ, ψ, b_x, b_y, b_z]` (`ekf-bias`,
@@ -25,7 +25,7 @@
 //! (°/s)²/Hz). This filter measures:
 //!
 //! 1. the accelerometer, as gravity in the paper's sign scaled to g0:
-//!    `z_acc = −g0 acc/|acc|`, model `h_acc(Φ) = g0 Sᵀ… = g0 (−sin θ, sin φ cos θ, cos φ cos θ)`
+//!    `z_acc = −g0 acc/|acc|`, model `h_acc(Φ) = g0 S e_D = g0 (−sin θ, sin φ cos θ, cos φ cos θ)`
 //!    ([`acc_model`], Jacobian [`acc_jacobian`]). Variances `R[0]` (ā_x),
 //!    `R[1]` (ā_y) in (m/s²)², and [`Params::acc_z_var`] for ā_z, which the
 //!    paper's R lacks (default 0.0302, the paper's z-axis PSD, by the same rule
@@ -57,8 +57,8 @@
 //! and does not depend on dt.
 //!
 //! # Magnetometer variants
-//! [`MagReading::Compass2`] (the paper's) and [`MagReading::Mag3`] give the
-//! heading measurement above; with [`MagReading::None`] the heading is
+//! [`MagReading::Compass2`](crate::MagReading::Compass2) (the paper's) and [`MagReading::Mag3`](crate::MagReading::Mag3) give the
+//! heading measurement above; with [`MagReading::None`](crate::MagReading::None) the heading is
 //! gyro-only and the estimate says `heading_observable = false` (no compass
 //! fused for [`HEADING_OBSERVABLE_TIMEOUT`] seconds).
 //!

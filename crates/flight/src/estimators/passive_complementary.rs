@@ -1,5 +1,5 @@
 //! `passive-complementary` and `passive-complementary-bias`: the paper's
-//! eq. (19), Mahony's complementary filter on SO(3) (paper refs. [2], [4], [6]).
+//! eq. (19), Mahony's complementary filter on SO(3) (paper refs. \[2\], \[4\], \[6\]).
 //!
 //! # The paper's eq. (19) and its typo
 //! The paper prints
