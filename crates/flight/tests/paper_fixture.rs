@@ -5,9 +5,9 @@ mod paper_common;
 
 use hoverlab_flight::AttitudeEstimator;
 use hoverlab_flight::estimators::dcm_complementary::{self, DcmComplementary};
-use hoverlab_flight::estimators::ekf::{self, Ekf};
+use hoverlab_flight::estimators::ekf::{self, Ekf, EkfBias};
 use hoverlab_flight::estimators::linear_kf::{self, LinearKf};
-use hoverlab_flight::estimators::passive_complementary::{self, PassiveComplementary};
+use hoverlab_flight::estimators::passive_complementary::{self, PassiveComplementary, PassiveComplementaryBias};
 use hoverlab_flight::types::{Float, c};
 use nalgebra::{UnitQuaternion, Vector3};
 use paper_common::{Mag, Row, max_diff_deg, rmse_deg, run, run_with_bias};
@@ -31,9 +31,9 @@ fn build<T: Float>(name: &str) -> Box<dyn AttitudeEstimator<T>> {
     match name {
         "dcm-complementary" => Box::new(DcmComplementary::new(dcm_complementary::Params::default())),
         "passive-complementary" => Box::new(PassiveComplementary::new(passive_complementary::Params::default())),
-        "passive-complementary-bias" => Box::new(PassiveComplementary::with_bias()),
+        "passive-complementary-bias" => Box::new(PassiveComplementaryBias::paper()),
         "ekf" => Box::new(Ekf::paper()),
-        "ekf-bias" => Box::new(Ekf::paper_bias()),
+        "ekf-bias" => Box::new(EkfBias::paper()),
         "linear-kf" => Box::new(LinearKf::new(linear_kf::Params::default())),
         _ => unreachable!("{name}"),
     }
@@ -47,16 +47,8 @@ fn run_named_with_bias<T: Float>(name: &str, rows: &[Row], mag: Mag, b: Vector3<
 
 /// The EKF tuned from the fixture's documented noise (gyro σ 0.05 rad/s, accelerometer
 /// σ 0.3 m/s², magnetometer σ 0.02 of a unit field → heading σ ≈ 0.02 rad), not the paper's.
-fn ekf_sensor_tuned<T: Float>(bias: bool) -> Ekf<T> {
-    Ekf::new(ekf::Params::from_sensor_noise(
-        bias,
-        c(0.01),
-        c(0.05),
-        c(0.3),
-        c(0.02),
-        c(2e-5),
-        c(1e-4),
-    ))
+fn sensor_tuning<T: Float>() -> ekf::Params<T> {
+    ekf::Params::from_sensor_noise(c(0.01), c(0.05), c(0.3), c(0.02), c(2e-5), c(1e-4))
 }
 
 #[test]
@@ -82,7 +74,7 @@ fn every_paper_filter_but_the_linear_kf_follows_the_clean_truth_within_0_3_deg()
 fn ekf_bias_stays_within_1_deg_on_the_noisy_fixture_after_5_s() {
     let rows = paper_common::noisy();
     let rmse = rmse_deg(
-        &run::<f64, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
+        &run::<f64, _>(&mut EkfBias::new(sensor_tuning()), &rows, Mag::Mag3),
         &rows,
         5.0,
     );
@@ -107,7 +99,11 @@ fn figures_on_the_noisy_fixture_for_every_paper_filter() {
     }
     for bias in [false, true] {
         let rmse = rmse_deg(
-            &run::<f64, _>(&mut ekf_sensor_tuned(bias), &rows, Mag::Mag3),
+            &if bias {
+                run::<f64, _>(&mut EkfBias::new(sensor_tuning()), &rows, Mag::Mag3)
+            } else {
+                run::<f64, _>(&mut Ekf::new(sensor_tuning()), &rows, Mag::Mag3)
+            },
             &rows,
             5.0,
         );
@@ -130,8 +126,8 @@ fn f32_and_f64_agree_within_0_05_deg_on_the_noisy_fixture() {
         }
     }
     let d = max_diff_deg(
-        &run::<f64, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
-        &run::<f32, _>(&mut ekf_sensor_tuned(true), &rows, Mag::Mag3),
+        &run::<f64, _>(&mut EkfBias::new(sensor_tuning()), &rows, Mag::Mag3),
+        &run::<f32, _>(&mut EkfBias::new(sensor_tuning()), &rows, Mag::Mag3),
     );
     println!("ekf-bias (sensor tuning)      max |f32 − f64| {d:.5}°");
     if d.is_nan() || d > 0.05 {
@@ -148,10 +144,10 @@ fn names_are_the_filter_kinds() {
     let names = [
         DcmComplementary::<f64>::new(Default::default()).name(),
         PassiveComplementary::<f64>::new(Default::default()).name(),
-        PassiveComplementary::<f64>::with_bias().name(),
+        PassiveComplementaryBias::<f64>::paper().name(),
         LinearKf::<f64>::new(Default::default()).name(),
         Ekf::<f64>::paper().name(),
-        Ekf::<f64>::paper_bias().name(),
+        EkfBias::<f64>::paper().name(),
     ];
     assert_eq!(names, PAPER_FILTERS_IN_KIND_ORDER);
 }

@@ -7,9 +7,9 @@ mod paper_common;
 use hoverlab_flight::attitude::quaternion_from_euler;
 use hoverlab_flight::calibration::{CalibrationError, CalibrationParams, StartupCalibration};
 use hoverlab_flight::estimators::dcm_complementary::DcmComplementary;
-use hoverlab_flight::estimators::ekf::{self, Ekf};
+use hoverlab_flight::estimators::ekf::{self, Ekf, EkfBias};
 use hoverlab_flight::estimators::linear_kf::LinearKf;
-use hoverlab_flight::estimators::passive_complementary::PassiveComplementary;
+use hoverlab_flight::estimators::passive_complementary::{PassiveComplementary, PassiveComplementaryBias};
 use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, Euler, ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
 use paper_common::{Mag, Row, error_deg, rmse_deg, sample, to_f64};
@@ -20,10 +20,10 @@ fn all_filters() -> Vec<Box<dyn AttitudeEstimator<f64>>> {
     vec![
         Box::new(DcmComplementary::new(Default::default())),
         Box::new(PassiveComplementary::new(Default::default())),
-        Box::new(PassiveComplementary::with_bias()),
+        Box::new(PassiveComplementaryBias::paper()),
         Box::new(LinearKf::new(Default::default())),
         Box::new(Ekf::paper()),
-        Box::new(Ekf::paper_bias()),
+        Box::new(EkfBias::paper()),
     ]
 }
 
@@ -165,8 +165,13 @@ fn ekf_through_pitch_90_deg_clamps_flags_and_stays_finite() {
     ] {
         // the paper's tunings trust the accelerometer and compass; the sensor-noise
         // tuning trusts the prediction, where T(Φ) is clamped
-        let sensor_tuned = Ekf::new(ekf::Params::from_sensor_noise(true, 0.01, 0.05, 0.3, 0.02, 2e-5, 1e-4));
-        for mut f in [Ekf::<f64>::paper(), Ekf::paper_bias(), sensor_tuned] {
+        let sensor_tuned = EkfBias::new(ekf::Params::from_sensor_noise(0.01, 0.05, 0.3, 0.02, 2e-5, 1e-4));
+        let filters: [Box<dyn AttitudeEstimator<f64>>; 3] = [
+            Box::new(Ekf::<f64>::paper()),
+            Box::new(EkfBias::<f64>::paper()),
+            Box::new(sensor_tuned),
+        ];
+        for mut f in filters {
             let name = f.name();
             let mut flagged = 0;
             let mut worst_after = 0.0f64;
@@ -300,10 +305,10 @@ fn a_clone_is_a_snapshot_that_continues_exactly_and_reset_returns_to_new() {
     }
     check(DcmComplementary::new(Default::default()), &rows);
     check(PassiveComplementary::new(Default::default()), &rows);
-    check(PassiveComplementary::with_bias(), &rows);
+    check(PassiveComplementaryBias::paper(), &rows);
     check(LinearKf::new(Default::default()), &rows);
     check(Ekf::paper(), &rows);
-    check(Ekf::paper_bias(), &rows);
+    check(EkfBias::paper(), &rows);
 }
 
 #[test]
@@ -337,13 +342,13 @@ fn without_magnetometer_heading_is_gyro_only_and_tilt_is_still_right() {
 #[test]
 fn ekf_bias_learns_the_fixture_gyro_bias() {
     let rows = paper_common::noisy();
-    let mut f = Ekf::<f64>::new(ekf::Params::from_sensor_noise(true, 0.01, 0.05, 0.3, 0.02, 2e-5, 1e-4));
+    let mut f = EkfBias::<f64>::new(ekf::Params::from_sensor_noise(0.01, 0.05, 0.3, 0.02, 2e-5, 1e-4));
     paper_common::run::<f64, _>(&mut f, &rows, Mag::Mag3);
     let b = f.estimate().gyro_bias.unwrap();
     println!("ekf-bias (sensor tuning) bias after 60 s: {b:?} (truth 0.02 rad/s each)");
     assert!((b - Vector3::repeat(0.02)).amax() < 0.005, "bias {b:?}");
     // the paper's λi = 5 makes this estimate noisy: compare its mean over the last 30 s
-    let mut f = PassiveComplementary::<f64>::with_bias();
+    let mut f = PassiveComplementaryBias::<f64>::paper();
     let (q0, _) =
         hoverlab_flight::calibration::attitude_from_acc_mag(&rows[0].acc, &MagReading::Mag3(rows[0].mag)).unwrap();
     f.initialize(q0, Vector3::zeros());
@@ -414,7 +419,7 @@ fn calibration_at_rest_gives_bias_and_attitude_and_initializes_every_filter() {
         assert!(err < 1e-9, "{}: initialize gave {err}°", f.name());
     }
     // ekf-bias starts its bias state at the calibration's
-    let mut f = Ekf::<f64>::paper_bias();
+    let mut f = EkfBias::<f64>::paper();
     r.apply(&mut f);
     assert_eq!(f.estimate().gyro_bias, Some(r.gyro_bias));
 }
@@ -501,12 +506,11 @@ fn calibration_refuses_motion_short_windows_and_reports_heading_without_mag() {
 #[test]
 fn paper_presets_are_the_printed_numbers() {
     let p = ekf::Params::<f64>::paper();
-    assert_eq!((p.q_k, p.p0, p.bias), ([0.02, 0.02, 2.0], [0.0; 3], false));
+    assert_eq!((p.q_k, p.p0), ([0.02, 0.02, 2.0], [0.0; 3]));
     assert_eq!(p.r_k, [0.09325, 0.08853, 0.245, 0.3012, 0.1961, 0.295]);
     let f = ekf::Params::<f64>::paper_feedback();
     assert_eq!(f.q_k, [0.05, 0.05, 0.1]);
     assert_eq!(f.r_k, [0.2, 0.2, 0.05, 0.05, 0.1, 0.01]);
-    assert!(ekf::Params::<f64>::paper_bias().bias);
     let l = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
     assert_eq!(l.q_k, [0.001, 0.001, 1.0, 0.001, 0.001, 10.0]);
     assert_eq!(l.p0, [1.0; 6]);

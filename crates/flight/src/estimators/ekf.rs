@@ -64,12 +64,13 @@
 //!
 //! # Example
 //! ```
-//! use hoverlab_flight::estimators::ekf::{Ekf, Params};
+//! use hoverlab_flight::estimators::ekf::{Ekf, EkfBias, Params};
 //! use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
 //! use nalgebra::Vector3;
 //!
-//! let mut ekf = Ekf::new(Params::<f64>::paper());           // eq. (23); `paper_bias()`, `paper_feedback()`
+//! let mut ekf = Ekf::new(Params::<f64>::paper());           // eq. (23); `Params::paper_feedback()` = eq. (26)
 //! assert_eq!(ekf.name(), "ekf");
+//! assert_eq!(EkfBias::<f64>::paper().name(), "ekf-bias");
 //! let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
 //!     .with_mag(MagReading::Compass2 { x: 1.0, y: 0.0 });
 //! for _ in 0..100 { ekf.update(&s); }
@@ -122,14 +123,13 @@ pub mod r_idx {
     pub const COMPASS: usize = 5;
 }
 
-/// User tuning of [`Ekf`]. `Default` = the paper's eq. (23) (`ekf`).
+/// User tuning of [`Ekf`] and [`EkfBias`]. `Default` = the paper's eq. (23) (the bias fields
+/// are used by [`EkfBias`] only).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[cfg_attr(feature = "serde", serde(bound(deserialize = "T: Float + serde::Deserialize<'de>")))]
 pub struct Params<T> {
-    /// Estimate the gyro biases as states (`ekf-bias`). Default false (`ekf`).
-    pub bias: bool,
     /// Q_k of eq. (23): per-step process variance of φ, θ, ψ at `reference_dt` (rad²).
     /// Default `[0.02, 0.02, 2]`.
     pub q_k: [T; 3],
@@ -155,7 +155,6 @@ pub struct Params<T> {
 impl<T: Float> Default for Params<T> {
     fn default() -> Self {
         Self {
-            bias: false,
             q_k: [c(0.02), c(0.02), c(2.0)],
             bias_q_k: c(1e-8),
             r_k: [c(0.09325), c(0.08853), c(0.245), c(0.3012), c(0.1961), c(0.295)],
@@ -169,19 +168,12 @@ impl<T: Float> Default for Params<T> {
 }
 
 impl<T: Float> Params<T> {
-    /// `ekf`: the paper's eq. (23) tuning (= `Default`).
+    /// The paper's eq. (23) tuning (= `Default`).
     pub fn paper() -> Self {
         Self::default()
     }
-    /// `ekf-bias`: eq. (23) with the gyro biases as states.
-    pub fn paper_bias() -> Self {
-        Self {
-            bias: true,
-            ..Self::default()
-        }
-    }
     /// The paper's re-tuning for estimation feedback, eq. (26):
-    /// `Q_k = diag(.05, .05, .1)`, `R_k = diag(.2, .2, .05, .05, .1, .01)` (`ekf`).
+    /// `Q_k = diag(.05, .05, .1)`, `R_k = diag(.2, .2, .05, .05, .1, .01)`.
     pub fn paper_feedback() -> Self {
         Self {
             q_k: [c(0.05), c(0.05), c(0.1)],
@@ -194,7 +186,6 @@ impl<T: Float> Params<T> {
     /// accelerometer σ (m/s² per axis) → `R[0]`, `R[1]`, ā_z; heading σ (rad) → `R[5]`;
     /// bias random walk σ (rad/s per step); P0 of the angles (rad²).
     pub fn from_sensor_noise(
-        bias: bool,
         dt: T,
         gyro_noise_std: T,
         acc_noise_std: T,
@@ -206,7 +197,6 @@ impl<T: Float> Params<T> {
         let ra = acc_noise_std * acc_noise_std;
         let d = Self::default();
         Self {
-            bias,
             q_k: [qa; 3],
             bias_q_k: bias_walk_std * bias_walk_std,
             r_k: [
@@ -318,9 +308,9 @@ struct Coefficients<T: Float> {
 }
 
 impl<T: Float> Coefficients<T> {
-    fn new(p: &Params<T>) -> Self {
+    fn new(p: &Params<T>, bias: bool) -> Self {
         let inv = T::one() / p.reference_dt;
-        let (qb, pb) = if p.bias {
+        let (qb, pb) = if bias {
             (p.bias_q_k * inv, p.bias_p0)
         } else {
             (T::zero(), T::zero())
@@ -348,31 +338,37 @@ struct State<T: Float> {
     health: Health,
 }
 
-/// The paper's EKF, eq. (22)–(23): `ekf`, or `ekf-bias` with `Params::bias`.
+/// The paper's EKF, eq. (22)–(23); `BIAS` adds the gyro biases as states.
+/// Use the aliases [`Ekf`] (`ekf`) and [`EkfBias`] (`ekf-bias`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Ekf<T: Float> {
+pub struct EkfFilter<T: Float, const BIAS: bool> {
     params: Params<T>,
     coef: Coefficients<T>,
     state: State<T>,
 }
 
-impl<T: Float> Ekf<T> {
+/// `ekf`: states φ, θ, ψ; a gyro bias given to `initialize` is a fixed correction.
+pub type Ekf<T> = EkfFilter<T, false>;
+/// `ekf-bias`: states φ, θ, ψ and the three gyro biases.
+pub type EkfBias<T> = EkfFilter<T, true>;
+
+impl<T: Float, const BIAS: bool> EkfFilter<T, BIAS> {
     /// A filter with these parameters, at the identity attitude.
     pub fn new(params: Params<T>) -> Self {
-        let coef = Coefficients::new(&params);
+        let coef = Coefficients::new(&params, BIAS);
         Self {
             params,
             coef,
             state: Self::initial_state(&coef),
         }
     }
-    /// `ekf` with the paper's eq. (23) tuning.
+    /// With the paper's eq. (23) tuning.
     pub fn paper() -> Self {
         Self::new(Params::paper())
     }
-    /// `ekf-bias` with the paper's eq. (23) tuning.
-    pub fn paper_bias() -> Self {
-        Self::new(Params::paper_bias())
+    /// With the paper's eq. (26) tuning (estimation feedback).
+    pub fn paper_feedback() -> Self {
+        Self::new(Params::paper_feedback())
     }
     /// The parameters.
     pub fn params(&self) -> &Params<T> {
@@ -380,11 +376,7 @@ impl<T: Float> Ekf<T> {
     }
     /// Which of the two filters this is.
     pub fn kind(&self) -> FilterKind {
-        if self.params.bias {
-            FilterKind::EkfBias
-        } else {
-            FilterKind::Ekf
-        }
+        if BIAS { FilterKind::EkfBias } else { FilterKind::Ekf }
     }
     /// The state `[φ, θ, ψ, b]` (see [`idx`]).
     pub fn state_vector(&self) -> Vector6<T> {
@@ -502,7 +494,7 @@ pub(crate) fn scalar_update<T: Float>(x: &mut Vector6<T>, p: &mut Matrix6<T>, h:
     *p = symmetrize(&(ikh * *p * ikh.transpose() + k * k.transpose() * r));
 }
 
-impl<T: Float> AttitudeEstimator<T> for Ekf<T> {
+impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for EkfFilter<T, BIAS> {
     fn name(&self) -> &'static str {
         self.kind().name()
     }
@@ -537,7 +529,7 @@ impl<T: Float> AttitudeEstimator<T> for Ekf<T> {
         AttitudeEstimate {
             q_body_to_world: quaternion_from_euler(&euler),
             euler,
-            gyro_bias: if self.params.bias {
+            gyro_bias: if BIAS {
                 Some(x.fixed_rows::<3>(idx::BIAS_X).into_owned())
             } else {
                 None

@@ -44,13 +44,13 @@
 //!
 //! # Example
 //! ```
-//! use hoverlab_flight::estimators::passive_complementary::{Params, PassiveComplementary};
+//! use hoverlab_flight::estimators::passive_complementary::{Params, PassiveComplementary, PassiveComplementaryBias};
 //! use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
 //! use nalgebra::Vector3;
 //!
 //! let mut f = PassiveComplementary::new(Params::<f64>::default());   // λ1 = 0.5, λ2 = 0.6
 //! assert_eq!(f.name(), "passive-complementary");
-//! assert_eq!(PassiveComplementary::<f64>::with_bias().name(), "passive-complementary-bias");
+//! assert_eq!(PassiveComplementaryBias::<f64>::paper().name(), "passive-complementary-bias");
 //! let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
 //!     .with_mag(MagReading::Mag3(Vector3::new(1.0, 0.0, 0.0)));
 //! for _ in 0..100 { f.update(&s); }
@@ -63,14 +63,13 @@ use crate::estimators::{AttitudeEstimator, FilterKind};
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, c};
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// User tuning of [`PassiveComplementary`]. `Default` = the paper's, without the bias term.
+/// User tuning of [`PassiveComplementary`] and [`PassiveComplementaryBias`]. `Default` = the
+/// paper's (`k_bias` and `bias_max` are used by [`PassiveComplementaryBias`] only).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[cfg_attr(feature = "serde", serde(bound(deserialize = "T: Float + serde::Deserialize<'de>")))]
 pub struct Params<T> {
-    /// Estimate the gyro bias (`passive-complementary-bias`). Default false.
-    pub bias: bool,
     /// λ1, compass gain (1/s). Default 0.5 (paper).
     pub k_mag: T,
     /// λ2, accelerometer gain (1/s). Default 0.6 (paper).
@@ -84,21 +83,10 @@ pub struct Params<T> {
 impl<T: Float> Default for Params<T> {
     fn default() -> Self {
         Self {
-            bias: false,
             k_mag: c(0.5),
             k_acc: c(0.6),
             k_bias: c(5.0),
             bias_max: c(0.35),
-        }
-    }
-}
-
-impl<T: Float> Params<T> {
-    /// The paper's tuning with the bias term (`passive-complementary-bias`).
-    pub fn with_bias() -> Self {
-        Self {
-            bias: true,
-            ..Self::default()
         }
     }
 }
@@ -115,14 +103,21 @@ struct State<T: Float> {
     health: Health,
 }
 
-/// The passive complementary filter, eq. (19) (see the module docs).
+/// The passive complementary filter, eq. (19) (see the module docs); `BIAS` adds the
+/// bias term. Use the aliases [`PassiveComplementary`] and [`PassiveComplementaryBias`].
 #[derive(Clone, Debug, PartialEq)]
-pub struct PassiveComplementary<T: Float> {
+pub struct PassiveComplementaryFilter<T: Float, const BIAS: bool> {
     params: Params<T>,
     state: State<T>,
 }
 
-impl<T: Float> PassiveComplementary<T> {
+/// `passive-complementary`: eq. (19) without the bias term (a bias given to `initialize`
+/// is a fixed correction).
+pub type PassiveComplementary<T> = PassiveComplementaryFilter<T, false>;
+/// `passive-complementary-bias`: eq. (19) with the bias term `ḃ̂ = −λi ω_corr`.
+pub type PassiveComplementaryBias<T> = PassiveComplementaryFilter<T, true>;
+
+impl<T: Float, const BIAS: bool> PassiveComplementaryFilter<T, BIAS> {
     /// A filter with these parameters, at the identity attitude.
     pub fn new(params: Params<T>) -> Self {
         Self {
@@ -130,9 +125,9 @@ impl<T: Float> PassiveComplementary<T> {
             state: Self::initial_state(),
         }
     }
-    /// `passive-complementary-bias` with the paper's gains.
-    pub fn with_bias() -> Self {
-        Self::new(Params::with_bias())
+    /// With the paper's gains (λ1 = 0.5, λ2 = 0.6, λi = 5).
+    pub fn paper() -> Self {
+        Self::new(Params::default())
     }
     /// The parameters.
     pub fn params(&self) -> &Params<T> {
@@ -140,7 +135,7 @@ impl<T: Float> PassiveComplementary<T> {
     }
     /// Which of the two filters this is.
     pub fn kind(&self) -> FilterKind {
-        if self.params.bias {
+        if BIAS {
             FilterKind::PassiveComplementaryBias
         } else {
             FilterKind::PassiveComplementary
@@ -158,7 +153,7 @@ impl<T: Float> PassiveComplementary<T> {
     }
 }
 
-impl<T: Float> AttitudeEstimator<T> for PassiveComplementary<T> {
+impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for PassiveComplementaryFilter<T, BIAS> {
     fn name(&self) -> &'static str {
         self.kind().name()
     }
@@ -208,7 +203,7 @@ impl<T: Float> AttitudeEstimator<T> for PassiveComplementary<T> {
         // the correction over the same step: q ← q ⊗ exp(½ (Ω̄ − b̂) dt) ⊗ exp(½ ω_corr dt)
         let q = q_pred * UnitQuaternion::from_scaled_axis(corr * dt);
         st.q_body_to_world = UnitQuaternion::new_normalize(q.into_inner());
-        if p.bias {
+        if BIAS {
             let b = st.gyro_bias - corr * (p.k_bias * dt);
             st.gyro_bias = b.map(|v| v.max(-p.bias_max).min(p.bias_max));
         }
@@ -220,7 +215,7 @@ impl<T: Float> AttitudeEstimator<T> for PassiveComplementary<T> {
         AttitudeEstimate {
             q_body_to_world: st.q_body_to_world,
             euler: euler_from_quaternion(&st.q_body_to_world),
-            gyro_bias: if self.params.bias { Some(st.gyro_bias) } else { None },
+            gyro_bias: if BIAS { Some(st.gyro_bias) } else { None },
             attitude_std: None,
             rates_body: None,
             heading_observable: st.since_mag <= c(crate::estimators::ekf::HEADING_OBSERVABLE_TIMEOUT),
