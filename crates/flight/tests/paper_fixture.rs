@@ -97,6 +97,24 @@ fn figures_on_the_noisy_fixture_for_every_paper_filter() {
         let sane = |r: f64| r.is_finite() && (name == "linear-kf" || r < 10.0);
         assert!(sane(rmse) && sane(rmse_cal), "{name}: {rmse}, {rmse_cal}");
     }
+    // the linear KF's tilt alone (angle between estimated and true down), which the heading bound spares
+    let est = run_named::<f64>("linear-kf", &rows, Mag::Mag3);
+    let tilt: Vec<f64> = est
+        .iter()
+        .zip(&rows)
+        .filter(|(_, r)| r.t >= 5.0)
+        .map(|(q, r)| {
+            (q.inverse() * Vector3::z())
+                .angle(&(r.q_true.inverse() * Vector3::z()))
+                .to_degrees()
+        })
+        .collect();
+    let tilt_rmse = (tilt.iter().map(|e| e * e).sum::<f64>() / tilt.len() as f64).sqrt();
+    println!("noisy, skip 5 s, Mag3: linear-kf tilt-only RMSE {tilt_rmse:.4}°");
+    assert!(
+        tilt_rmse.is_finite() && tilt_rmse < 10.0,
+        "linear-kf tilt RMSE {tilt_rmse}"
+    );
     for bias in [false, true] {
         let rmse = rmse_deg(
             &if bias {
