@@ -175,18 +175,25 @@ impl Time {
     }
 }
 
-/// One eigenvalue of each cluster of (near-)equal eigenvalues.
+/// One eigenvalue per cluster of (near-)equal eigenvalues: the cluster's mean.
+/// The eigenvalues of a defective eigenvalue of multiplicity k scatter by
+/// ~ε^(1/k) around it, but their mean is accurate to ~ε (it is a trace), so
+/// the PBH test at the mean sees the rank drop the scattered ones would miss.
 fn distinct(eigs: &[Complex<f64>]) -> Vec<Complex<f64>> {
-    let mut out: Vec<Complex<f64>> = Vec::new();
+    let mut clusters: Vec<(Complex<f64>, Complex<f64>, f64)> = Vec::new(); // (first, sum, count)
     for &l in eigs {
-        if !out
-            .iter()
-            .any(|o| (o - l).norm() <= EIG_CLUSTER_TOL * o.norm().max(1.0))
+        match clusters
+            .iter_mut()
+            .find(|(first, _, _)| (first - l).norm() <= EIG_CLUSTER_TOL * first.norm().max(1.0))
         {
-            out.push(l);
+            Some((_, sum, count)) => {
+                *sum += l;
+                *count += 1.0;
+            }
+            None => clusters.push((l, l, 1.0)),
         }
     }
-    out
+    clusters.into_iter().map(|(_, sum, count)| sum / count).collect()
 }
 
 /// Smallest and largest singular value of `[A − λI, X]` (`beside = true`) or
@@ -252,12 +259,13 @@ fn pbh_sigma(a: &DMatrix<f64>, x: &DMatrix<f64>, l: Complex<f64>, beside: bool) 
 /// dual) loses rank, with its word and σ_min.
 fn pbh_failure(
     a: &DMatrix<f64>,
+    eig_a: &[Complex<f64>],
     x: &DMatrix<f64>,
     time: Time,
     beside: bool,
 ) -> Result<Option<(Complex<f64>, &'static str, f64)>> {
     let a_norm = a.norm();
-    for l in distinct(&eigenvalues(a)?) {
+    for l in distinct(eig_a) {
         if let Some(word) = time.unstable_word(l, a_norm) {
             let (min, max) = pbh_sigma(a, x, l, beside)?;
             if min <= PBH_RANK_TOL * max.max(1.0) {
@@ -271,7 +279,12 @@ fn pbh_failure(
 /// PBH test of stabilizability: every not-stable eigenvalue λ of A has
 /// `rank [A − λI, B] = n` (Hautus 1969).
 pub fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, time: Time) -> Result<()> {
-    match pbh_failure(a, b, time, true)? {
+    check_stabilizable_with(a, &eigenvalues(a)?, b, time)
+}
+
+/// [`check_stabilizable`] with the eigenvalues of A already computed.
+pub fn check_stabilizable_with(a: &DMatrix<f64>, eig_a: &[Complex<f64>], b: &DMatrix<f64>, time: Time) -> Result<()> {
+    match pbh_failure(a, eig_a, b, time, true)? {
         None => Ok(()),
         Some((l, which, sigma_min)) => Err(DesignError::NotStabilizable {
             re: l.re,
@@ -286,7 +299,12 @@ pub fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, time: Time) -> Res
 /// has `rank [A − λI; Q] = n`. The kernel of Q^½ is the kernel of Q for a
 /// positive semidefinite Q, so Q is used directly, without its square root.
 pub fn check_detectable(a: &DMatrix<f64>, q: &DMatrix<f64>, time: Time) -> Result<()> {
-    match pbh_failure(a, q, time, false)? {
+    check_detectable_with(a, &eigenvalues(a)?, q, time)
+}
+
+/// [`check_detectable`] with the eigenvalues of A already computed.
+pub fn check_detectable_with(a: &DMatrix<f64>, eig_a: &[Complex<f64>], q: &DMatrix<f64>, time: Time) -> Result<()> {
+    match pbh_failure(a, eig_a, q, time, false)? {
         None => Ok(()),
         Some((l, which, sigma_min)) => Err(DesignError::NotDetectable {
             re: l.re,

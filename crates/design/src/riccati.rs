@@ -50,7 +50,8 @@
 
 use crate::checks::{self, Time};
 use crate::error::{DesignError, Result};
-use nalgebra::DMatrix;
+use nalgebra::allocator::Allocator;
+use nalgebra::{Const, DMatrix, DefaultAllocator, Dim, DimMin, Dyn, OMatrix};
 
 /// Knobs of the Riccati solvers.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,12 +92,6 @@ pub struct RiccatiSolution {
     pub iterations: usize,
     /// Newton refinement steps kept.
     pub refinements: usize,
-}
-
-fn one_norm(m: &DMatrix<f64>) -> f64 {
-    (0..m.ncols())
-        .map(|j| m.column(j).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
 }
 
 fn symmetrize(m: &mut DMatrix<f64>) {
@@ -140,34 +135,107 @@ fn gain_matrix(b: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     Ok(y.tr_mul(&y))
 }
 
+fn one_norm_g<D: Dim>(m: &OMatrix<f64, D, D>) -> f64
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    (0..m.ncols())
+        .map(|j| m.column(j).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+fn symmetrize_g<D: Dim>(m: &mut OMatrix<f64, D, D>)
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let n = m.nrows();
+    for i in 0..n {
+        for j in (i + 1)..n {
+            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
+            m[(i, j)] = v;
+            m[(j, i)] = v;
+        }
+    }
+}
+
+fn to_dim<D: Dim>(m: &DMatrix<f64>) -> OMatrix<f64, D, D>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    let d = D::from_usize(m.nrows());
+    OMatrix::<f64, D, D>::from_fn_generic(d, d, |i, j| m[(i, j)])
+}
+
+fn to_dyn<D: Dim>(m: &OMatrix<f64, D, D>) -> DMatrix<f64>
+where
+    DefaultAllocator: Allocator<D, D>,
+{
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+/// Run `$f::<D>(args)` with `D = Const<n>` for n ≤ 12 (stack matrices, about
+/// twice as fast at these sizes) and `D = Dyn` beyond.
+macro_rules! by_size {
+    ($n:expr, $f:ident($($arg:expr),*)) => {
+        match $n {
+            1 => $f::<Const<1>>($($arg),*),
+            2 => $f::<Const<2>>($($arg),*),
+            3 => $f::<Const<3>>($($arg),*),
+            4 => $f::<Const<4>>($($arg),*),
+            5 => $f::<Const<5>>($($arg),*),
+            6 => $f::<Const<6>>($($arg),*),
+            7 => $f::<Const<7>>($($arg),*),
+            8 => $f::<Const<8>>($($arg),*),
+            9 => $f::<Const<9>>($($arg),*),
+            10 => $f::<Const<10>>($($arg),*),
+            11 => $f::<Const<11>>($($arg),*),
+            12 => $f::<Const<12>>($($arg),*),
+            _ => $f::<Dyn>($($arg),*),
+        }
+    };
+}
+
 /// The doubling iteration shared by both equations (module docs).
 fn doubling(
-    mut ak: DMatrix<f64>,
-    mut gk: DMatrix<f64>,
-    mut hk: DMatrix<f64>,
+    a0: &DMatrix<f64>,
+    g0: &DMatrix<f64>,
+    h0: &DMatrix<f64>,
     opts: &RiccatiOptions,
     algorithm: &'static str,
 ) -> Result<(DMatrix<f64>, usize)> {
-    let n = ak.nrows();
-    let id = DMatrix::<f64>::identity(n, n);
+    by_size!(a0.nrows(), doubling_sized(a0, g0, h0, opts, algorithm))
+}
+
+fn doubling_sized<D>(
+    a0: &DMatrix<f64>,
+    g0: &DMatrix<f64>,
+    h0: &DMatrix<f64>,
+    opts: &RiccatiOptions,
+    algorithm: &'static str,
+) -> Result<(DMatrix<f64>, usize)>
+where
+    D: DimMin<D, Output = D>,
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let mut ak: OMatrix<f64, D, D> = to_dim(a0);
+    let mut gk: OMatrix<f64, D, D> = to_dim(g0);
+    let mut hk: OMatrix<f64, D, D> = to_dim(h0);
+    let d = D::from_usize(a0.nrows());
+    let id = OMatrix::<f64, D, D>::identity_generic(d, d);
     let mut last_change = f64::NAN;
     for k in 1..=opts.max_iter {
         let w = &id + &gk * &hk;
         let lu = w.lu();
-        // [W⁻¹ A_k, W⁻¹ G_k] in one solve.
-        let mut rhs = DMatrix::zeros(n, 2 * n);
-        rhs.view_mut((0, 0), (n, n)).copy_from(&ak);
-        rhs.view_mut((0, n), (n, n)).copy_from(&gk);
-        let sol = lu.solve(&rhs).ok_or(DesignError::Singular {
+        let singular = DesignError::Singular {
             what: "I + G_k H_k of the doubling",
-        })?;
-        let winv_a = sol.columns(0, n);
-        let winv_g = sol.columns(n, n);
-        let a_next = &ak * winv_a;
+        };
+        let winv_a = lu.solve(&ak).ok_or(singular.clone())?;
+        let winv_g = lu.solve(&gk).ok_or(singular)?;
+        let a_next = &ak * &winv_a;
         let mut g_next = &gk + &ak * winv_g * ak.transpose();
-        let mut h_next = &hk + ak.transpose() * (&hk * winv_a);
-        symmetrize(&mut g_next);
-        symmetrize(&mut h_next);
+        let mut h_next = &hk + ak.transpose() * (&hk * &winv_a);
+        symmetrize_g(&mut g_next);
+        symmetrize_g(&mut h_next);
         if !h_next.iter().all(|v| v.is_finite()) {
             return Err(DesignError::NoConvergence {
                 algorithm,
@@ -175,14 +243,14 @@ fn doubling(
                 last_change: f64::NAN,
             });
         }
-        let change = one_norm(&(&h_next - &hk));
-        let size = one_norm(&h_next);
+        let change = one_norm_g(&(&h_next - &hk));
+        let size = one_norm_g(&h_next);
         last_change = change / size.max(f64::MIN_POSITIVE);
         ak = a_next;
         gk = g_next;
         hk = h_next;
         if change <= opts.tol * size {
-            return Ok((hk, k));
+            return Ok((to_dyn(&hk), k));
         }
     }
     Err(DesignError::NoConvergence {
@@ -194,14 +262,24 @@ fn doubling(
 
 /// Solve the Stein equation `X = Mᵀ X M + S` for a Schur-stable `M` by
 /// squared Smith doubling: `X = Σ (Mᵀ)^k S M^k`.
-fn stein(mut m: DMatrix<f64>, mut s: DMatrix<f64>, opts: &RiccatiOptions) -> Option<DMatrix<f64>> {
+fn stein(m: &DMatrix<f64>, s: &DMatrix<f64>, opts: &RiccatiOptions) -> Option<DMatrix<f64>> {
+    by_size!(m.nrows(), stein_sized(m, s, opts))
+}
+
+fn stein_sized<D>(m0: &DMatrix<f64>, s0: &DMatrix<f64>, opts: &RiccatiOptions) -> Option<DMatrix<f64>>
+where
+    D: Dim,
+    DefaultAllocator: Allocator<D, D>,
+{
+    let mut m: OMatrix<f64, D, D> = to_dim(m0);
+    let mut s: OMatrix<f64, D, D> = to_dim(s0);
     for _ in 0..opts.max_iter {
         let inc = m.transpose() * &s * &m;
-        let change = one_norm(&inc);
+        let change = one_norm_g(&inc);
         s += inc;
-        if change <= opts.tol * one_norm(&s).max(f64::MIN_POSITIVE) {
-            symmetrize(&mut s);
-            return Some(s);
+        if change <= opts.tol * one_norm_g(&s).max(f64::MIN_POSITIVE) {
+            symmetrize_g(&mut s);
+            return Some(to_dyn(&s));
         }
         m = &m * &m;
         if !m.iter().all(|v| v.is_finite()) {
@@ -249,10 +327,10 @@ pub fn dare_residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &D
     dare_residual_matrix(a, b, q, r, x).map_or(f64::NAN, |m| m.norm())
 }
 
-/// The Cayley shift γ of the CARE solver when none is given: the geometric
-/// mean of two bounds on the Hamiltonian's eigenvalue moduli, `‖A‖_F + √(‖G‖_F ‖Q‖_F)`
-/// from above and its 1/100 from below (the convergence rate depends on
-/// γ only logarithmically), and at least 1e-3 of the upper one, or 1 for a zero problem.
+/// The Cayley shift γ of the CARE solver when none is given: a tenth of
+/// `‖A‖_F + √(‖G‖_F ‖Q‖_F)`, a bound on the moduli of the Hamiltonian's
+/// eigenvalues (the doubling's rate depends on γ only logarithmically:
+/// eigenvalue λ converges like |(λ + γ)/(λ − γ)|^(2^k)); 1 for a zero problem.
 pub fn care_shift(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> f64 {
     let upper = a.norm() + (g.norm() * q.norm()).sqrt();
     if upper > 0.0 && upper.is_finite() {
@@ -290,8 +368,9 @@ pub fn care(
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
     check_problem(a, b, q, r)?;
-    checks::check_stabilizable(a, b, Time::Continuous)?;
-    checks::check_detectable(a, q, Time::Continuous)?;
+    let eig_a = checks::eigenvalues(a)?;
+    checks::check_stabilizable_with(a, &eig_a, b, Time::Continuous)?;
+    checks::check_detectable_with(a, &eig_a, q, Time::Continuous)?;
     let g = gain_matrix(b, r)?;
     care_with_gain(a, &g, q, opts)
 }
@@ -329,7 +408,7 @@ pub(crate) fn care_with_gain(
     let mut h0 = &w_inv * q * &a_gamma_inv * (2.0 * gamma);
     symmetrize(&mut g0);
     symmetrize(&mut h0);
-    let (mut x, iterations) = doubling(a0, g0, h0, opts, "SDA (CARE)")?;
+    let (mut x, iterations) = doubling(&a0, &g0, &h0, opts, "SDA (CARE)")?;
     let mut res = care_residual_matrix(a, g, q, &x);
     let mut residual = res.norm();
     let mut refinements = 0;
@@ -342,7 +421,7 @@ pub(crate) fn care_with_gain(
         };
         let m = &u * (&ac + &id * gamma);
         let rhs = u.transpose() * &res * &u * (2.0 * gamma);
-        let Some(dx) = stein(m, rhs, opts) else { break };
+        let Some(dx) = stein(&m, &rhs, opts) else { break };
         let x_new = &x + dx;
         let res_new = care_residual_matrix(a, g, q, &x_new);
         let r_new = res_new.norm();
@@ -385,8 +464,9 @@ pub fn dare(
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
     check_problem(a, b, q, r)?;
-    checks::check_stabilizable(a, b, Time::Discrete)?;
-    checks::check_detectable(a, q, Time::Discrete)?;
+    let eig_a = checks::eigenvalues(a)?;
+    checks::check_stabilizable_with(a, &eig_a, b, Time::Discrete)?;
+    checks::check_detectable_with(a, &eig_a, q, Time::Discrete)?;
     let g = gain_matrix(b, r)?;
     dare_with_gain(a, b, r, &g, q, opts)
 }
@@ -400,7 +480,7 @@ pub(crate) fn dare_with_gain(
     q: &DMatrix<f64>,
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
-    let (mut x, iterations) = doubling(a.clone(), g.clone(), q.clone(), opts, "SDA (DARE)")?;
+    let (mut x, iterations) = doubling(a, g, q, opts, "SDA (DARE)")?;
     let mut res = dare_residual_matrix(a, b, q, r, &x).ok_or(DesignError::Singular {
         what: "R + Bᵀ X B at the DARE solution",
     })?;
@@ -412,7 +492,7 @@ pub(crate) fn dare_with_gain(
         let Some(chol) = s.cholesky() else { break };
         let k = chol.solve(&(b.transpose() * &x * a));
         let ac = a - b * k;
-        let Some(dx) = stein(ac, res.clone(), opts) else { break };
+        let Some(dx) = stein(&ac, &res, opts) else { break };
         let x_new = &x + dx;
         let Some(res_new) = dare_residual_matrix(a, b, q, r, &x_new) else {
             break;

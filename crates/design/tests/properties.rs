@@ -1,0 +1,151 @@
+//! Property tests of the Riccati solvers: random stabilizable, detectable
+//! systems (n ≤ 12, m ≤ 4) give a small residual and a stable closed loop;
+//! scalar systems match their closed forms.
+
+use hoverlab_design::riccati::{RiccatiOptions, care, dare};
+use hoverlab_design::{dlqr, lqr};
+use nalgebra::{DMatrix, dmatrix};
+use proptest::prelude::*;
+
+/// A random problem: A with entries in [−2, 2]/√n (spectral radius ≲ 2), B in
+/// [−1, 1], Q = MᵀM + 0.01 I, R = NᵀN + 0.1 I (positive definite, so with a
+/// generic B, (A, B) is controllable and (A, Q^½) observable).
+///
+/// (Unscaled entries in [−2, 2] with one input and 12 states make discrete
+/// problems with ‖P‖ ~ 1e12 and beyond, where the doubling loses digits: those
+/// are out of this test's scope.)
+fn problem() -> impl Strategy<Value = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    (1usize..=12, 1usize..=4).prop_flat_map(|(n, m)| {
+        (
+            proptest::collection::vec(-2.0f64..2.0, n * n),
+            proptest::collection::vec(-1.0f64..1.0, n * m),
+            proptest::collection::vec(-1.0f64..1.0, n * n),
+            proptest::collection::vec(-1.0f64..1.0, m * m),
+        )
+            .prop_map(move |(a, b, qm, rm)| {
+                let a = DMatrix::from_vec(n, n, a) / (n as f64).sqrt();
+                let b = DMatrix::from_vec(n, m, b);
+                let qm = DMatrix::from_vec(n, n, qm);
+                let rm = DMatrix::from_vec(m, m, rm);
+                let q = qm.transpose() * &qm + DMatrix::identity(n, n) * 0.01;
+                let r = rm.transpose() * &rm + DMatrix::identity(m, m) * 0.1;
+                (a, b, q, r)
+            })
+    })
+}
+
+/// ‖G‖ bound, G = B R⁻¹ Bᵀ.
+fn g_norm(b: &DMatrix<f64>, r: &DMatrix<f64>) -> f64 {
+    b.norm().powi(2) / r.symmetric_eigenvalues().min()
+}
+
+/// The residual is a sum of terms much larger than ‖Q‖ when ‖P‖ is large; its
+/// rounding floor is ε times the largest. CARE terms: Q, AᵀP + PA, PGP.
+/// (Seen over 2000 random cases: ≤ 3e-16 of this; the bound is 1e-13.)
+fn care_tolerance(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
+    1e-13 * (q.norm() + 2.0 * a.norm() * p.norm() + p.norm().powi(2) * g_norm(b, r))
+}
+
+/// DARE terms: Q, P, AᵀPA and AᵀPB(R + BᵀPB)⁻¹BᵀPA (≤ ‖A‖²‖P‖).
+/// (Seen over 2000 random cases: ≤ 3e-14 of this; the bound is 1e-12.)
+fn dare_tolerance(a: &DMatrix<f64>, q: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
+    1e-12 * (q.norm() + p.norm() * (1.0 + 2.0 * a.norm().powi(2)))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_care_has_small_residual_and_stable_closed_loop((a, b, q, r) in problem()) {
+        let s = lqr(&a, &b, &q, &r).unwrap();
+        let tol = care_tolerance(&a, &b, &q, &r, &s.p);
+        prop_assert!(s.riccati_residual <= tol,
+            "residual {:e} > {:e} (‖Q‖ = {:e}, ‖P‖ = {:e})", s.riccati_residual, tol, q.norm(), s.p.norm());
+        prop_assert!(s.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
+        // P symmetric positive semidefinite.
+        prop_assert!((&s.p - s.p.transpose()).norm() <= 1e-12 * s.p.norm());
+        prop_assert!(s.p.symmetric_eigenvalues().min() >= -1e-9 * s.p.norm());
+    }
+
+    #[test]
+    fn random_dare_has_small_residual_and_stable_closed_loop((a, b, q, r) in problem()) {
+        let s = dlqr(&a, &b, &q, &r).unwrap();
+        let tol = dare_tolerance(&a, &q, &s.p);
+        prop_assert!(s.riccati_residual <= tol,
+            "residual {:e} > {:e} (‖Q‖ = {:e}, ‖P‖ = {:e})", s.riccati_residual, tol, q.norm(), s.p.norm());
+        prop_assert!(s.closed_loop_eigenvalues.iter().all(|l| l.norm() < 1.0));
+        prop_assert!(s.p.symmetric_eigenvalues().min() >= -1e-9 * s.p.norm());
+    }
+
+    #[test]
+    fn scalar_care_matches_its_closed_form(
+        a in -20.0f64..20.0, b in prop_oneof![-5.0f64..-0.1, 0.1f64..5.0],
+        q in 0.01f64..10.0, r in 0.01f64..10.0,
+    ) {
+        // (b²/r) x² − 2 a x − q = 0, stabilizing root x = q / (√(a² + b² q / r) − a).
+        let x = q / ((a * a + b * b * q / r).sqrt() - a);
+        let s = care(&dmatrix![a], &dmatrix![b], &dmatrix![q], &dmatrix![r], &RiccatiOptions::default()).unwrap();
+        prop_assert!((s.x[(0, 0)] - x).abs() <= 1e-11 * x, "{} vs {x}", s.x[(0, 0)]);
+    }
+
+    #[test]
+    fn scalar_dare_matches_its_closed_form(
+        a in -5.0f64..5.0, b in prop_oneof![-5.0f64..-0.1, 0.1f64..5.0],
+        q in 0.01f64..10.0, r in 0.01f64..10.0,
+    ) {
+        // b² x² + β x − q r = 0 with β = r (1 − a²) − q b²; positive root, written without cancellation.
+        let beta = r * (1.0 - a * a) - q * b * b;
+        let disc = (beta * beta + 4.0 * b * b * q * r).sqrt();
+        let x = if beta >= 0.0 { 2.0 * q * r / (beta + disc) } else { (disc - beta) / (2.0 * b * b) };
+        let s = dare(&dmatrix![a], &dmatrix![b], &dmatrix![q], &dmatrix![r], &RiccatiOptions::default()).unwrap();
+        prop_assert!((s.x[(0, 0)] - x).abs() <= 1e-11 * x, "{} vs {x}", s.x[(0, 0)]);
+    }
+}
+
+#[test]
+fn double_integrator_with_position_weight_only_is_detectable_and_solved() {
+    // Q = diag(1, 0) weights position only; velocity is seen through A: detectable.
+    let a = dmatrix![0.0, 1.0; 0.0, 0.0];
+    let b = dmatrix![0.0; 1.0];
+    let s = lqr(&a, &b, &dmatrix![1.0, 0.0; 0.0, 0.0], &dmatrix![1.0]).unwrap();
+    // Closed form: P = [[√2, 1], [1, √2]], K = [1, √2].
+    let s2 = 2f64.sqrt();
+    assert!((&s.p - dmatrix![s2, 1.0; 1.0, s2]).norm() < 1e-12, "{}", s.p);
+    assert!((&s.k - dmatrix![1.0, s2]).norm() < 1e-12);
+}
+
+#[test]
+fn an_uncontrollable_stable_mode_is_fine() {
+    // Stabilizable, not controllable: the −1 mode is untouched by B.
+    let a = dmatrix![-1.0, 0.0; 0.0, 1.0];
+    let b = dmatrix![0.0; 1.0];
+    let s = lqr(&a, &b, &DMatrix::identity(2, 2), &dmatrix![1.0]).unwrap();
+    assert!(s.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
+    // Closed forms: P11 from −2 p11 + 1 = 0, P22 = 1 + √2.
+    assert!((s.p[(0, 0)] - 0.5).abs() < 1e-12 && (s.p[(1, 1)] - (1.0 + 2f64.sqrt())).abs() < 1e-12);
+    let sd = dlqr(
+        &dmatrix![0.5, 0.0; 0.0, 2.0],
+        &b,
+        &DMatrix::identity(2, 2),
+        &dmatrix![1.0],
+    )
+    .unwrap();
+    assert!(sd.closed_loop_eigenvalues.iter().all(|l| l.norm() < 1.0));
+    // p11 = 0.25 p11 + 1.
+    assert!((sd.p[(0, 0)] - 4.0 / 3.0).abs() < 1e-12);
+}
+
+#[test]
+fn refinement_is_not_needed_for_the_papers_problems_but_never_hurts() {
+    let a = hoverlab_design::paper::a12(9.81);
+    let b = hoverlab_design::paper::b12();
+    let w = hoverlab_design::paper::ControllerConfig::default().lqr12;
+    let plain = RiccatiOptions {
+        refine_steps: 0,
+        ..Default::default()
+    };
+    let s0 = care(&a, &b, &w.q, &w.r, &plain).unwrap();
+    let s1 = care(&a, &b, &w.q, &w.r, &RiccatiOptions::default()).unwrap();
+    assert!(s1.residual <= s0.residual);
+    assert!((&s0.x - &s1.x).amax() <= 1e-11 * s1.x.amax());
+}
