@@ -4,6 +4,8 @@
 
 mod commands;
 mod common;
+mod io;
+mod metrics;
 
 use clap::{Parser, Subcommand};
 

@@ -1,0 +1,165 @@
+//! Frame conversions and attitude helpers of the readers.
+//!
+//! BROAD and RepoIMU write their vectors in a z-up sensor frame S and their reference as
+//! sensor-to-world with a z-up world E (ENU for BROAD). Into the project's convention (both data
+//! READMEs): a 180° turn about the sensor x axis relabels S as a z-down body frame B,
+//!
+//! ```text
+//! v_B  = (x, −y, −z)                    for every IMU vector
+//! q_NB = q_NE ⊗ q_ES ⊗ q_SB,   q_NE = (0, 1/√2, 1/√2, 0)  (ENU → NED: swap x/y, flip z)
+//!                               q_SB = (0, 1, 0, 0)        (180° about x)
+//! ```
+
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+
+/// A z-up sensor-frame vector as a z-down body-frame vector: `(x, −y, −z)`.
+pub fn sensor_to_body(v: Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(v.x, -v.y, -v.z)
+}
+
+/// `q_NE`: ENU to NED.
+pub fn q_ned_from_enu() -> UnitQuaternion<f64> {
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    UnitQuaternion::new_unchecked(Quaternion::new(0.0, h, h, 0.0))
+}
+
+/// `q_SB`: body (z down) to sensor (z up), 180° about x.
+pub fn q_sensor_from_body() -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new(0.0, 1.0, 0.0, 0.0))
+}
+
+/// A sensor-to-ENU (z-up world) attitude as body(FRD)-to-NED: `q_NE ⊗ q_ES ⊗ q_SB`.
+pub fn enu_sensor_to_ned_body(q_es: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    q_ned_from_enu() * q_es * q_sensor_from_body()
+}
+
+/// The attitude (body-to-NED) that the accelerometer (specific force, body) and magnetometer
+/// (body, any unit) say, by TRIAD: down from `−acc`, east from `down × mag`, north completing the
+/// triad. Without a usable magnetometer, north is the body x axis projected on the horizontal
+/// (heading 0). `None` when the accelerometer is unusable.
+pub fn attitude_from_acc_mag(acc_body: &Vector3<f64>, mag_body: Option<&Vector3<f64>>) -> Option<UnitQuaternion<f64>> {
+    let down = -acc_body.try_normalize(1e-9)?;
+    let east = mag_body
+        .and_then(|m| down.cross(m).try_normalize(1e-9))
+        .or_else(|| {
+            let x = Vector3::x();
+            let north = (x - down * x.dot(&down)).try_normalize(1e-6)?;
+            Some(down.cross(&north))
+        })
+        .or_else(|| {
+            // body x vertical: take body y for east
+            let y = Vector3::y();
+            (y - down * y.dot(&down)).try_normalize(1e-6)
+        })?;
+    let north = east.cross(&down);
+    // Rows of R (body → world) are the world axes in body coordinates.
+    let r = Matrix3::from_rows(&[north.transpose(), east.transpose(), down.transpose()]);
+    Some(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+        r,
+    )))
+}
+
+/// Spherical interpolation between two attitudes along the shorter arc, `s ∈ [0, 1]`.
+pub fn slerp_short(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, s: f64) -> UnitQuaternion<f64> {
+    let b = if a.coords.dot(&b.coords) < 0.0 {
+        UnitQuaternion::new_unchecked(-b.into_inner())
+    } else {
+        *b
+    };
+    a.try_slerp(&b, s, 1e-12).unwrap_or(*a)
+}
+
+/// The mean of attitudes that are close together (chordal mean: the normalized sum after
+/// bringing every quaternion into the first one's hemisphere).
+pub fn mean_attitude(qs: &[UnitQuaternion<f64>]) -> Option<UnitQuaternion<f64>> {
+    let first = qs.first()?;
+    let mut sum = Quaternion::new(0.0, 0.0, 0.0, 0.0);
+    for q in qs {
+        let c = if q.coords.dot(&first.coords) < 0.0 {
+            -q.into_inner()
+        } else {
+            q.into_inner()
+        };
+        sum += c;
+    }
+    UnitQuaternion::try_new(sum, 1e-12)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn level_z_up_sensor_maps_to_level_body_and_gravity_points_down() {
+        // A level, north-facing sensor in ENU (sensor x = east, y = north) reads +g on z.
+        let acc_s = Vector3::new(0.0, 0.0, 9.81);
+        let q_es = UnitQuaternion::identity();
+        let q_nb = enu_sensor_to_ned_body(&q_es);
+        let acc_b = sensor_to_body(acc_s);
+        assert_relative_eq!(acc_b, Vector3::new(0.0, 0.0, -9.81));
+        // Specific force rotated to NED reads (0, 0, −g).
+        assert_relative_eq!(q_nb * acc_b, Vector3::new(0.0, 0.0, -9.81), epsilon = 1e-12);
+        // Sensor x (east) is body x: it must point east in NED.
+        assert_relative_eq!(q_nb * Vector3::x(), Vector3::new(0.0, 1.0, 0.0), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn conversion_agrees_for_any_vector_and_attitude() {
+        // v_N = q_NB v_B must equal the ENU→NED relabelling of v_E = q_ES v_S.
+        let q_es = UnitQuaternion::from_euler_angles(0.4, -0.7, 2.1);
+        let v_s = Vector3::new(0.3, -1.2, 0.8);
+        let v_e = q_es * v_s;
+        let v_n_expected = Vector3::new(v_e.y, v_e.x, -v_e.z);
+        let v_n = enu_sensor_to_ned_body(&q_es) * sensor_to_body(v_s);
+        assert_relative_eq!(v_n, v_n_expected, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn triad_recovers_an_attitude_from_gravity_and_field() {
+        let q_true = UnitQuaternion::from_euler_angles(0.3, -0.4, 2.5);
+        let g_ned = Vector3::new(0.0, 0.0, 9.81);
+        let m_ned = Vector3::new(0.4, 0.0, 0.9); // dip ≈ 66°
+        let acc_b = q_true.inverse() * (-g_ned);
+        let mag_b = q_true.inverse() * m_ned;
+        let q = attitude_from_acc_mag(&acc_b, Some(&mag_b)).unwrap();
+        assert!(q.angle_to(&q_true) < 1e-9, "{}", q.angle_to(&q_true));
+        // Without a magnetometer: tilt right, heading 0.
+        let q6 = attitude_from_acc_mag(&acc_b, None).unwrap();
+        let (r, p, y) = q6.euler_angles();
+        assert_relative_eq!(r, 0.3, epsilon = 1e-9);
+        assert_relative_eq!(p, -0.4, epsilon = 1e-9);
+        assert!(y.abs() < 1e-9);
+    }
+
+    #[test]
+    fn slerp_takes_the_short_way_and_the_mean_ignores_sign() {
+        let a = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1);
+        let b = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.3);
+        let neg_b = UnitQuaternion::new_unchecked(-b.into_inner());
+        let m = slerp_short(&a, &neg_b, 0.5);
+        assert_relative_eq!(m.euler_angles().2, 0.2, epsilon = 1e-12);
+        let mean = mean_attitude(&[a, neg_b]).unwrap();
+        assert_relative_eq!(mean.euler_angles().2, 0.2, epsilon = 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod agree_with_flight {
+    use super::*;
+
+    #[test]
+    fn triad_equals_the_flight_crates_triad() {
+        for k in 0..50 {
+            let q = UnitQuaternion::from_euler_angles(0.1 * k as f64, -0.05 * k as f64, 0.3 * k as f64);
+            let acc = q.inverse() * Vector3::new(0.1, -0.2, -9.8);
+            let mag = q.inverse() * Vector3::new(15.9, 0.3, 41.0);
+            let a = attitude_from_acc_mag(&acc, Some(&mag)).unwrap();
+            let (b, used) =
+                hoverlab_flight::calibration::attitude_from_acc_mag(&acc, &hoverlab_flight::MagReading::Mag3(mag))
+                    .unwrap();
+            assert!(used);
+            assert!(a.angle_to(&b) < 1e-9, "{k}: {}", a.angle_to(&b).to_degrees());
+        }
+    }
+}

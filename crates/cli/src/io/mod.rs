@@ -1,0 +1,310 @@
+//! Readers of recorded IMU data with an attitude reference, all into one
+//! [`Recording`] in the project's convention (body FRD, world NED, quaternions
+//! body-to-world, accelerometer as specific force reading `(0, 0, −g)` level at rest).
+//!
+//! | format | recognised by | reader |
+//! | --- | --- | --- |
+//! | hoverlab / `_std.csv` layout | extension `.csv` and a header with `t_s` | [`csv_std`] |
+//! | RepoIMU original (`;`, two header lines) | first line starts with `Time (s);` | [`repoimu`] |
+//! | PX4 ULog | extension `.ulg` or the `ULog` magic bytes | [`ulog`] |
+//!
+//! The frame of a `_std.csv` file (`--frame`) defaults to NED, except for BROAD
+//! files, which are ENU: a file named like a BROAD trial (`NN_undisturbed_…_std.csv`,
+//! `NN_disturbed_…_std.csv`) or lying beside BROAD's `trials.json` ([`detect_frame`]).
+
+pub mod csv_std;
+pub mod frames;
+pub mod repoimu;
+pub mod ulog;
+
+use anyhow::{Context, Result, bail};
+use hoverlab_flight::ImuSample;
+use nalgebra::UnitQuaternion;
+use std::path::{Path, PathBuf};
+
+/// The world/body frames a CSV file is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Frame {
+    /// world NED, body FRD: the project's own convention, used as is
+    Ned,
+    /// world ENU, body z-up (FLU-like, as BROAD and RepoIMU): converted on load
+    Enu,
+}
+
+/// The file formats the readers know.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// comma-separated, columns by header name (`t_s,gyr_x,…`; BROAD's and pyulog's `_std.csv`)
+    Csv,
+    /// RepoIMU's original semicolon CSV with two header lines
+    Repoimu,
+    /// PX4 ULog
+    Ulog,
+}
+
+/// What the reference attitude of a recording is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ReferenceKind {
+    /// an external measurement (motion capture)
+    GroundTruth,
+    /// another estimator's output (PX4's on-board attitude): agreement, not accuracy
+    OnboardEstimate(String),
+    /// the file has no reference attitude
+    None,
+}
+
+/// One recording, converted to the project's convention.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    /// where it was read from
+    pub source: PathBuf,
+    /// the format it was read as
+    pub format: Format,
+    /// sample times (s), strictly increasing
+    pub t_s: Vec<f64>,
+    /// the sensor samples, `dt` from the timestamps (the first one takes the second's)
+    pub samples: Vec<ImuSample<f64>>,
+    /// reference attitude body(FRD)-to-NED per sample, `None` where the file has none (NaN)
+    pub reference: Vec<Option<UnitQuaternion<f64>>>,
+    /// BROAD's movement flag, when the file has it
+    pub movement: Option<Vec<bool>>,
+    /// every sample carries a magnetometer reading
+    pub has_mag: bool,
+    /// every sample carries the four PWM commands
+    pub has_pwm: bool,
+    /// what the reference is
+    pub reference_kind: ReferenceKind,
+    /// what the reader did to the data beyond unit-free relabelling (alignments, holds, …)
+    pub notes: Vec<String>,
+}
+
+impl Recording {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+    /// Samples with no reference attitude.
+    pub fn reference_nan(&self) -> usize {
+        self.reference.iter().filter(|r| r.is_none()).count()
+    }
+}
+
+/// How to read one input: `--format` and `--frame` if given, else detected.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoadOptions {
+    /// `--format`; detected when `None`
+    pub format: Option<Format>,
+    /// `--frame` (CSV only); detected when `None`
+    pub frame: Option<Frame>,
+}
+
+/// The format of `path`: from its extension and first bytes.
+pub fn detect_format(path: &Path) -> Result<Format> {
+    let mut head = [0u8; 64];
+    let n = {
+        use std::io::Read;
+        let mut f = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+        f.read(&mut head)
+            .with_context(|| format!("cannot read {}", path.display()))?
+    };
+    let head = &head[..n];
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if head.starts_with(b"ULog\x01\x12\x35") || ext == "ulg" {
+        return Ok(Format::Ulog);
+    }
+    if head.starts_with(b"Time (s);") {
+        return Ok(Format::Repoimu);
+    }
+    if ext == "csv" || head.starts_with(b"t_s") {
+        return Ok(Format::Csv);
+    }
+    bail!(
+        "cannot tell the format of {} (not .csv/.ulg, no known header); give --format",
+        path.display()
+    )
+}
+
+/// The frame of a `_std.csv` file: ENU for BROAD (named like a BROAD trial, or beside BROAD's
+/// `trials.json`), NED otherwise.
+pub fn detect_frame(path: &Path) -> Frame {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    let broad_name = name.len() > 3
+        && name.as_bytes()[..2].iter().all(u8::is_ascii_digit)
+        && (name[2..].starts_with("_undisturbed_") || name[2..].starts_with("_disturbed_"));
+    let beside_trials = path
+        .parent()
+        .map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d })
+        .is_some_and(|d| d.join("trials.json").is_file());
+    if broad_name || beside_trials {
+        Frame::Enu
+    } else {
+        Frame::Ned
+    }
+}
+
+/// Read one recording.
+pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
+    let format = match opts.format {
+        Some(f) => f,
+        None => detect_format(path)?,
+    };
+    let rec = match format {
+        Format::Csv => {
+            let frame = opts.frame.unwrap_or_else(|| detect_frame(path));
+            csv_std::read(path, frame)
+        }
+        Format::Repoimu => repoimu::read(path),
+        Format::Ulog => ulog::read(path),
+    }
+    .with_context(|| format!("in {}", path.display()))?;
+    if rec.samples.len() < 2 {
+        bail!("{}: fewer than two samples", path.display());
+    }
+    Ok(rec)
+}
+
+/// The recordings named on the command line: files as given, directories expanded to the files
+/// in them that a reader recognises (`*_std.csv`, `TStick_*.csv`, `*.ulg`, sorted by name). In a
+/// directory, `X_std.csv` is left out when `X.ulg` is beside it (it is the same data).
+pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for input in inputs {
+        if input.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(input)
+                .with_context(|| format!("cannot list {}", input.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file())
+                .filter(|p| {
+                    let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                    n.ends_with("_std.csv") || (n.starts_with("TStick_") && n.ends_with(".csv")) || n.ends_with(".ulg")
+                })
+                .collect();
+            found.sort();
+            let ulogs: Vec<PathBuf> = found
+                .iter()
+                .filter(|p| p.extension().is_some_and(|e| e == "ulg"))
+                .cloned()
+                .collect();
+            found.retain(|p| {
+                let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+                match n.strip_suffix("_std.csv") {
+                    Some(stem) => !ulogs.iter().any(|u| u.file_stem().is_some_and(|s| s == stem)),
+                    None => true,
+                }
+            });
+            if found.is_empty() {
+                bail!(
+                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg) in {}",
+                    input.display()
+                );
+            }
+            out.extend(found);
+        } else if input.is_file() {
+            out.push(input.clone());
+        } else {
+            bail!("no such file or directory: {}", input.display());
+        }
+    }
+    Ok(out)
+}
+
+/// `dt` of every sample from the timestamps: the step from the previous sample; the first sample
+/// takes the second's step.
+pub fn steps_from_times(t_s: &[f64]) -> Vec<f64> {
+    let mut dt: Vec<f64> = t_s.windows(2).map(|w| w[1] - w[0]).collect();
+    let first = dt.first().copied().unwrap_or(0.0);
+    dt.insert(0, first);
+    dt
+}
+
+/// A reference quaternion from four numbers (w, x, y, z): `None` when any is NaN/inf or the norm
+/// is far from 1 (RepoIMU's all-zero rows), else normalized.
+pub fn reference_quaternion(w: f64, x: f64, y: f64, z: f64) -> Option<UnitQuaternion<f64>> {
+    let q = nalgebra::Quaternion::new(w, x, y, z);
+    if !q.coords.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let n = q.norm();
+    if !(0.5..=1.5).contains(&n) {
+        return None;
+    }
+    Some(UnitQuaternion::from_quaternion(q))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hoverlab_flight::MagReading;
+    use nalgebra::Vector3;
+
+    fn data(rel: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(rel)
+    }
+
+    /// Mean of `R·v` over the first `n` samples with a reference.
+    fn mean_world(rec: &Recording, n: usize, f: impl Fn(&ImuSample<f64>) -> Vector3<f64>) -> Vector3<f64> {
+        let v: Vec<Vector3<f64>> = rec
+            .samples
+            .iter()
+            .zip(&rec.reference)
+            .filter_map(|(s, q)| q.map(|q| q * f(s)))
+            .take(n)
+            .collect();
+        v.iter().sum::<Vector3<f64>>() / v.len() as f64
+    }
+
+    #[test]
+    fn broad_excerpt_is_detected_as_enu_and_gravity_reads_down_after_conversion() {
+        let path = data("broad/07_undisturbed_fast_rotation_B_excerpt_std.csv");
+        assert_eq!(detect_format(&path).unwrap(), Format::Csv);
+        assert_eq!(detect_frame(&path), Frame::Enu);
+        let rec = load(&path, LoadOptions::default()).unwrap();
+        assert!(rec.has_mag && rec.movement.is_some());
+        // At rest (the first 2 s): R_NB·acc_B ≈ (0, 0, −9.82), the field points north and down.
+        let f = mean_world(&rec, 500, |s| s.acc_body);
+        assert!((f - Vector3::new(0.0, 0.0, -9.82)).norm() < 0.1, "R·acc = {f}");
+        let m = mean_world(&rec, 500, |s| match s.mag {
+            MagReading::Mag3(m) => m,
+            _ => Vector3::zeros(),
+        });
+        assert!(m.y.abs() < 0.05 * m.norm() && m.x > 10.0 && m.z > 35.0, "R·mag = {m}");
+        // Read as NED instead, gravity would point up: the conversion matters.
+        let wrong = load(
+            &path,
+            LoadOptions {
+                format: None,
+                frame: Some(Frame::Ned),
+            },
+        )
+        .unwrap();
+        assert!(mean_world(&wrong, 500, |s| s.acc_body).z > 9.0);
+    }
+
+    #[test]
+    fn px4_excerpt_needs_no_conversion() {
+        let path = data("px4/sample_excerpt.ulg");
+        let rec = load(&path, LoadOptions::default()).unwrap();
+        assert_eq!(rec.format, Format::Ulog);
+        assert!(rec.len() > 2000 && rec.has_mag);
+        let f = mean_world(&rec, 300, |s| s.acc_body);
+        assert!((f - Vector3::new(0.0, 0.0, -9.70)).norm() < 0.15, "R·acc = {f}");
+        assert!(matches!(rec.reference_kind, ReferenceKind::OnboardEstimate(_)));
+        let dt = rec.samples[100].dt;
+        assert!((0.002..0.006).contains(&dt), "dt = {dt}");
+    }
+
+    #[test]
+    fn expanding_a_directory_finds_recordings_and_prefers_ulog_over_its_std_csv() {
+        let dir = tempfile::tempdir().unwrap();
+        for n in ["a.ulg", "a_std.csv", "b_std.csv", "TStick_X.csv", "notes.txt", "x.hdf5"] {
+            std::fs::write(dir.path().join(n), "").unwrap();
+        }
+        let found = expand_inputs(&[dir.path().to_path_buf()]).unwrap();
+        let names: Vec<&str> = found.iter().map(|p| p.file_name().unwrap().to_str().unwrap()).collect();
+        assert_eq!(names, ["TStick_X.csv", "a.ulg", "b_std.csv"]);
+    }
+}

@@ -1,0 +1,284 @@
+//! PX4 ULog logs, read with the `px4-ulog` crate. Fields differ between PX4 versions, so every
+//! field is looked up by name, and the error names the topic or field that is missing.
+//!
+//! | what | topic and fields |
+//! | --- | --- |
+//! | gyro, accelerometer | `sensor_combined`: `timestamp` (µs), `gyro_rad[0..3]`, `accelerometer_m_s2[0..3]`, `gyro_integral_dt` if present |
+//! | magnetometer | `vehicle_magnetometer.magnetometer_ga[0..3]`, else `sensor_mag.{x,y,z}`, else `sensor_combined.magnetometer_ga[0..3]` (old logs, timestamp + `magnetometer_timestamp_relative`) |
+//! | reference | `vehicle_attitude.q[0..4]` (w, x, y, z): **PX4's own estimate, not ground truth** |
+//!
+//! PX4 uses the project's convention (FRD, NED, body-to-NED quaternion, specific force), so the
+//! data are not rotated. One sample per `sensor_combined` message; `dt` is `gyro_integral_dt`
+//! (the gyro's integration interval) when the log has it, else the timestamp step. The latest
+//! magnetometer sample at or before each IMU time is held (no reading before the first one). The
+//! reference is slerped onto the IMU times; outside its time span it is missing (NaN).
+//! A truncated or malformed log is an error, never a partial result.
+
+use super::frames::slerp_short;
+use super::{Format, Recording, ReferenceKind, steps_from_times};
+use anyhow::{Result, anyhow, bail};
+use hoverlab_flight::{ImuSample, MagReading};
+use nalgebra::{UnitQuaternion, Vector3};
+use px4_ulog::full_parser::{Completeness, MultiId, ParsedData, SomeVec};
+use std::collections::HashMap;
+use std::path::Path;
+
+type Topic = HashMap<String, SomeVec>;
+
+/// One field of a topic as `f64`.
+fn to_f64(v: &SomeVec) -> Vec<f64> {
+    match v {
+        SomeVec::Int8(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::UInt8(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::Int16(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::UInt16(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::Int32(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::UInt32(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::Int64(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::UInt64(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::Float(v) => v.iter().map(|&x| x as f64).collect(),
+        SomeVec::Double(v) => v.clone(),
+        SomeVec::Bool(v) => v.iter().map(|&x| x as u8 as f64).collect(),
+        SomeVec::Char(v) => v.iter().map(|&x| x as u32 as f64).collect(),
+    }
+}
+
+fn is_integer(v: &SomeVec) -> bool {
+    !matches!(v, SomeVec::Float(_) | SomeVec::Double(_))
+}
+
+/// A topic's first instance, or an error naming it.
+fn topic<'a>(data: &'a ParsedData, name: &str, why: &str) -> Result<&'a Topic> {
+    data.messages
+        .get(name)
+        .and_then(|inst| inst.get(&MultiId::new(0)).or_else(|| inst.values().next()))
+        .ok_or_else(|| {
+            let mut topics: Vec<&str> = data.messages.keys().map(String::as_str).collect();
+            topics.sort();
+            anyhow!("ULog has no topic `{name}` ({why}); its topics: {}", topics.join(", "))
+        })
+}
+
+fn field(t: &Topic, topic: &str, name: &str) -> Result<Vec<f64>> {
+    t.get(name).map(to_f64).ok_or_else(|| {
+        let mut fields: Vec<&str> = t.keys().map(String::as_str).collect();
+        fields.sort();
+        anyhow!(
+            "ULog topic `{topic}` has no field `{name}`; its fields: {}",
+            fields.join(", ")
+        )
+    })
+}
+
+fn vec3(t: &Topic, topic: &str, names: [&str; 3]) -> Result<Vec<Vector3<f64>>> {
+    let (x, y, z) = (
+        field(t, topic, names[0])?,
+        field(t, topic, names[1])?,
+        field(t, topic, names[2])?,
+    );
+    Ok(x.iter()
+        .zip(&y)
+        .zip(&z)
+        .map(|((&x, &y), &z)| Vector3::new(x, y, z))
+        .collect())
+}
+
+/// Parse the log; a truncated or malformed file is an error.
+fn parse_file(path: &Path) -> Result<ParsedData> {
+    let p = path.to_str().ok_or_else(|| anyhow!("path is not UTF-8"))?.to_string();
+    // The crate aims never to panic on malformed input; should it still do, report an error.
+    let parsed = std::panic::catch_unwind(move || px4_ulog::full_parser::read_file(&p))
+        .map_err(|_| anyhow!("the ULog parser failed on this file (corrupted?)"))?
+        .map_err(|e| anyhow!("not a readable ULog: {e}"))?;
+    match &parsed.completeness {
+        Completeness::Complete => Ok(parsed),
+        Completeness::Truncated => bail!("ULog is truncated: the file ends inside a record"),
+        Completeness::MalformedRecord(m) => bail!("ULog is corrupted: malformed record ({m})"),
+    }
+}
+
+/// Read a PX4 ULog (see the module documentation).
+pub fn read(path: &Path) -> Result<Recording> {
+    let data = parse_file(path)?;
+    let sc = topic(&data, "sensor_combined", "needed for gyro and accelerometer")?;
+    let att = topic(&data, "vehicle_attitude", "needed for the reference attitude")?;
+    let imu_t_us = field(sc, "sensor_combined", "timestamp")?;
+    let gyr = vec3(sc, "sensor_combined", ["gyro_rad[0]", "gyro_rad[1]", "gyro_rad[2]"])?;
+    let acc = vec3(
+        sc,
+        "sensor_combined",
+        [
+            "accelerometer_m_s2[0]",
+            "accelerometer_m_s2[1]",
+            "accelerometer_m_s2[2]",
+        ],
+    )?;
+    let mut notes = Vec::new();
+
+    // Keep strictly increasing IMU timestamps (a log may repeat one at a reset).
+    let mut keep = Vec::with_capacity(imu_t_us.len());
+    let mut last = f64::NEG_INFINITY;
+    for (i, &t) in imu_t_us.iter().enumerate() {
+        if t > last && t.is_finite() {
+            keep.push(i);
+            last = t;
+        }
+    }
+    if keep.len() < imu_t_us.len() {
+        notes.push(format!(
+            "{} sensor_combined messages with non-increasing timestamps dropped",
+            imu_t_us.len() - keep.len()
+        ));
+    }
+    let t_s: Vec<f64> = keep.iter().map(|&i| imu_t_us[i] * 1e-6).collect();
+    let mut dt = steps_from_times(&t_s);
+    if let Some(idt) = sc.get("gyro_integral_dt") {
+        let unit = if is_integer(idt) { 1e-6 } else { 1.0 };
+        let idt = to_f64(idt);
+        let mut used = 0;
+        for (k, &i) in keep.iter().enumerate() {
+            let d = idt[i] * unit;
+            // Trust the integration interval when it is plausible against the timestamp step.
+            if d.is_finite() && d > 0.0 && d < 3.0 * dt[k].max(1e-4) {
+                dt[k] = d;
+                used += 1;
+            }
+        }
+        notes.push(format!(
+            "dt from sensor_combined.gyro_integral_dt ({used} of {} samples), else from timestamps",
+            keep.len()
+        ));
+    }
+
+    let (mag_t_us, mag, mag_source) = magnetometer(&data, sc)?;
+    notes.push(match &mag_source {
+        Some(s) => format!("magnetometer from {s}, latest sample held at each IMU time"),
+        None => "no magnetometer in the log: heading is gyro-only".into(),
+    });
+
+    let att_t_us = field(att, "vehicle_attitude", "timestamp")?;
+    let q = [0, 1, 2, 3].map(|i| field(att, "vehicle_attitude", &format!("q[{i}]")));
+    let [qw, qx, qy, qz] = q;
+    let (qw, qx, qy, qz) = (qw?, qx?, qy?, qz?);
+    let att_q: Vec<Option<UnitQuaternion<f64>>> = (0..att_t_us.len())
+        .map(|i| super::reference_quaternion(qw[i], qx[i], qy[i], qz[i]))
+        .collect();
+    let reference = resample_reference(&att_t_us, &att_q, &t_s);
+    notes.push("reference = vehicle_attitude (PX4's on-board estimate), slerped onto the IMU times".into());
+
+    let mut samples = Vec::with_capacity(t_s.len());
+    let mut m_idx = 0usize;
+    for (k, &i) in keep.iter().enumerate() {
+        let mut s = ImuSample::new(dt[k], gyr[i], acc[i]);
+        let t = imu_t_us[i];
+        while m_idx < mag_t_us.len() && mag_t_us[m_idx] <= t {
+            m_idx += 1;
+        }
+        if m_idx > 0 {
+            s = s.with_mag(MagReading::Mag3(mag[m_idx - 1]));
+        }
+        samples.push(s);
+    }
+    let has_mag = !samples.is_empty() && samples.iter().all(|s| matches!(s.mag, MagReading::Mag3(_)));
+    Ok(Recording {
+        source: path.to_path_buf(),
+        format: Format::Ulog,
+        t_s,
+        samples,
+        reference,
+        movement: None,
+        has_mag,
+        has_pwm: false,
+        reference_kind: ReferenceKind::OnboardEstimate(
+            "vehicle_attitude is PX4's own on-board estimate, not ground truth: the RMSE measures agreement with PX4"
+                .into(),
+        ),
+        notes,
+    })
+}
+
+/// The magnetometer samples (time µs, body vector) and where they came from; in time order,
+/// de-duplicated (the held values of `sensor_combined` repeat).
+type MagSeries = (Vec<f64>, Vec<Vector3<f64>>, Option<String>);
+fn magnetometer(data: &ParsedData, sc: &Topic) -> Result<MagSeries> {
+    let (t, m, source) = if let Ok(vm) = topic(data, "vehicle_magnetometer", "") {
+        let t = field(vm, "vehicle_magnetometer", "timestamp")?;
+        let m = vec3(
+            vm,
+            "vehicle_magnetometer",
+            ["magnetometer_ga[0]", "magnetometer_ga[1]", "magnetometer_ga[2]"],
+        )?;
+        (t, m, "vehicle_magnetometer")
+    } else if let Ok(sm) = topic(data, "sensor_mag", "") {
+        (
+            field(sm, "sensor_mag", "timestamp")?,
+            vec3(sm, "sensor_mag", ["x", "y", "z"])?,
+            "sensor_mag",
+        )
+    } else if sc.contains_key("magnetometer_ga[0]") {
+        let t = field(sc, "sensor_combined", "timestamp")?;
+        let rel = sc.get("magnetometer_timestamp_relative").map(to_f64);
+        let m = vec3(
+            sc,
+            "sensor_combined",
+            ["magnetometer_ga[0]", "magnetometer_ga[1]", "magnetometer_ga[2]"],
+        )?;
+        // PX4 marks "no new sample" with a relative timestamp of INT32_MAX (RELATIVE_TIMESTAMP_INVALID).
+        let t: Vec<f64> = match rel {
+            Some(rel) => t
+                .iter()
+                .zip(&rel)
+                .map(|(&t, &r)| if r.abs() < 2.0e9 { t + r } else { f64::NAN })
+                .collect(),
+            None => t,
+        };
+        (t, m, "sensor_combined.magnetometer_ga")
+    } else {
+        return Ok((Vec::new(), Vec::new(), None));
+    };
+    let mut ts = Vec::new();
+    let mut ms = Vec::new();
+    for (t, m) in t.into_iter().zip(m) {
+        if !t.is_finite() || !m.iter().all(|x| x.is_finite()) || m.norm_squared() == 0.0 {
+            continue;
+        }
+        if ts.last().is_some_and(|&l| t <= l) {
+            continue;
+        }
+        ts.push(t);
+        ms.push(m);
+    }
+    Ok((ts, ms, Some(source.to_string())))
+}
+
+/// The reference at each of `t_s` (s): slerp between the attitude messages around it (times µs);
+/// `None` outside their span or next to a missing one.
+fn resample_reference(
+    att_t_us: &[f64],
+    att_q: &[Option<UnitQuaternion<f64>>],
+    t_s: &[f64],
+) -> Vec<Option<UnitQuaternion<f64>>> {
+    let mut out = Vec::with_capacity(t_s.len());
+    let mut j = 0usize;
+    for &t in t_s {
+        let t_us = t * 1e6;
+        while j + 1 < att_t_us.len() && att_t_us[j + 1] <= t_us {
+            j += 1;
+        }
+        let q = if j + 1 < att_t_us.len() && att_t_us[j] <= t_us {
+            match (att_q[j], att_q[j + 1]) {
+                (Some(a), Some(b)) if att_t_us[j + 1] > att_t_us[j] => {
+                    let s = (t_us - att_t_us[j]) / (att_t_us[j + 1] - att_t_us[j]);
+                    Some(slerp_short(&a, &b, s))
+                }
+                _ => None,
+            }
+        } else if att_t_us.last() == Some(&t_us) {
+            att_q[j]
+        } else {
+            None
+        };
+        out.push(q);
+    }
+    out
+}
