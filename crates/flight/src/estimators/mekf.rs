@@ -38,12 +38,12 @@
 //! ([`Mekf::propagate`]).
 //!
 //! # Measurements
-//! Every measurement is fused as scalars (sequentially, with the innovation of
-//! each corrected by the error estimate of the previous ones, which is exactly the
-//! batch update for a diagonal `R`), in the Joseph form
-//! `P ← (I − k h) P (I − k h)ᵀ + r k kᵀ`; after all updates `P` is
-//! re-symmetrized and its variances clamped ([`ATT_VAR_MIN`], [`ATT_VAR_MAX`],
-//! [`BIAS_VAR_MIN`], [`BIAS_VAR_MAX`]).
+//! The accelerometer's two rows and the magnetometer's (or compass's) row are
+//! fused together in one update, and the rest detector's three rows after them,
+//! in the Joseph form `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ` with `S` factored by
+//! Cholesky (`fuse_batch`); after all updates `P` is re-symmetrized and its
+//! variances clamped ([`ATT_VAR_MIN`], [`ATT_VAR_MAX`], [`BIAS_VAR_MIN`],
+//! [`BIAS_VAR_MAX`]).
 //!
 //! * **Accelerometer** — the direction of gravity. Predicted unit specific force
 //!   `ĥ = −R̂ᵀ e_D` ([`specific_force_direction`]); with `R = R̂ Exp(δθ)`,
@@ -109,10 +109,10 @@
 //! ```
 
 use super::AttitudeEstimator;
-use crate::attitude::{euler_from_quaternion, wrap_pi};
+use crate::attitude::euler_from_quaternion;
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
-use nalgebra::{Matrix2, Matrix3, Matrix6, UnitQuaternion, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
 /// First index of the attitude error δθ (body rotation vector, rad) in the error state.
 pub const ATT: usize = 0;
@@ -380,8 +380,9 @@ struct MagReference<T: Float> {
     sin_dip: T,
     /// cos of the dip
     cos_dip: T,
-    /// heading of the horizontal field in the world frame (rad)
-    heading: T,
+    /// cos and sin of the heading of the horizontal field in the world frame
+    heading_cos: T,
+    heading_sin: T,
     /// continuous time the magnetometer has been gated out (s)
     rejected_time: T,
     /// time since the last fused magnetic reading (s)
@@ -403,7 +404,8 @@ impl<T: Float> MagReference<T> {
             norm: T::zero(),
             sin_dip: T::zero(),
             cos_dip: T::one(),
-            heading: T::zero(),
+            heading_cos: T::one(),
+            heading_sin: T::zero(),
             rejected_time: T::zero(),
             since_fused: T::zero(),
             ever_fused: false,
@@ -437,7 +439,11 @@ impl<T: Float> MagReference<T> {
         self.sin_dip = d.z / dn;
         self.cos_dip = (d.x * d.x + d.y * d.y).sqrt() / dn;
         if self.learn_heading {
-            self.heading = d.y.atan2(d.x);
+            let dh = (d.x * d.x + d.y * d.y).sqrt();
+            if dh > T::zero() {
+                self.heading_cos = d.x / dh;
+                self.heading_sin = d.y / dh;
+            }
         }
     }
 }
@@ -517,10 +523,10 @@ impl<T: Float> Mekf<T> {
         let ptt = p.fixed_view::<3, 3>(ATT, ATT).into_owned();
         let ptb = p.fixed_view::<3, 3>(ATT, BIAS).into_owned();
         let pbb = p.fixed_view::<3, 3>(BIAS, BIAS).into_owned();
-        // Pθb⁺ = A Pθb + B Pbb ;  Pθθ⁺ = (A Pθθ + B Pbθ) Aᵀ + Pθb⁺ Bᵀ
-        let x = a * ptb + b * pbb;
-        let y = a * ptt + b * ptb.transpose();
-        let mut ptt_new = y * a.transpose() + x * b.transpose();
+        // Pθb⁺ = A Pθb + B Pbb ;  Pθθ⁺ = (A Pθθ + B Pbθ) Aᵀ + Pθb⁺ Bᵀ  (Pbθ = Pθbᵀ)
+        let x = mul3(&a, &ptb) + mul3(&b, &pbb);
+        let y = mul3(&a, &ptt) + mul3_bt(&b, &ptb);
+        let mut ptt_new = mul3_bt(&y, &a) + mul3_bt(&x, &b);
         let mut ptb_new = x;
         let mut pbb_new = pbb;
         let k = &self.coef;
@@ -540,7 +546,7 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The accelerometer update (module docs); returns whether it was fused.
-    fn fuse_acc(&mut self, acc: &Vector3<T>, dt: T, dx: &mut Vector6<T>) -> bool {
+    fn fuse_acc(&mut self, acc: &Vector3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         let nrm = acc.norm();
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
@@ -549,21 +555,20 @@ impl<T: Float> Mekf<T> {
         let z = acc / nrm;
         let h = specific_force_direction(&self.state.q);
         let (e1, e2) = tangent_basis(&h);
-        let hj = acc_jacobian(&e1, &e2);
+        // H_θ = [−e₂ᵀ; e₁ᵀ] (acc_jacobian)
         let y = Vector2::new(e1.dot(&z), e2.dot(&z));
         let r = self.coef.acc_dir_psd / dt;
         // innovation covariance S = H Pθθ Hᵀ + r I (2×2) for the gate
-        let ptt = self.state.p.fixed_view::<3, 3>(ATT, ATT);
-        let ph0 = ptt * hj.row(0).transpose();
-        let ph1 = ptt * hj.row(1).transpose();
-        let s = Matrix2::new(
-            hj.row(0).dot(&ph0.transpose()) + r,
-            hj.row(0).dot(&ph1.transpose()),
-            hj.row(1).dot(&ph0.transpose()),
-            hj.row(1).dot(&ph1.transpose()) + r,
-        );
-        let det = s.m11 * s.m22 - s.m12 * s.m21;
-        let d2 = (s.m22 * y.x * y.x - (s.m12 + s.m21) * y.x * y.y + s.m11 * y.y * y.y) / det;
+        let p = &self.state.p;
+        let pe = |e: &Vector3<T>| -> Vector3<T> {
+            Vector3::from_fn(|i, _| p[(ATT + i, ATT)] * e.x + p[(ATT + i, ATT + 1)] * e.y + p[(ATT + i, ATT + 2)] * e.z)
+        };
+        let (pe1, pe2) = (pe(&e1), pe(&e2));
+        let s00 = e2.dot(&pe2) + r;
+        let s01 = -e2.dot(&pe1);
+        let s11 = e1.dot(&pe1) + r;
+        let det = s00 * s11 - s01 * s01;
+        let d2 = (s11 * y.x * y.x - (s01 + s01) * y.x * y.y + s00 * y.y * y.y) / det;
         // written so that a NaN distance fails the gate
         let passes = d2 <= self.coef.acc_gate2;
         if !passes && !self.state.acc_recovering {
@@ -573,13 +578,13 @@ impl<T: Float> Mekf<T> {
         if passes {
             self.state.acc_recovering = false;
         }
-        fuse_scalar(&mut self.state.p, dx, ATT, &hj.row(0).transpose(), y.x, r);
-        fuse_scalar(&mut self.state.p, dx, ATT, &hj.row(1).transpose(), y.y, r);
+        rows.push(-e2, y.x, r);
+        rows.push(e1, y.y, r);
         true
     }
 
     /// The 3-axis magnetometer update (module docs); returns whether it was fused.
-    fn fuse_mag3(&mut self, m: &Vector3<T>, dt: T, dx: &mut Vector6<T>) -> bool {
+    fn fuse_mag3(&mut self, m: &Vector3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
         let w = st.q * m;
@@ -613,16 +618,18 @@ impl<T: Float> Mekf<T> {
             st.health.gated_mag += 1;
             return false;
         }
-        let y = wrap_pi(st.mag.heading - w.y.atan2(w.x));
+        // y = α_ref − α(w), wrapped: the signed angle from w's horizontal direction to the reference's
+        let (rc, rs) = (st.mag.heading_cos, st.mag.heading_sin);
+        let y = atan2_near_zero(w.x * rs - w.y * rc, w.x * rc + w.y * rs);
         // heading-only: H_θ = (R̂ᵀ e_D)ᵀ (module docs)
         let down_body = st.q.inverse_transform_vector(&Vector3::z());
         let r = self.coef.mag_psd / dt * w2 / n;
-        fuse_scalar(&mut st.p, dx, ATT, &down_body, y, r);
+        rows.push(down_body, y, r);
         true
     }
 
     /// The 2-axis compass update (module docs); returns whether it was fused.
-    fn fuse_compass(&mut self, x: T, y: T, dt: T, dx: &mut Vector6<T>) -> bool {
+    fn fuse_compass(&mut self, x: T, y: T, dt: T, rows: &mut Rows<T>) -> bool {
         let st = &mut self.state;
         let nb = st.q.inverse_transform_vector(&Vector3::x());
         let n2 = nb.x * nb.x + nb.y * nb.y;
@@ -631,13 +638,14 @@ impl<T: Float> Mekf<T> {
             st.health.gated_mag += 1;
             return false;
         }
-        let innovation = wrap_pi(y.atan2(x) - nb.y.atan2(nb.x));
+        // wrap(atan2(y, x) − atan2(n_y, n_x)): the signed angle from the predicted to the measured reading
+        let innovation = atan2_near_zero(nb.x * y - nb.y * x, nb.x * x + nb.y * y);
         let hj = compass_jacobian(&st.q);
         // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
         let u = st.q.inverse_transform_vector(&Vector3::z());
         let h = u * hj.dot(&u);
         let r = self.coef.compass_psd / dt;
-        fuse_scalar(&mut st.p, dx, ATT, &h, innovation, r);
+        rows.push(h, innovation, r);
         true
     }
 
@@ -645,18 +653,15 @@ impl<T: Float> Mekf<T> {
     fn fuse_zero_rate(&mut self, gyr: &Vector3<T>, dt: T, dx: &mut Vector6<T>) {
         let r = self.coef.gyr_psd / dt + self.coef.rest_rate_var;
         let y = gyr - self.state.bias;
-        for i in 0..3 {
-            let mut h = Vector3::zeros();
-            h[i] = T::one();
-            fuse_scalar(&mut self.state.p, dx, BIAS, &h, y[i], r);
-        }
+        let h = [Vector3::x(), Vector3::y(), Vector3::z()];
+        fuse_batch::<T, BIAS, 3>(&mut self.state.p, dx, &h, &[y.x, y.y, y.z], &[r, r, r]);
     }
 
     /// Fold the error estimate into `q`, `b`; re-symmetrize and clamp `P`.
     fn apply_correction(&mut self, dx: &Vector6<T>) {
         let st = &mut self.state;
         let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
-        st.q *= UnitQuaternion::from_scaled_axis(dtheta);
+        st.q *= exp_rotation(&dtheta);
         st.q = UnitQuaternion::new_normalize(st.q.into_inner());
         st.bias += dx.fixed_rows::<3>(BIAS);
         condition_covariance(&mut st.p);
@@ -741,7 +746,8 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         self.propagate(&omega, dt);
 
         let mut dx = Vector6::zeros();
-        let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, dt, &mut dx);
+        let mut rows = Rows::new();
+        let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, dt, &mut rows);
         if acc_fused {
             self.state.acc_rejected_time = T::zero();
         } else {
@@ -753,10 +759,12 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         flags.acc_rejected = !acc_fused;
 
         let mag_fused = match (sample.mag, mag_valid) {
-            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, dt, &mut dx),
-            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, dt, &mut dx),
+            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, dt, &mut rows),
+            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, dt, &mut rows),
             _ => false,
         };
+        // accelerometer and magnetometer rows in one Joseph update
+        fuse_rows::<T, ATT>(&mut self.state.p, &mut dx, &rows);
         flags.mag_rejected = !mag_fused;
         if mag_fused {
             self.state.mag.ever_fused = true;
@@ -811,7 +819,7 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
     let phi = omega * dt;
     let angle2 = phi.norm_squared();
     let angle = angle2.sqrt();
-    let dq = UnitQuaternion::from_scaled_axis(phi);
+    let dq = exp_rotation(&phi);
     let a = dq.to_rotation_matrix().into_inner().transpose();
     // J_r(φ) = I − c1 [φ]× + c2 [φ]×²
     let (c1, c2) = if angle < c::<T>(SERIES_ANGLE) {
@@ -824,9 +832,62 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
         let (s, co) = angle.sin_cos();
         ((T::one() - co) / angle2, (angle - s) / (angle2 * angle))
     };
+    // [φ]×² = φφᵀ − |φ|² I, so J_r = (1 − c2 |φ|²) I − c1 [φ]× + c2 φφᵀ
     let k = phi.cross_matrix();
-    let jr = Matrix3::identity() - k * c1 + k * k * c2;
+    let jr = Matrix3::identity() * (T::one() - c2 * angle2) - k * c1 + phi * phi.transpose() * c2;
     (a, -jr * dt, dq)
+}
+
+/// `a b` for 3×3 matrices, written out (nalgebra's generic product loops are slower at this size).
+#[inline(always)]
+fn mul3<T: Float>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+}
+
+/// `a bᵀ` for 3×3 matrices, written out.
+#[inline(always)]
+fn mul3_bt<T: Float>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(j, 0)] + a[(i, 1)] * b[(j, 1)] + a[(i, 2)] * b[(j, 2)])
+}
+
+/// Below this half angle (rad) [`exp_rotation`] uses its Taylor series: the first
+/// dropped terms, `x⁷/5040` and `x⁸/40320`, are below 3e-16 there (f64 rounding).
+pub const EXP_SERIES_HALF_ANGLE: f64 = 0.02;
+
+/// `Exp(φ)`: the unit quaternion of the rotation vector `φ` (rad),
+/// `(cos(|φ|/2), sin(|φ|/2) φ/|φ|)`; by its Taylor series for small angles (every
+/// gyro step and correction of a filter at ≥ 100 Hz below 4 rad/s), which avoids
+/// `sin`/`cos` with no loss of accuracy.
+pub fn exp_rotation<T: Float>(phi: &Vector3<T>) -> UnitQuaternion<T> {
+    let half: T = c(0.5);
+    let x2 = phi.norm_squared() * half * half;
+    let lim: T = c(EXP_SERIES_HALF_ANGLE);
+    if x2 < lim * lim {
+        // cos x = 1 − x²/2 + x⁴/24 − x⁶/720;  sin(x)/x = 1 − x²/6 + x⁴/120 − x⁶/5040
+        let cos = T::one() - x2 * (c::<T>(0.5) - x2 * (c::<T>(1.0 / 24.0) - x2 * c::<T>(1.0 / 720.0)));
+        let sinc = T::one() - x2 * (c::<T>(1.0 / 6.0) - x2 * (c::<T>(1.0 / 120.0) - x2 * c::<T>(1.0 / 5040.0)));
+        let v = phi * (half * sinc);
+        UnitQuaternion::new_unchecked(Quaternion::new(cos, v.x, v.y, v.z))
+    } else {
+        UnitQuaternion::from_scaled_axis(*phi)
+    }
+}
+
+/// Below this `|y/x|` [`atan2_near_zero`] uses its series (first dropped term `t¹¹/11 < 5e-16`).
+pub const ATAN_SERIES_MAX: f64 = 0.05;
+
+/// `atan2(y, x)`, by the series of `atan(y/x)` when the angle is small (`x > 0`,
+/// `|y| ≤ 0.05 x`: the usual case of an innovation), else by `atan2`.
+pub fn atan2_near_zero<T: Float>(y: T, x: T) -> T {
+    if x > T::zero() && y.abs() <= c::<T>(ATAN_SERIES_MAX) * x {
+        let t = y / x;
+        let t2 = t * t;
+        // atan t = t (1 − t²/3 + t⁴/5 − t⁶/7 + t⁸/9)
+        t * (T::one()
+            - t2 * (c::<T>(1.0 / 3.0) - t2 * (c::<T>(1.0 / 5.0) - t2 * (c::<T>(1.0 / 7.0) - t2 * c::<T>(1.0 / 9.0)))))
+    } else {
+        y.atan2(x)
+    }
 }
 
 /// The predicted unit specific force in the body frame, `−R(q)ᵀ e_D` (level: `(0, 0, −1)`).
@@ -891,20 +952,165 @@ pub fn compass_jacobian<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
     Vector3::new(n.x * n.z / h2, n.y * n.z / h2, -T::one())
 }
 
-/// One scalar measurement `y = hᵀ δx_block + v`, `v ~ N(0, r)`, where `h` acts on
-/// the 3 error states starting at `block` ([`ATT`] or [`BIAS`]); updates the
-/// accumulated error estimate `dx` and `P` in the Joseph form
-/// `P ← (I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ`, computed as
-/// `M = P − k uᵀ` (`u = P h`, so `hᵀ P = uᵀ`), then `P = M − (M h) kᵀ + r k kᵀ`.
-fn fuse_scalar<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, block: usize, h: &Vector3<T>, y: T, r: T) {
-    let u: Vector6<T> = p.fixed_columns::<3>(block) * h;
-    let s = h.dot(&u.fixed_rows::<3>(block)) + r;
-    let k = u / s;
-    let innovation = y - h.dot(&dx.fixed_rows::<3>(block));
-    *dx += k * innovation;
-    let m = *p - k * u.transpose();
-    let mh: Vector6<T> = m.fixed_columns::<3>(block) * h;
-    *p = m - mh * k.transpose() + (k * r) * k.transpose();
+/// Up to three scalar measurement rows `yₐ = hₐᵀ δx_block + vₐ`, `vₐ ~ N(0, rₐ)`, independent.
+#[derive(Clone, Copy, Debug)]
+struct Rows<T: Float> {
+    h: [Vector3<T>; 3],
+    y: [T; 3],
+    r: [T; 3],
+    n: usize,
+}
+
+impl<T: Float> Rows<T> {
+    fn new() -> Self {
+        Self {
+            h: [Vector3::zeros(); 3],
+            y: [T::zero(); 3],
+            r: [T::zero(); 3],
+            n: 0,
+        }
+    }
+    fn push(&mut self, h: Vector3<T>, y: T, r: T) {
+        debug_assert!(self.n < 3, "more than 3 measurement rows");
+        if self.n < 3 {
+            self.h[self.n] = h;
+            self.y[self.n] = y;
+            self.r[self.n] = r;
+            self.n += 1;
+        }
+    }
+}
+
+/// Fuse the collected rows (on the 3 error states from `BLOCK`) in one update.
+fn fuse_rows<T: Float, const BLOCK: usize>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, rows: &Rows<T>) {
+    let (h, y, r) = (&rows.h, &rows.y, &rows.r);
+    match rows.n {
+        1 => fuse_batch::<T, BLOCK, 1>(p, dx, &[h[0]], &[y[0]], &[r[0]]),
+        2 => fuse_batch::<T, BLOCK, 2>(p, dx, &[h[0], h[1]], &[y[0], y[1]], &[r[0], r[1]]),
+        3 => fuse_batch::<T, BLOCK, 3>(p, dx, h, y, r),
+        _ => true,
+    };
+}
+
+/// The Kalman update for `N` independent rows `yₐ = hₐᵀ δx_block + vₐ` acting on the 3
+/// error states from `BLOCK` ([`ATT`] or [`BIAS`]): updates the accumulated error
+/// estimate `dx` (the innovation is taken about it, `ν = y − H dx`) and `P` in the
+/// Joseph form `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ`, computed as
+///
+/// ```text
+/// U = P Hᵀ                 (6×N)
+/// S = H U + R = L Lᵀ       (N×N, Cholesky)
+/// K = U S⁻¹                (6×N, two triangular solves per row)
+/// M = (I − K H) P = P − K Uᵀ      (HP = Uᵀ, P symmetric)
+/// P = M (I − K H)ᵀ + K R Kᵀ = M − (M Hᵀ) Kᵀ + K R Kᵀ
+/// ```
+///
+/// The upper triangle of the last line is computed and mirrored, so `P` comes out
+/// exactly symmetric. When `S` is not positive definite (impossible with `R > 0`
+/// and `P` positive semi-definite; a NaN would do it) nothing is changed and
+/// `false` is returned.
+#[inline]
+fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
+    p: &mut Matrix6<T>,
+    dx: &mut Vector6<T>,
+    h: &[Vector3<T>; N],
+    y: &[T; N],
+    r: &[T; N],
+) -> bool {
+    let (b0, b1, b2) = (BLOCK, BLOCK + 1, BLOCK + 2);
+    // U = P Hᵀ
+    let mut u = [[T::zero(); N]; 6];
+    for (i, ui) in u.iter_mut().enumerate() {
+        let (p0, p1, p2) = (p[(i, b0)], p[(i, b1)], p[(i, b2)]);
+        for (a, uia) in ui.iter_mut().enumerate() {
+            *uia = p0 * h[a].x + p1 * h[a].y + p2 * h[a].z;
+        }
+    }
+    // S = H U + R (lower triangle), then its Cholesky factor L in place
+    let mut l = [[T::zero(); N]; N];
+    for a in 0..N {
+        for b in 0..=a {
+            l[a][b] = h[a].x * u[b0][b] + h[a].y * u[b1][b] + h[a].z * u[b2][b];
+        }
+        l[a][a] += r[a];
+    }
+    let mut inv_diag = [T::zero(); N];
+    for j in 0..N {
+        let mut d = l[j][j];
+        for c in 0..j {
+            d -= l[j][c] * l[j][c];
+        }
+        let positive = d > T::zero();
+        if !positive {
+            return false;
+        }
+        let dj = d.sqrt();
+        l[j][j] = dj;
+        inv_diag[j] = T::one() / dj;
+        for i in (j + 1)..N {
+            let mut v = l[i][j];
+            for c in 0..j {
+                v -= l[i][c] * l[j][c];
+            }
+            l[i][j] = v * inv_diag[j];
+        }
+    }
+    // K = U S⁻¹: row i solves S kᵢ = uᵢ (L z = uᵢ, then Lᵀ kᵢ = z)
+    let mut k = [[T::zero(); N]; 6];
+    for (ki, ui) in k.iter_mut().zip(&u) {
+        let mut z = *ui;
+        for a in 0..N {
+            for c in 0..a {
+                z[a] = z[a] - l[a][c] * z[c];
+            }
+            z[a] *= inv_diag[a];
+        }
+        for a in (0..N).rev() {
+            for c in (a + 1)..N {
+                z[a] = z[a] - l[c][a] * z[c];
+            }
+            z[a] *= inv_diag[a];
+        }
+        *ki = z;
+    }
+    // innovation about the error estimate so far, and the new error estimate
+    let mut nu = [T::zero(); N];
+    for a in 0..N {
+        nu[a] = y[a] - (h[a].x * dx[b0] + h[a].y * dx[b1] + h[a].z * dx[b2]);
+    }
+    for (i, ki) in k.iter().enumerate() {
+        for a in 0..N {
+            dx[i] += ki[a] * nu[a];
+        }
+    }
+    // M = P − K Uᵀ
+    let mut m = [[T::zero(); 6]; 6];
+    for (i, mi) in m.iter_mut().enumerate() {
+        for (j, mij) in mi.iter_mut().enumerate() {
+            let mut v = p[(i, j)];
+            for a in 0..N {
+                v -= k[i][a] * u[j][a];
+            }
+            *mij = v;
+        }
+    }
+    // P = M − (M Hᵀ) Kᵀ + K R Kᵀ, upper triangle, mirrored
+    for i in 0..6 {
+        let mut c = [T::zero(); N];
+        for a in 0..N {
+            let mh = m[i][b0] * h[a].x + m[i][b1] * h[a].y + m[i][b2] * h[a].z;
+            c[a] = r[a] * k[i][a] - mh;
+        }
+        for j in i..6 {
+            let mut v = m[i][j];
+            for a in 0..N {
+                v += c[a] * k[j][a];
+            }
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+    true
 }
 
 /// Re-symmetrize `P` and keep its variances in `[min, max]`: a variance above its
