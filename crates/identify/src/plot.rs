@@ -20,6 +20,25 @@ const PALETTE: [RGBColor; 4] = [
 ];
 const FONT: &str = "sans-serif";
 
+/// Four significant digits, exponent form when very small or large (axis labels, legends).
+fn sig(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() {
+        return format!("{x}");
+    }
+    if (1e-3..1e5).contains(&a) {
+        let d = (3 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.d$}");
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{x:.2e}")
+    }
+}
+
 fn err<E: std::fmt::Display>(e: E) -> IdentifyError {
     IdentifyError::Plot(e.to_string())
 }
@@ -48,11 +67,10 @@ fn log_span(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (1e-3, 1.0);
     }
-    if hi > lo {
-        (lo / 1.5, hi * 1.5)
-    } else {
-        (lo / 10.0, lo * 10.0)
-    }
+    // at least a factor 20, so that a decade mark (a labelled tick) falls inside
+    let (lo, hi) = (lo / 1.3, hi * 1.3);
+    let widen = (20.0 / (hi / lo)).max(1.0).sqrt();
+    (lo / widen, hi * widen)
 }
 
 /// Paper Fig. 3: measured distance against ADC count with the fitted curve, and the residuals.
@@ -305,13 +323,10 @@ pub fn noise_svg(report: &NoiseReport, title: &str) -> Result<String> {
         for (r, (prefix, label)) in groups.iter().enumerate() {
             let curves: Vec<_> = report.curves.iter().filter(|c| c.name.starts_with(prefix)).collect();
             let unit = report.units.get(&curves[0].name).map_or("", |u| u.psd);
-            // PSD, two-sided (DESIGN.md's N), DC bin left out
-            let (f0, f1) = log_span(curves.iter().flat_map(|c| c.psd.freq_hz.iter().copied().skip(1)));
-            let (p0, p1) = log_span(
-                curves
-                    .iter()
-                    .flat_map(|c| c.psd.one_sided.iter().skip(1).map(|p| p / 2.0)),
-            );
+            // PSD, two-sided (DESIGN.md's N), DC and Nyquist bins left out
+            let inner = |v: &[f64]| v[1..v.len().saturating_sub(1).max(1)].to_vec();
+            let (f0, f1) = log_span(curves.iter().flat_map(|c| inner(&c.psd.freq_hz)));
+            let (p0, p1) = log_span(curves.iter().flat_map(|c| inner(&c.psd.one_sided)).map(|p| p / 2.0));
             let mut chart = ChartBuilder::on(&cells[2 * r])
                 .caption(format!("{label} PSD ({unit})"), (FONT, 15))
                 .margin(8)
@@ -319,22 +334,25 @@ pub fn noise_svg(report: &NoiseReport, title: &str) -> Result<String> {
                 .y_label_area_size(60)
                 .build_cartesian_2d((f0..f1).log_scale(), (p0..p1).log_scale())
                 .map_err(err)?;
-            chart.configure_mesh().x_desc("f (Hz)").draw().map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("f (Hz)")
+                .x_label_formatter(&|x| sig(*x))
+                .y_label_formatter(&|y| sig(*y))
+                .draw()
+                .map_err(err)?;
             for (k, c) in curves.iter().enumerate() {
                 let col = PALETTE[k % 4];
                 let level = report.psd.get(&c.name).copied().unwrap_or(f64::NAN);
-                let pts: Vec<(f64, f64)> = c
-                    .psd
-                    .freq_hz
-                    .iter()
-                    .zip(&c.psd.one_sided)
-                    .skip(1)
-                    .map(|(f, p)| (*f, (p / 2.0).max(p0)))
+                let pts: Vec<(f64, f64)> = inner(&c.psd.freq_hz)
+                    .into_iter()
+                    .zip(inner(&c.psd.one_sided))
+                    .map(|(f, p)| (f, (p / 2.0).max(p0)))
                     .collect();
                 chart
                     .draw_series(LineSeries::new(pts, col))
                     .map_err(err)?
-                    .label(format!("{} N = {:.4}", c.name, level))
+                    .label(format!("{} N = {}", c.name, sig(level)))
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
                 if level.is_finite() && level > 0.0 {
                     chart
@@ -365,7 +383,13 @@ pub fn noise_svg(report: &NoiseReport, title: &str) -> Result<String> {
                 .y_label_area_size(60)
                 .build_cartesian_2d((t0..t1).log_scale(), (a0..a1).log_scale())
                 .map_err(err)?;
-            chart.configure_mesh().x_desc("tau (s)").draw().map_err(err)?;
+            chart
+                .configure_mesh()
+                .x_desc("tau (s)")
+                .x_label_formatter(&|x| sig(*x))
+                .y_label_formatter(&|y| sig(*y))
+                .draw()
+                .map_err(err)?;
             for (k, c) in curves.iter().enumerate() {
                 let col = PALETTE[k % 4];
                 let pts: Vec<(f64, f64)> = c
