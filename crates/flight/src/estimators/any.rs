@@ -21,7 +21,9 @@
 //! assert!(e.q_body_to_world.angle() < 1e-9);
 //! ```
 
-use super::{AttitudeEstimator, FilterKind, mekf};
+use super::{
+    AttitudeEstimator, FilterKind, dcm_complementary, ekf, linear_kf, madgwick, mahony, mekf, passive_complementary,
+};
 use crate::types::{AttitudeEstimate, Float, Health, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -103,7 +105,18 @@ macro_rules! any_estimator {
 }
 
 any_estimator! {
+    DcmComplementary(FilterKind::DcmComplementary, "dcm-complementary", dcm_complementary,
+        dcm_complementary::DcmComplementary<T>, dcm_complementary::Params<T>),
+    PassiveComplementary(FilterKind::PassiveComplementary, "passive-complementary", passive_complementary,
+        passive_complementary::PassiveComplementary<T>, passive_complementary::Params<T>),
+    PassiveComplementaryBias(FilterKind::PassiveComplementaryBias, "passive-complementary-bias",
+        passive_complementary_bias, passive_complementary::PassiveComplementaryBias<T>, passive_complementary::Params<T>),
+    LinearKf(FilterKind::LinearKf, "linear-kf", linear_kf, linear_kf::LinearKf<T>, linear_kf::Params<T>),
+    Ekf(FilterKind::Ekf, "ekf", ekf, ekf::Ekf<T>, ekf::Params<T>),
+    EkfBias(FilterKind::EkfBias, "ekf-bias", ekf_bias, ekf::EkfBias<T>, ekf::Params<T>),
     Mekf(FilterKind::Mekf, "mekf", mekf, mekf::Mekf<T>, mekf::Params<T>),
+    Madgwick(FilterKind::Madgwick, "madgwick", madgwick, madgwick::Madgwick<T>, madgwick::Params<T>),
+    Mahony(FilterKind::Mahony, "mahony", mahony, mahony::Mahony<T>, mahony::Params<T>),
 }
 
 impl<T: Float> AttitudeEstimator<T> for AnyEstimator<T> {
@@ -144,6 +157,13 @@ mod tests {
                 }
                 None => assert!(!is_available(kind)),
             }
+        }
+    }
+
+    #[test]
+    fn every_kind_is_built_in() {
+        for kind in FilterKind::ALL {
+            assert!(is_available(kind), "{}", kind.name());
         }
     }
 

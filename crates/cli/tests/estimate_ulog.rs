@@ -1,0 +1,140 @@
+//! `hoverlab estimate` on PX4 ULogs: the committed excerpt of pyulog's sample log, copies of it
+//! without a topic, truncated and with flipped bytes.
+
+#[path = "data/helpers.rs"]
+mod helpers;
+use helpers::*;
+
+fn excerpt() -> Vec<u8> {
+    std::fs::read(data(ULOG_EXCERPT)).unwrap()
+}
+
+fn estimate_bytes(bytes: &[u8]) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("log.ulg");
+    std::fs::write(&path, bytes).unwrap();
+    hoverlab(&[
+        "estimate",
+        "--input",
+        path.to_str().unwrap(),
+        "--filter",
+        "mekf",
+        "--json",
+    ])
+}
+
+#[test]
+fn the_excerpt_is_compared_with_px4s_own_estimate_and_says_so() {
+    let r = hoverlab(&[
+        "estimate",
+        "--input",
+        data(ULOG_EXCERPT).to_str().unwrap(),
+        "--filter",
+        "mekf",
+        "--json",
+    ]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    assert_eq!(j["format"], "ulog");
+    assert!(
+        j["reference"].as_str().unwrap().contains("not ground truth"),
+        "{}",
+        j["reference"]
+    );
+    assert_eq!(j["samples"], 2077);
+    let m = filter(&j, "mekf");
+    let inc = m["rmse_deg"]["inclination"].as_f64().unwrap();
+    let total = m["rmse_deg"]["total"].as_f64().unwrap();
+    println!("mekf vs PX4 attitude_estimator_q on the excerpt: total {total:.2}°, inclination {inc:.2}°");
+    // Two estimators on the same sensors agree on the tilt to well under a degree.
+    assert!(inc < 1.0, "inclination {inc}");
+    assert!(total < 5.0, "total {total}");
+    // The table version says it too.
+    let t = hoverlab(&[
+        "estimate",
+        "--input",
+        data(ULOG_EXCERPT).to_str().unwrap(),
+        "--filter",
+        "mekf",
+    ]);
+    assert!(t.stdout.contains("not ground truth"), "{}", t.stdout);
+}
+
+#[test]
+fn a_log_without_the_attitude_topic_names_it() {
+    let r = estimate_bytes(&ulog_without_topic(&excerpt(), "vehicle_attitude"));
+    assert_eq!(r.code, Some(1), "{}", r.stdout);
+    assert!(r.stderr.contains("no topic `vehicle_attitude`"), "{}", r.stderr);
+}
+
+#[test]
+fn a_log_without_sensor_combined_names_it() {
+    let r = estimate_bytes(&ulog_without_topic(&excerpt(), "sensor_combined"));
+    assert_eq!(r.code, Some(1));
+    assert!(r.stderr.contains("no topic `sensor_combined`"), "{}", r.stderr);
+}
+
+#[test]
+fn a_truncated_log_is_an_error() {
+    let bytes = excerpt();
+    let records = ulog_records(&bytes);
+    // Cut inside records of the data section and of the definitions.
+    for &(s, e, _) in [records[records.len() / 2], records[records.len() - 3], records[5]].iter() {
+        let cut = s + (e - s) / 2;
+        let r = estimate_bytes(&bytes[..cut]);
+        assert_eq!(r.code, Some(1), "cut at {cut}: {}", r.stdout);
+        assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+        if s > records[60].0 {
+            assert!(r.stderr.contains("truncated"), "cut at {cut}: {}", r.stderr);
+        }
+    }
+    // Cut on a record boundary it is still a valid log (shorter).
+    let r = estimate_bytes(&bytes[..records[records.len() / 2].0]);
+    assert!(r.ok(), "{}", r.stderr);
+}
+
+#[test]
+fn corrupted_logs_are_errors_never_panics() {
+    let bytes = excerpt();
+    // Not a ULog at all.
+    let mut b = bytes.clone();
+    b[0] = b'X';
+    let r = estimate_bytes(&b);
+    assert_eq!(r.code, Some(1));
+    // A data record shorter than its message format: the stream is misaligned after it.
+    let records = ulog_records(&bytes);
+    let (s, _, kind) = records[records.len() / 2];
+    assert_eq!(kind, b'D');
+    let mut b = bytes.clone();
+    b[s] = 4;
+    b[s + 1] = 0;
+    let r = estimate_bytes(&b);
+    assert_eq!(r.code, Some(1), "{}", r.stdout);
+    assert!(
+        r.stderr.contains("corrupted") || r.stderr.contains("truncated"),
+        "{}",
+        r.stderr
+    );
+    // (A record of an unknown type is skipped, as the ULog specification requires of readers.)
+    // A record size blown up past the end of the file.
+    let mut b = bytes.clone();
+    b[s] = 0xFF;
+    b[s + 1] = 0xFF;
+    let r = estimate_bytes(&b);
+    assert_eq!(r.code, Some(1));
+    // Flipped bytes anywhere: an answer or an error, never a panic or a crash.
+    let n = bytes.len();
+    for k in 0..60 {
+        let pos = (k * 7919 + 13) % n;
+        let mut b = bytes.clone();
+        b[pos] ^= 0xA5;
+        let r = estimate_bytes(&b);
+        assert!(
+            matches!(r.code, Some(0) | Some(1)),
+            "byte {pos}: exit {:?}\n{}",
+            r.code,
+            r.stderr
+        );
+        assert!(!r.stderr.contains("panicked"), "byte {pos}: {}", r.stderr);
+    }
+}

@@ -1,0 +1,78 @@
+//! `hoverlab evaluate` on a directory of the committed excerpts.
+
+#[path = "data/helpers.rs"]
+mod helpers;
+use helpers::*;
+
+#[test]
+fn a_directory_is_expanded_and_the_mean_is_over_recordings() {
+    let dir = tempfile::tempdir().unwrap();
+    // BROAD's std CSV (named like a trial: read as ENU), the ULog, and files to ignore.
+    std::fs::copy(
+        data(BROAD_EXCERPT),
+        dir.path().join("07_undisturbed_fast_rotation_B_excerpt_std.csv"),
+    )
+    .unwrap();
+    std::fs::copy(data(ULOG_EXCERPT), dir.path().join("sample_excerpt.ulg")).unwrap();
+    std::fs::write(dir.path().join("README.md"), "not data").unwrap();
+    let r = hoverlab(&["evaluate", dir.path().to_str().unwrap(), "--filter", "mekf", "--json"]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let recs = j["recordings"].as_array().unwrap();
+    assert_eq!(recs.len(), 2);
+    assert!(recs[0]["input"].as_str().unwrap().ends_with("_std.csv"));
+    assert!(
+        recs[0]["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("ENU"))
+    );
+    assert_eq!(recs[1]["format"], "ulog");
+    let mean = &j["mean"]["mekf"];
+    assert_eq!(mean["recordings"], 2);
+    for key in ["total", "inclination", "heading"] {
+        let per: Vec<f64> = recs
+            .iter()
+            .map(|r| filter(r, "mekf")["rmse_deg"][key].as_f64().unwrap())
+            .collect();
+        let m = mean[key].as_f64().unwrap();
+        assert!((m - (per[0] + per[1]) / 2.0).abs() < 1e-12, "{key}: {m} vs {per:?}");
+    }
+    // The same recording through `estimate` gives the same numbers (evaluate adds no alignment).
+    let e = hoverlab(&[
+        "estimate",
+        "--input",
+        recs[0]["input"].as_str().unwrap(),
+        "--filter",
+        "mekf",
+        "--json",
+    ])
+    .json();
+    assert_eq!(filter(&e, "mekf")["rmse_deg"], filter(&recs[0], "mekf")["rmse_deg"]);
+}
+
+#[test]
+fn the_table_lists_every_recording_and_the_mean() {
+    let r = hoverlab(&[
+        "evaluate",
+        data(BROAD_EXCERPT).to_str().unwrap(),
+        data(ULOG_EXCERPT).to_str().unwrap(),
+        "--filter",
+        "mekf",
+    ]);
+    assert!(r.ok(), "{}", r.stderr);
+    assert!(r.stdout.contains("07_undisturbed_fast_rotation_B_excerpt_std.csv"));
+    assert!(r.stdout.contains("sample_excerpt.ulg"));
+    assert!(r.stdout.contains("mean over recordings"));
+}
+
+#[test]
+fn a_missing_input_or_an_empty_directory_is_an_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = hoverlab(&["evaluate", dir.path().to_str().unwrap()]);
+    assert_eq!(r.code, Some(1));
+    assert!(r.stderr.contains("no recognisable recordings"), "{}", r.stderr);
+    let r = hoverlab(&["evaluate", dir.path().join("nope.csv").to_str().unwrap()]);
+    assert_eq!(r.code, Some(1));
+}
