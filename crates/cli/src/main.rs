@@ -6,6 +6,7 @@ mod commands;
 mod common;
 mod io;
 mod metrics;
+mod report;
 
 use clap::{Parser, Subcommand};
 

@@ -119,8 +119,12 @@ pub fn sample_held(sensors: &mut SensorSuite, plant: &Plant) -> SensorReadings {
 /// The estimator parameters of a run: the paper's tuning, and for the EKF that
 /// feeds the DLQR its re-tuning of eq. (26).
 pub fn filter_params(in_loop: bool) -> FilterParams<f64> {
-    let _ = in_loop;
-    FilterParams::default()
+    let mut p = FilterParams::default();
+    if in_loop {
+        p.ekf = hoverlab_flight::estimators::ekf::Params::paper_feedback();
+        p.ekf_bias = hoverlab_flight::estimators::ekf::Params::paper_feedback();
+    }
+    p
 }
 
 /// Build an estimator by kind (every kind is built in).
@@ -186,6 +190,7 @@ pub fn run(
         sc.seed,
         trial,
     )
+    .with_noise_bandwidth_hz(sc.noise.bandwidth_hz.unwrap_or(r.sensor_hz))
     .with_accel_model(match sc.accelerometer {
         AccelerometerModel::Physical => AccelModel::Physical,
         AccelerometerModel::QuasiStatic => AccelModel::QuasiStatic,

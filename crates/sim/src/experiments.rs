@@ -19,6 +19,10 @@ use hoverlab_flight::ImuSample;
 use hoverlab_flight::estimators::{AttitudeEstimator, FilterKind};
 use hoverlab_model::{Plant, PlantState, SensorConfig, SensorSuite, Vehicle};
 
+/// The paper's noise reading: per-sample variance = the PSD number (module docs of
+/// `hoverlab_model::sensors`, `SensorSuite::with_noise_bandwidth_hz`).
+pub const PAPER_NOISE_BANDWIDTH_HZ: f64 = 1.0;
+
 /// Set-point helper: only the named fields.
 fn sp(t_s: f64, f: impl FnOnce(&mut Setpoint)) -> Setpoint {
     let mut s = Setpoint {
@@ -45,7 +49,10 @@ pub fn fig7() -> Scenario {
             control_hz: 1000.0,
             ..Rates::default()
         },
-        noise: Noise { enabled: true },
+        noise: Noise {
+            enabled: true,
+            bandwidth_hz: Some(PAPER_NOISE_BANDWIDTH_HZ),
+        },
         accelerometer: AccelerometerModel::QuasiStatic,
         controller: ControllerConfig {
             kind: ControllerKind::Lqr12,
@@ -81,7 +88,10 @@ pub fn table7(feedback: FilterKind) -> Scenario {
         calibration_s: 2.0,
         vehicle: None,
         rates: Rates::default(),
-        noise: Noise { enabled: true },
+        noise: Noise {
+            enabled: true,
+            bandwidth_hz: Some(PAPER_NOISE_BANDWIDTH_HZ),
+        },
         accelerometer: AccelerometerModel::QuasiStatic,
         controller: ControllerConfig {
             kind: ControllerKind::Dlqr8,
@@ -103,12 +113,15 @@ pub fn fig15(ideal_range_finder: bool) -> Scenario {
         } else {
             "fig15-real".into()
         },
-        duration_s: 15.0,
+        duration_s: 30.0,
         seed: 1,
         calibration_s: 2.0,
         vehicle: None,
         rates: Rates::default(),
-        noise: Noise { enabled: true },
+        noise: Noise {
+            enabled: true,
+            bandwidth_hz: Some(PAPER_NOISE_BANDWIDTH_HZ),
+        },
         accelerometer: AccelerometerModel::QuasiStatic,
         controller: ControllerConfig {
             kind: ControllerKind::Dlqr8,
@@ -128,6 +141,15 @@ pub fn fig15(ideal_range_finder: bool) -> Scenario {
         },
         reference: vec![sp(0.0, |s| s.z_m = Some(-1.0))],
     }
+}
+
+/// The same scenario with DESIGN's noise reading instead of the paper's: each
+/// white-noise sample has variance `PSD · fs` at the 100 Hz sensor rate (10× the
+/// paper's noise std), the physically sampled reading of the identified PSDs.
+pub fn with_design_noise(mut sc: Scenario) -> Scenario {
+    sc.noise.bandwidth_hz = None;
+    sc.name.push_str("-design-noise");
+    sc
 }
 
 /// Error statistics (deg) of one estimator for roll, pitch, yaw.
@@ -178,7 +200,8 @@ pub fn held_still(
         },
         seed,
         trial,
-    );
+    )
+    .with_noise_bandwidth_hz(PAPER_NOISE_BANDWIDTH_HZ);
     let (q0, bias0) = calibrate(&mut sensors, &plant, (2.0 * rates.sensor_hz) as usize, dt)?;
     let mut f = build_filter(kind, &filter_params(false));
     f.initialize(q0, bias0);

@@ -140,6 +140,13 @@ pub struct Summary {
     pub table6: BTreeMap<String, HeldRow>,
     /// Table VII: attitude error with estimator feedback, per feedback estimator
     pub table7: BTreeMap<String, EulerTable>,
+    /// Table III again with DESIGN's noise reading (variance = PSD · fs at 100 Hz)
+    pub table3_design_noise: BTreeMap<String, EulerTable>,
+    /// Table VII again with DESIGN's noise reading; a feedback estimator whose loop
+    /// diverged in any seed is listed in `table7_design_noise_diverged`
+    pub table7_design_noise: BTreeMap<String, EulerTable>,
+    /// feedback estimators whose DLQR loop left every sensible bound with DESIGN's noise
+    pub table7_design_noise_diverged: Vec<String>,
     /// Fig. 7
     pub fig7: Fig7Summary,
     /// Fig. 15 with the real range finder (primary) and the idealized one
@@ -176,7 +183,7 @@ pub enum PaperError {
 /// How many runs `run_paper` makes (for a progress bar).
 pub fn run_count(seeds: u64) -> u64 {
     // fig7, 2 × table7, 2 × fig15, 1 + 2 + 4 held tests
-    seeds * (1 + 2 + 2 + 7)
+    seeds * (1 + 2 + 2 + 7 + 1 + 2)
 }
 
 /// Run every experiment with `seeds` trials each.
@@ -217,6 +224,23 @@ pub fn run_paper(
         final_position_error_m: [0, 1, 2].map(|k| (r0.truth_pos[k][last] - final_ref[6 + k]).abs()),
     };
 
+    // Table III with DESIGN's noise reading
+    let runs = run_trials(
+        &experiments::with_design_noise(fig7_sc.clone()),
+        vehicle,
+        &designed,
+        seeds,
+        RunOptions { record: false },
+        progress,
+    )?;
+    let mut table3_design_noise = BTreeMap::new();
+    for k in FilterKind::ALL {
+        let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
+        if !per.is_empty() {
+            table3_design_noise.insert(k.name().to_string(), reduce(&per));
+        }
+    }
+
     // Tables IV–VI
     let held = |euler: [f64; 3], trial_base: u64| -> Result<HeldRow, RunError> {
         let rows = (0..seeds)
@@ -251,6 +275,18 @@ pub fn run_paper(
         table7_runs.push(runs.into_iter().next().expect("at least one seed"));
     }
 
+    let mut table7_design_noise = BTreeMap::new();
+    let mut table7_design_noise_diverged = Vec::new();
+    for k in [FilterKind::Ekf, FilterKind::Mekf] {
+        let sc = experiments::with_design_noise(experiments::table7(k));
+        let runs = run_trials(&sc, vehicle, &designed, seeds, RunOptions { record: false }, progress)?;
+        if runs.iter().any(|r| r.diverged) {
+            table7_design_noise_diverged.push(k.name().to_string());
+        }
+        let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
+        table7_design_noise.insert(k.name().to_string(), reduce(&per));
+    }
+
     // Fig. 15
     let mut fig15s = Vec::new();
     let mut fig15_runs = Vec::new();
@@ -278,6 +314,9 @@ pub fn run_paper(
         table5,
         table6,
         table7,
+        table3_design_noise,
+        table7_design_noise,
+        table7_design_noise_diverged,
         fig7,
         fig15: fig15s[0],
         fig15_ideal: fig15s[1],

@@ -101,17 +101,26 @@ impl Default for Rates {
     }
 }
 
-/// Sensor noise switch.
+/// Sensor noise.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Noise {
     /// noise and bias on every sensor
     pub enabled: bool,
+    /// Equivalent noise bandwidth (Hz): each white-noise sample has variance
+    /// `PSD · bandwidth_hz`. Left out, it is the sensor rate (DESIGN: a PSD sampled at
+    /// fs has variance `PSD · fs`). The paper's simulation implies 1 Hz (variance =
+    /// the PSD number; see `SensorSuite::with_noise_bandwidth_hz`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bandwidth_hz: Option<f64>,
 }
 
 impl Default for Noise {
     fn default() -> Self {
-        Noise { enabled: true }
+        Noise {
+            enabled: true,
+            bandwidth_hz: None,
+        }
     }
 }
 
@@ -351,6 +360,11 @@ impl Scenario {
                     ));
                 }
                 Some(_) => {}
+            }
+        }
+        if let Some(bw) = self.noise.bandwidth_hz {
+            if !(bw.is_finite() && bw > 0.0) {
+                return Err(invalid("noise.bandwidth_hz", "must be a positive number of Hz"));
             }
         }
         let mut last = f64::NEG_INFINITY;

@@ -1,12 +1,113 @@
-//! `hoverlab simulate` (being written).
+//! `hoverlab simulate FILE`: run a closed-loop scenario file over seeds, write
+//! the series as CSV and print the metrics.
 
-use anyhow::Result;
+use crate::common::{load_vehicle, write_atomic};
+use anyhow::{Context, Result};
+use hoverlab_sim::experiments::{euler_error_stats_deg, run_trials};
+use hoverlab_sim::{Designed, RunOptions, Scenario};
+use serde_json::json;
+use std::path::PathBuf;
 
 /// Arguments of `hoverlab simulate`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Scenario file (TOML; see the sim crate's `scenario` docs or the README).
+    file: PathBuf,
+    /// Trials (seed streams 0..N), run in parallel.
+    #[arg(long, default_value_t = 1)]
+    seeds: u64,
+    /// Directory for one CSV per trial and metrics.json.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print the metrics as JSON.
+    #[arg(long)]
+    json: bool,
+}
 
-/// Run `hoverlab simulate`.
-pub fn run(_args: Args) -> Result<()> {
-    anyhow::bail!("`hoverlab simulate` is not built yet")
+/// Run the scenario.
+pub fn run(args: Args) -> Result<()> {
+    let text =
+        std::fs::read_to_string(&args.file).with_context(|| format!("cannot read scenario {}", args.file.display()))?;
+    let sc = Scenario::from_toml(&text).with_context(|| format!("in scenario file {}", args.file.display()))?;
+    anyhow::ensure!(args.seeds >= 1, "--seeds must be at least 1");
+    let vehicle = match &sc.vehicle {
+        None => hoverlab_model::Vehicle::default(),
+        Some(p) => {
+            let p = if p.is_relative() {
+                args.file.parent().unwrap_or(std::path::Path::new(".")).join(p)
+            } else {
+                p.clone()
+            };
+            load_vehicle(&p)?
+        }
+    };
+    let designed = Designed::paper(&vehicle, sc.rates.control_hz)?;
+    let runs = run_trials(
+        &sc,
+        &vehicle,
+        &designed,
+        args.seeds,
+        RunOptions {
+            record: args.out.is_some(),
+        },
+        &|| {},
+    )?;
+    let mut trials = Vec::new();
+    for r in &runs {
+        let filters: Vec<_> = r
+            .filters
+            .iter()
+            .map(|f| {
+                let s = euler_error_stats_deg(r, f.kind).unwrap_or_default();
+                let axis = |k: usize| json!({"mean_deg": s[k].mean, "std_deg": s[k].std, "mae_deg": s[k].mae});
+                json!({"name": f.kind.name(), "in_loop": f.in_loop, "skipped_samples": f.skipped,
+                       "euler_error_deg": {"roll": axis(0), "pitch": axis(1), "yaw": axis(2)}})
+            })
+            .collect();
+        let last = r.t.len().saturating_sub(1);
+        trials.push(json!({
+            "trial": r.trial,
+            "diverged": r.diverged,
+            "range_saturated_samples": r.range_saturated_samples,
+            "final_position_ned_m": [r.truth_pos[0].get(last), r.truth_pos[1].get(last), r.truth_pos[2].get(last)],
+            "filters": filters,
+        }));
+    }
+    let metrics = json!({"scenario": sc.name, "seeds": args.seeds, "trials": trials});
+    if let Some(dir) = &args.out {
+        for r in &runs {
+            write_atomic(
+                &dir.join(format!("{}_trial{}.csv", sc.name, r.trial)),
+                r.series.to_csv().as_bytes(),
+            )?;
+        }
+        write_atomic(
+            &dir.join("metrics.json"),
+            serde_json::to_string_pretty(&metrics)?.as_bytes(),
+        )?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&metrics)?);
+    } else {
+        for (r, t) in runs.iter().zip(&trials) {
+            println!(
+                "{} trial {}: diverged {}, range finder saturated {} samples",
+                sc.name, r.trial, r.diverged, r.range_saturated_samples
+            );
+            for f in t["filters"].as_array().into_iter().flatten() {
+                let e = &f["euler_error_deg"];
+                println!(
+                    "  {:28} std φ {:.3} θ {:.3} ψ {:.3} deg; mean φ {:.3} θ {:.3} ψ {:.3} deg",
+                    f["name"].as_str().unwrap_or(""),
+                    e["roll"]["std_deg"].as_f64().unwrap_or(f64::NAN),
+                    e["pitch"]["std_deg"].as_f64().unwrap_or(f64::NAN),
+                    e["yaw"]["std_deg"].as_f64().unwrap_or(f64::NAN),
+                    e["roll"]["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                    e["pitch"]["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                    e["yaw"]["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                );
+            }
+        }
+    }
+    Ok(())
 }

@@ -108,6 +108,26 @@ impl SensorSuite {
         self
     }
 
+    /// The same suite with every white-noise term drawn with variance `PSD · bandwidth_hz`
+    /// per sample instead of `PSD · rate_hz` (DESIGN's reading of a PSD sampled at fs).
+    ///
+    /// The paper's simulation reads its noise figures as per-sample variances: its
+    /// Kalman R_k (eq. 21, 23) are the PSD numbers themselves, and its Table III EKF
+    /// errors (2.02°, 1.78°) are the accelerometer's `sqrt(PSD) / g0` in angle. That
+    /// is an equivalent noise bandwidth of 1 Hz: `with_noise_bandwidth_hz(1.0)`
+    /// reproduces it. The gyro bias random walk keeps its real-time density.
+    /// A `bandwidth_hz` that is not finite and positive leaves the suite unchanged.
+    pub fn with_noise_bandwidth_hz(mut self, bandwidth_hz: f64) -> Self {
+        if !(bandwidth_hz.is_finite() && bandwidth_hz > 0.0) {
+            return self;
+        }
+        let k = (bandwidth_hz / self.config.rate_hz).sqrt();
+        self.gyro.noise_std_rad_s *= k;
+        self.accelerometer.noise_std_m_s2 *= k;
+        self.compass.heading_noise_std_rad *= k;
+        self
+    }
+
     /// Sample every sensor at the plant's current state (call at `config.rate_hz`).
     pub fn sample(&mut self, plant: &Plant) -> SensorReadings {
         let s = &plant.state;

@@ -1,0 +1,507 @@
+//! The report of `hoverlab paper`: `report.md`, `report.html` (same content,
+//! plots inline), one SVG per figure, `summary.json` with every table number and
+//! the CSV of every series. Every file is written atomically.
+
+pub mod doc;
+pub mod plot;
+
+use crate::common::write_atomic;
+use anyhow::Result;
+use doc::{Block, Doc};
+use hoverlab_model::Vehicle;
+use hoverlab_sim::closed_loop::RunOutput;
+use hoverlab_sim::paper::{EulerTable, FigureRuns, HeldRow, Summary};
+use plot::{Line, Plot};
+use std::path::Path;
+
+/// The paper's printed numbers, side by side with ours.
+mod paper_numbers {
+    /// Table III (std, mean) in deg for φ, θ, ψ.
+    pub const TABLE3_LINEAR_KF: [(f64, f64); 3] = [(4.80, 2.62), (3.09, 0.40), (7.38, 7.06)];
+    /// Table III EKF.
+    pub const TABLE3_EKF: [(f64, f64); 3] = [(2.02, 0.33), (1.78, 0.12), (1.02, 0.13)];
+    /// Table VII (std, mean) in deg for φ, θ, ψ.
+    pub const TABLE7: [(f64, f64); 3] = [(2.26, 0.25), (1.75, 0.10), (0.70, 0.11)];
+    /// Table IV: (φ̂, std φ), (θ̂, std θ).
+    pub const TABLE4: [(f64, f64); 2] = [(-0.452, 0.547), (0.099, 0.715)];
+    /// Table V rows: held (φ, θ) → (φ̂, std φ, θ̂, std θ).
+    pub const TABLE5: [((f64, f64), [f64; 4]); 3] = [
+        ((0.0, 0.0), [0.249, 0.482, -0.103, 0.649]),
+        ((10.0, 0.0), [10.32, 0.514, -0.063, 0.729]),
+        ((0.0, 10.0), [0.322, 0.524, 9.973, 0.682]),
+    ];
+    /// Table VI rows: ψ → (ψ̂, std).
+    pub const TABLE6: [(f64, f64, f64); 4] = [
+        (0.0, 1.629, 0.297),
+        (10.0, 10.550, 0.278),
+        (90.0, 92.572, 0.287),
+        (180.0, 186.302, 0.331),
+    ];
+}
+
+fn f2(x: f64) -> String {
+    format!("{x:.2}")
+}
+fn f3(x: f64) -> String {
+    format!("{x:.3}")
+}
+fn pm(x: f64, s: f64, seeds: u64) -> String {
+    if seeds > 1 {
+        format!("{x:.2} ± {s:.2}")
+    } else {
+        format!("{x:.2}")
+    }
+}
+
+fn euler_row(name: &str, t: &EulerTable, seeds: u64) -> Vec<String> {
+    let mut r = vec![format!("`{name}` (ours)")];
+    for a in [&t.roll, &t.pitch, &t.yaw] {
+        r.push(pm(a.std_deg, a.seed_std.std_deg, seeds));
+        r.push(pm(a.mean_deg, a.seed_std.mean_deg, seeds));
+    }
+    r
+}
+
+fn paper_row(name: &str, v: &[(f64, f64); 3]) -> Vec<String> {
+    let mut r = vec![format!("{name} (paper)")];
+    for (s, m) in v {
+        r.push(f2(*s));
+        r.push(f2(*m));
+    }
+    r
+}
+
+fn euler_header() -> Vec<String> {
+    [
+        "estimator",
+        "φ std (deg)",
+        "φ mean (deg)",
+        "θ std (deg)",
+        "θ mean (deg)",
+        "ψ std (deg)",
+        "ψ mean (deg)",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn col<'a>(run: &'a RunOutput, name: &str) -> &'a [f64] {
+    run.series.column(name).unwrap_or(&[])
+}
+
+fn line<'a>(run: &'a RunOutput, label: &str, name: &str) -> Line<'a> {
+    Line {
+        label: label.to_string(),
+        x: col(run, "t_s"),
+        y: col(run, name).to_vec(),
+    }
+}
+
+fn neg_line<'a>(run: &'a RunOutput, label: &str, name: &str) -> Line<'a> {
+    Line {
+        label: label.to_string(),
+        x: col(run, "t_s"),
+        y: col(run, name).iter().map(|v| -v).collect(),
+    }
+}
+
+fn error_line<'a>(run: &'a RunOutput, filter: &str, axis: &str) -> Line<'a> {
+    let est = col(run, &format!("{filter}_{axis}_deg"));
+    let tru = col(run, &format!("{axis}_deg"));
+    let y = est
+        .iter()
+        .zip(tru)
+        .map(|(e, t)| (e - t + 540.0).rem_euclid(360.0) - 180.0)
+        .collect();
+    Line {
+        label: filter.to_string(),
+        x: col(run, "t_s"),
+        y,
+    }
+}
+
+struct Figures<'a> {
+    dir: &'a Path,
+    doc: &'a mut Doc,
+}
+
+impl Figures<'_> {
+    fn add(&mut self, file: &str, p: Plot, caption: &str) -> Result<()> {
+        let svg = plot::render_svg(&p)?;
+        write_atomic(&self.dir.join(file), svg.as_bytes())?;
+        self.doc.push(Block::Figure {
+            file: file.to_string(),
+            svg,
+            caption: caption.to_string(),
+        });
+        Ok(())
+    }
+}
+
+fn plot<'a>(title: &str, y_label: &str, lines: Vec<Line<'a>>) -> Plot<'a> {
+    Plot {
+        title: title.to_string(),
+        x_label: "time (s)".to_string(),
+        y_label: y_label.to_string(),
+        lines,
+    }
+}
+
+fn held_rows(rows: &[(&str, &HeldRow)], seeds: u64, axes: &[usize]) -> Vec<Vec<String>> {
+    let names = ["φ", "θ", "ψ"];
+    let mut out = Vec::new();
+    for (label, r) in rows {
+        let mut row = vec![label.to_string()];
+        for &k in axes {
+            row.push(format!("{} = {:.1}", names[k], r.true_deg[k]));
+            row.push(f3(r.mean_estimate_deg[k]));
+            row.push(if seeds > 1 {
+                format!("{:.3} ± {:.3}", r.std_deg[k], r.std_deg_seed_std[k])
+            } else {
+                f3(r.std_deg[k])
+            });
+        }
+        out.push(row);
+    }
+    out
+}
+
+/// Write the whole report into `dir`.
+pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicle) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let mut doc = Doc::default();
+    let seeds = s.seeds;
+    doc.push(Block::Heading(
+        1,
+        "hoverlab — the paper's experiments, reproduced".into(),
+    ));
+    doc.push(Block::Paragraph(format!(
+        "B. S. M. Henriques, *Estimation and Control of a Quadrotor Attitude*: every simulation and table, \
+         run by `hoverlab paper` over {seeds} seed(s) in {:.1} s. Where our number has ± it is the mean ± std over seeds. \
+         Each table puts the paper's number beside ours.",
+        s.elapsed_s
+    )));
+    doc.push(Block::Heading(2, "Assumptions".into()));
+    doc.push(Block::List(vec![
+        "Rates (the paper gives none): physics 1 kHz (RK4), sensors and estimators 100 Hz, controller and PWM 50 Hz; the DLQR is designed at Ts = 0.02 s.".into(),
+        format!(
+            "Vehicle: the paper's prototype (mass, K_T, K, dead zones, PWM_0, gains, τ, noise PSDs). Assumed: inertia {:?} kg·m² and arm {} m (from eq. 13b's ratios), static-curve vertex {} rad/s, gyro bias N(0, {} °/s) plus a random walk of {} °/s/√s, compass hard-iron bias {:?}, range-finder ADC noise {} counts and valid range {:?} cm.",
+            vehicle.rigid_body.inertia_kg_m2.map(|x| (x * 1e6).round() / 1e6),
+            vehicle.rigid_body.arm_m,
+            vehicle.motors.omega_max_rad_s,
+            vehicle.gyro.bias_initial_std_deg_s,
+            vehicle.gyro.bias_random_walk_deg_s_sqrt_s,
+            vehicle.compass.hard_iron_bias,
+            vehicle.range_finder.noise_std_counts,
+            vehicle.range_finder.valid_range_cm
+        ),
+        "Hover speed ω0 = sqrt(m g0 / (4 K_T)) ≈ 407 rad/s (the paper omits the square root).".into(),
+        "Every run starts with the paper's initialization routine: 2 s with the vehicle held still and the motors on, giving the gyro bias and the initial attitude to every estimator.".into(),
+        "The 12-state LQR is designed at ψ = 0; its position error is applied in the yaw-aligned frame (world error rotated by −ψ), so translations while rotated stay stable.".into(),
+        "The accelerometer is specific force (reads (0, 0, −g) level at rest); the paper's D matrix has the opposite sign on its accelerometer rows; we follow the physics.".into(),
+        "EKF measurement vector and the mapping of eq. (23)'s six R entries: see the crate docs of `hoverlab_flight::estimators::ekf`.".into(),
+        "The held-still tables (IV–VI) are simulated: the vehicle fixed at the attitude with motors on (the sensor noise of section II-C), 20 s after the calibration; the paper's numbers are from the real prototype, ours from its model.".into(),
+    ]));
+
+    let mut figs = Figures { dir, doc: &mut doc };
+    let r7 = &runs.fig7;
+
+    figs.doc
+        .push(Block::Heading(2, "Fig. 7 — 12-state LQR with ideal sensors".into()));
+    figs.doc.push(Block::Paragraph(format!(
+        "Closed-loop eigenvalues of A − B K: all in the left half-plane: **{}** (largest real part {:.4}). Final position error of trial 0: {:.3}, {:.3}, {:.3} m. The references excite X, Y, Z and ψ (to 120°), with translations while rotated.",
+        s.fig7.closed_loop_stable,
+        s.fig7.max_real_eigenvalue,
+        s.fig7.final_position_error_m[0],
+        s.fig7.final_position_error_m[1],
+        s.fig7.final_position_error_m[2]
+    )));
+    figs.add(
+        "fig7_position.svg",
+        plot(
+            "Fig. 7: position and references",
+            "position (m), height = −Z",
+            vec![
+                line(r7, "X", "x_m"),
+                line(r7, "X ref", "ref_x_m"),
+                line(r7, "Y", "y_m"),
+                line(r7, "Y ref", "ref_y_m"),
+                neg_line(r7, "height", "z_m"),
+                neg_line(r7, "height ref", "ref_z_m"),
+            ],
+        ),
+        "Fig. 7: X, Y and height following their references (m).",
+    )?;
+    figs.add(
+        "fig7_attitude.svg",
+        plot(
+            "Fig. 7: attitude",
+            "angle (deg)",
+            vec![
+                line(r7, "φ", "roll_deg"),
+                line(r7, "θ", "pitch_deg"),
+                line(r7, "ψ", "yaw_deg"),
+                line(r7, "ψ ref", "ref_yaw_deg"),
+            ],
+        ),
+        "Fig. 7: roll, pitch and yaw (deg) with the yaw reference.",
+    )?;
+    figs.add(
+        "fig7_commands.svg",
+        plot(
+            "Fig. 7: PWM commands",
+            "PWM (µs)",
+            (1..=4)
+                .map(|i| line(r7, &format!("PWM {i}"), &format!("pwm_{i}")))
+                .collect(),
+        ),
+        "Fig. 7: the four PWM commands (µs), quantized to integer µs.",
+    )?;
+
+    figs.doc.push(Block::Heading(
+        2,
+        "Fig. 8, 9, 12 and Table III — every estimator on Fig. 7's flight".into(),
+    ));
+    figs.add(
+        "fig8_complementary_yaw.svg",
+        plot(
+            "Fig. 8: complementary filters, yaw",
+            "ψ (deg)",
+            vec![
+                line(r7, "truth", "yaw_deg"),
+                line(r7, "dcm-complementary", "dcm-complementary_yaw_deg"),
+                line(r7, "passive-complementary", "passive-complementary_yaw_deg"),
+            ],
+        ),
+        "Fig. 8: ψ of the two complementary filters without bias compensation against the truth (deg).",
+    )?;
+    figs.add(
+        "fig9_passive_bias_errors.svg",
+        plot(
+            "Fig. 9: passive complementary filter with bias compensation, errors",
+            "error (deg)",
+            ["roll", "pitch", "yaw"]
+                .iter()
+                .map(|a| {
+                    let mut l = error_line(r7, "passive-complementary-bias", a);
+                    l.label = format!("{a} error");
+                    l
+                })
+                .collect(),
+        ),
+        "Fig. 9: roll, pitch and yaw errors of the passive complementary filter with bias compensation (deg).",
+    )?;
+    figs.add(
+        "fig12_kalman_yaw.svg",
+        plot(
+            "Fig. 12: Kalman filters, yaw",
+            "ψ (deg)",
+            vec![
+                line(r7, "truth", "yaw_deg"),
+                line(r7, "linear-kf", "linear-kf_yaw_deg"),
+                line(r7, "ekf", "ekf_yaw_deg"),
+                line(r7, "mekf", "mekf_yaw_deg"),
+            ],
+        ),
+        "Fig. 12: ψ of the linear KF (bounded near 57°), the EKF and the MEKF against the truth (deg).",
+    )?;
+    figs.add(
+        "fig12_roll_errors.svg",
+        plot(
+            "Roll error of every estimator",
+            "φ error (deg)",
+            s.table3.keys().map(|k| error_line(r7, k, "roll")).collect(),
+        ),
+        "Roll error of every estimator on Fig. 7's flight (deg).",
+    )?;
+    let mut rows = vec![
+        paper_row("linear KF", &paper_numbers::TABLE3_LINEAR_KF),
+        paper_row("EKF", &paper_numbers::TABLE3_EKF),
+    ];
+    for (k, t) in &s.table3 {
+        rows.push(euler_row(k, t, seeds));
+    }
+    figs.doc.push(Block::Table(euler_header(), rows));
+    figs.doc.push(Block::Paragraph(format!(
+        "The linear KF's largest |ψ̂| is {:.1}° while the true |ψ| reaches {:.1}°: it linearizes sin ψ ≈ ψ and cannot pass about 57° (1 rad), as the paper finds. \
+         Differences from the paper: our flight is ours (the paper's references are not given numerically), so the error levels depend on how hard it accelerates; \
+         the accelerometer senses those accelerations and the lever arm r, which is what the EKF's φ, θ errors mostly are.",
+        s.linear_kf_max_abs_yaw_deg, s.true_max_abs_yaw_deg
+    )));
+
+    figs.doc.push(Block::Heading(
+        2,
+        "Tables IV–VI — the EKF held still with motors on (simulated)".into(),
+    ));
+    let t4: Vec<(&str, &HeldRow)> = s.table4.iter().map(|(k, v)| (k.as_str(), v)).collect();
+    let mut rows = vec![vec![
+        "paper".into(),
+        "φ = 0".into(),
+        f3(paper_numbers::TABLE4[0].0),
+        f3(paper_numbers::TABLE4[0].1),
+        "θ = 0".into(),
+        f3(paper_numbers::TABLE4[1].0),
+        f3(paper_numbers::TABLE4[1].1),
+    ]];
+    rows.extend(held_rows(&t4, seeds, &[0, 1]));
+    let h2: Vec<String> = ["test", "φ", "φ̂ (deg)", "φ std (deg)", "θ", "θ̂ (deg)", "θ std (deg)"]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+    figs.doc.push(Block::Paragraph("Table IV, held level:".into()));
+    figs.doc.push(Block::Table(h2.clone(), rows));
+    let mut rows: Vec<Vec<String>> = paper_numbers::TABLE5
+        .iter()
+        .map(|((r, p), v)| {
+            vec![
+                "paper".into(),
+                format!("φ = {r}"),
+                f3(v[0]),
+                f3(v[1]),
+                format!("θ = {p}"),
+                f3(v[2]),
+                f3(v[3]),
+            ]
+        })
+        .collect();
+    let t5: Vec<(&str, &HeldRow)> = s
+        .table4
+        .iter()
+        .chain(s.table5.iter())
+        .map(|(k, v)| (k.as_str(), v))
+        .collect();
+    rows.extend(held_rows(&t5, seeds, &[0, 1]));
+    figs.doc
+        .push(Block::Paragraph("Table V, held at different references:".into()));
+    figs.doc.push(Block::Table(h2, rows));
+    let mut rows: Vec<Vec<String>> = paper_numbers::TABLE6
+        .iter()
+        .map(|(p, m, sd)| vec!["paper".into(), format!("ψ = {p}"), f3(*m), f3(*sd)])
+        .collect();
+    let mut t6: Vec<(&str, &HeldRow)> = s.table6.iter().map(|(k, v)| (k.as_str(), v)).collect();
+    t6.sort_by(|a, b| a.1.true_deg[2].total_cmp(&b.1.true_deg[2]));
+    rows.extend(held_rows(&t6, seeds, &[2]));
+    figs.doc.push(Block::Paragraph("Table VI, heading:".into()));
+    figs.doc.push(Block::Table(
+        ["test", "ψ", "ψ̂ (deg)", "ψ std (deg)"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect(),
+        rows,
+    ));
+    figs.doc.push(Block::Paragraph(
+        "The paper's means carry its hand alignment (a few degrees of heading, section IV-A); ours start from the calibration routine at the true attitude, so our means sit at the truth plus the filter's residual bias. Its std's are from the real sensors; ours from the identified noise PSDs.".into(),
+    ));
+
+    figs.doc.push(Block::Heading(
+        2,
+        "Fig. 14 and Table VII — 8-state DLQR with estimator feedback, hover at 1 m".into(),
+    ));
+    let mut rows = vec![paper_row("EKF feedback", &paper_numbers::TABLE7)];
+    for (k, t) in &s.table7 {
+        rows.push(euler_row(&format!("{k} feedback"), t, seeds));
+    }
+    figs.doc.push(Block::Table(euler_header(), rows));
+    for r in &runs.table7 {
+        let fb = r.filters.first().map(|f| f.kind.name()).unwrap_or("?");
+        figs.add(
+            &format!("fig14_{fb}.svg"),
+            plot(
+                &format!("Fig. 14: hover at 1 m with {fb} feedback"),
+                "angle (deg), height (m × 10)",
+                vec![
+                    line(r, "φ", "roll_deg"),
+                    line(r, &format!("φ̂ {fb}"), &format!("{fb}_roll_deg")),
+                    line(r, "θ", "pitch_deg"),
+                    line(r, &format!("θ̂ {fb}"), &format!("{fb}_pitch_deg")),
+                    line(r, "ψ", "yaw_deg"),
+                    Line {
+                        label: "height × 10".into(),
+                        x: col(r, "t_s"),
+                        y: col(r, "z_m").iter().map(|z| -10.0 * z).collect(),
+                    },
+                ],
+            ),
+            &format!(
+                "Fig. 14: attitude (deg), its {fb} estimate and the height (m × 10) in hover with estimator feedback."
+            ),
+        )?;
+    }
+
+    figs.doc.push(Block::Heading(
+        2,
+        "Fig. 15 — from 0.2 rad on every angle and 2 m height".into(),
+    ));
+    let st = |x: Option<f64>| x.map_or("did not settle".to_string(), |t| format!("{t:.2} s"));
+    figs.doc.push(Block::Table(
+        ["range finder", "settling time", "seeds settled", "saturated"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect(),
+        vec![
+            vec![
+                "real (Fig. 3 curve)".into(),
+                st(s.fig15.settling_time_s),
+                format!("{}/{seeds}", s.fig15.settled_seeds),
+                format!(
+                    "{} ({} samples in trial 0)",
+                    s.fig15.range_finder_saturated, s.fig15.saturated_samples_trial0
+                ),
+            ],
+            vec![
+                "idealized (paper)".into(),
+                st(s.fig15_ideal.settling_time_s),
+                format!("{}/{seeds}", s.fig15_ideal.settled_seeds),
+                format!("{}", s.fig15_ideal.range_finder_saturated),
+            ],
+        ],
+    ));
+    figs.doc.push(Block::Paragraph(
+        "Settling: height within 5 cm of 1 m and every angle within 1°, to the end of the run. The real IR sensor's curve reaches ADC 0 at about 1.55 m, so it cannot see the 2 m start: it reads saturated until the vehicle descends into its range, which the paper's idealized sensor does not show.".into(),
+    ));
+    for r in &runs.fig15 {
+        figs.add(
+            &format!("{}.svg", r.name.replace('-', "_")),
+            plot(
+                &format!("Fig. 15 ({})", r.name),
+                "angle (deg), height (m × 10)",
+                vec![
+                    line(r, "φ", "roll_deg"),
+                    line(r, "θ", "pitch_deg"),
+                    line(r, "ψ", "yaw_deg"),
+                    Line {
+                        label: "height × 10".into(),
+                        x: col(r, "t_s"),
+                        y: col(r, "z_m").iter().map(|z| -10.0 * z).collect(),
+                    },
+                    Line {
+                        label: "range finder × 10".into(),
+                        x: col(r, "t_s"),
+                        y: col(r, "range_height_m").iter().map(|z| 10.0 * z).collect(),
+                    },
+                ],
+            ),
+            &format!(
+                "Fig. 15 ({}): attitude (deg), true height and the range finder's height (m × 10).",
+                r.name
+            ),
+        )?;
+    }
+    figs.doc.push(Block::Heading(2, "Files".into()));
+    figs.doc.push(Block::Paragraph(
+        "`summary.json` holds every table number; `fig7.csv`, `table7-*.csv` and `fig15-*.csv` hold every series of trial 0 (truth, estimates, sensor readings, commands, motor speeds).".into(),
+    ));
+
+    write_atomic(&dir.join("fig7.csv"), runs.fig7.series.to_csv().as_bytes())?;
+    for r in runs.table7.iter().chain(runs.fig15.iter()) {
+        write_atomic(&dir.join(format!("{}.csv", r.name)), r.series.to_csv().as_bytes())?;
+    }
+    write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(s)?.as_bytes())?;
+    write_atomic(&dir.join("report.md"), doc.to_markdown().as_bytes())?;
+    write_atomic(
+        &dir.join("report.html"),
+        doc.to_html("hoverlab paper report").as_bytes(),
+    )?;
+    Ok(())
+}

@@ -1,0 +1,103 @@
+//! SVG line plots (plotters, SVG backend: no system fonts or libraries needed).
+
+use anyhow::{Result, anyhow};
+use plotters::prelude::*;
+
+/// One line of a plot.
+pub struct Line<'a> {
+    /// legend label
+    pub label: String,
+    /// x values
+    pub x: &'a [f64],
+    /// y values (NaN breaks are skipped)
+    pub y: Vec<f64>,
+}
+
+/// A plot: title, axis labels with units, lines.
+pub struct Plot<'a> {
+    /// title above the plot
+    pub title: String,
+    /// x axis label with unit
+    pub x_label: String,
+    /// y axis label with unit
+    pub y_label: String,
+    /// the lines
+    pub lines: Vec<Line<'a>>,
+}
+
+const PALETTE: [RGBColor; 10] = [
+    RGBColor(0, 0, 0),
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(23, 190, 207),
+];
+
+fn range_of<'a>(it: impl Iterator<Item = &'a f64>) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in it.filter(|v| v.is_finite()) {
+        lo = lo.min(*v);
+        hi = hi.max(*v);
+    }
+    if lo > hi {
+        return None;
+    }
+    if hi - lo < 1e-9 {
+        return Some((lo - 1.0, hi + 1.0));
+    }
+    let pad = 0.05 * (hi - lo);
+    Some((lo - pad, hi + pad))
+}
+
+/// Render the plot as an SVG document (900 × 420 px).
+pub fn render_svg(p: &Plot) -> Result<String> {
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (900, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+        let (x0, x1) = range_of(p.lines.iter().flat_map(|l| l.x.iter())).unwrap_or((0.0, 1.0));
+        let (y0, y1) = range_of(p.lines.iter().flat_map(|l| l.y.iter())).unwrap_or((-1.0, 1.0));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&p.title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+        chart
+            .configure_mesh()
+            .x_desc(p.x_label.as_str())
+            .y_desc(p.y_label.as_str())
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+        for (i, l) in p.lines.iter().enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            let pts: Vec<(f64, f64)> =
+                l.x.iter()
+                    .copied()
+                    .zip(l.y.iter().copied())
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .collect();
+            chart
+                .draw_series(LineSeries::new(pts, color.stroke_width(1)))
+                .map_err(|e| anyhow!("plot {}: {e}", p.title))?
+                .label(l.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+        root.present().map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+    }
+    Ok(out)
+}
