@@ -59,7 +59,7 @@ pub enum DesignError {
     },
     /// (A, B) has an unstable mode that B cannot reach (PBH test).
     #[error(
-        "(A, B) is not stabilizable: the mode at eigenvalue {re} {sign} {im_abs}i of A is {which} and B does not reach it \
+        "(A, B) is not stabilizable: the mode at eigenvalue {re:.6} {sign} {im_abs:.6}i of A is {which} and B does not reach it \
          (PBH: smallest singular value of [A − λI, B] is {sigma_min:e})",
         sign = if *im < 0.0 { "-" } else { "+" }, im_abs = im.abs()
     )]
@@ -75,7 +75,7 @@ pub enum DesignError {
     },
     /// (A, Q^½) has an unstable mode that Q does not see (PBH test).
     #[error(
-        "(A, Q^1/2) is not detectable: the mode at eigenvalue {re} {sign} {im_abs}i of A is {which} and Q does not weight it \
+        "(A, Q^1/2) is not detectable: the mode at eigenvalue {re:.6} {sign} {im_abs:.6}i of A is {which} and Q does not weight it \
          (PBH: smallest singular value of [A − λI; Q] is {sigma_min:e})",
         sign = if *im < 0.0 { "-" } else { "+" }, im_abs = im.abs()
     )]
@@ -119,7 +119,7 @@ pub enum DesignError {
         ts_s: f64,
     },
     /// A controller file could not be used.
-    #[error("controller file: {0}")]
+    #[error("{0}")]
     Config(String),
 }
 

@@ -1,12 +1,287 @@
-//! `hoverlab design` (being written).
+//! `hoverlab design`: linearize the vehicle about hover (paper eq. 13), reduce it
+//! to the 8-state model (eq. 24), and design the paper's two controllers — the
+//! 12-state continuous LQR (eq. 14 weights) and the 8-state discrete LQR
+//! (eq. 25 weights, zero-order hold at Ts, default 0.02 s) — with the weights of
+//! `--controller FILE` (TOML; `--print-controller` shows the paper's).
+//!
+//! Output: readable tables, or with `--json` one object
+//! `{operating_point, linear_model, model8, lqr12, dlqr8}` whose matrices are
+//! row-major nested lists. Control law `u = PWM₀ − K (x − x_ref)`.
 
-use anyhow::Result;
+use crate::common::VehicleArg;
+use anyhow::{Context, Result};
+use hoverlab_design::LqrSolution;
+use hoverlab_design::paper::{self, ControllerConfig, ControllerFile, DiscreteDesign};
+use hoverlab_model::{LinearModel, reduce_to_8, try_linearize};
+use nalgebra::DMatrix;
+use serde_json::{Value, json};
+use std::fmt::Write as _;
+use std::path::PathBuf;
 
 /// Arguments of `hoverlab design`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    #[command(flatten)]
+    vehicle: VehicleArg,
+    /// Controller file (TOML: `[lqr12]` q_diag/q, r_diag/r; `[dlqr8]` q_diag/q, r_diag/r, ts_s);
+    /// default: the paper's weights, eq. (14) and (25), Ts = 0.02 s.
+    #[arg(long, value_name = "FILE")]
+    controller: Option<PathBuf>,
+    /// Print the result as JSON instead of tables.
+    #[arg(long)]
+    json: bool,
+    /// Print the paper's controller file (TOML) and exit.
+    #[arg(long)]
+    print_controller: bool,
+}
+
+/// Everything `hoverlab design` computes.
+struct Design {
+    model: LinearModel,
+    a8: DMatrix<f64>,
+    b8: DMatrix<f64>,
+    lqr12: LqrSolution,
+    dlqr8: DiscreteDesign,
+}
+
+fn load_controller(path: &Option<PathBuf>) -> Result<ControllerConfig> {
+    match path {
+        None => Ok(ControllerConfig::default()),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("cannot read controller file {}", p.display()))?;
+            ControllerConfig::from_toml(&text).with_context(|| format!("in controller file {}", p.display()))
+        }
+    }
+}
+
+fn design(args: &Args) -> Result<Design> {
+    let vehicle = args.vehicle.load()?;
+    let config = load_controller(&args.controller)?;
+    let model = try_linearize(&vehicle).context("cannot linearize the vehicle about hover")?;
+    let (a8, b8) = reduce_to_8(&model);
+    let lqr12 = paper::design_lqr12(&model.a, &model.b, &config.lqr12)
+        .context("12-state LQR (weights of [lqr12]) on the vehicle's linear model")?;
+    let dlqr8 = paper::design_dlqr8(&a8, &b8, &config.dlqr8)
+        .context("8-state discrete LQR (weights of [dlqr8]) on the vehicle's 8-state model")?;
+    Ok(Design {
+        model,
+        a8,
+        b8,
+        lqr12,
+        dlqr8,
+    })
+}
 
 /// Run `hoverlab design`.
-pub fn run(_args: Args) -> Result<()> {
-    anyhow::bail!("`hoverlab design` is not built yet")
+pub fn run(args: Args) -> Result<()> {
+    if args.print_controller {
+        print!("{}", ControllerFile::paper().to_toml());
+        return Ok(());
+    }
+    let d = design(&args)?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&to_json(&d))?);
+    } else {
+        print!("{}", to_tables(&d));
+    }
+    Ok(())
+}
+
+fn rows(m: &DMatrix<f64>) -> Value {
+    Value::Array(
+        (0..m.nrows())
+            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
+            .collect(),
+    )
+}
+
+fn eigenvalues_json(s: &LqrSolution) -> Value {
+    Value::Array(
+        s.closed_loop_eigenvalues
+            .iter()
+            .map(|l| json!({"re": l.re, "im": l.im}))
+            .collect(),
+    )
+}
+
+fn to_json(d: &Design) -> Value {
+    let m = &d.model;
+    json!({
+        "operating_point": {"omega0_rad_s": m.omega0_rad_s, "pwm0_us": m.pwm0_us},
+        "linear_model": {
+            "states": m.states, "inputs": m.inputs, "outputs": m.outputs,
+            "A": rows(&m.a), "B": rows(&m.b), "C": rows(&m.c), "D": rows(&m.d),
+        },
+        "model8": {"states": paper::STATES8, "A": rows(&d.a8), "B": rows(&d.b8)},
+        "lqr12": {
+            "K": rows(&d.lqr12.k),
+            "P": rows(&d.lqr12.p),
+            "closed_loop_eigenvalues": eigenvalues_json(&d.lqr12),
+            "riccati_residual": d.lqr12.riccati_residual,
+        },
+        "dlqr8": {
+            "ts_s": d.dlqr8.ts_s,
+            "Ad": rows(&d.dlqr8.ad),
+            "Bd": rows(&d.dlqr8.bd),
+            "K": rows(&d.dlqr8.lqr.k),
+            "P": rows(&d.dlqr8.lqr.p),
+            "closed_loop_eigenvalues": eigenvalues_json(&d.dlqr8.lqr),
+            "riccati_residual": d.dlqr8.lqr.riccati_residual,
+        },
+    })
+}
+
+/// A matrix as a table with row and column names; exact zeros print as `0`.
+fn table(out: &mut String, title: &str, m: &DMatrix<f64>, row_names: &[&str], col_names: &[&str]) {
+    let _ = writeln!(out, "{title} ({}x{})", m.nrows(), m.ncols());
+    let cell = |v: f64| {
+        let a = v.abs();
+        if v == 0.0 {
+            "0".to_string()
+        } else if (1e-3..1e5).contains(&a) {
+            // six significant digits, fixed point
+            let decimals = (5 - a.log10().floor() as i32).max(0) as usize;
+            format!("{v:.decimals$}")
+        } else {
+            format!("{v:.4e}")
+        }
+    };
+    let width = 12;
+    let _ = write!(out, "{:>7}", "");
+    for c in col_names.iter().take(m.ncols()) {
+        let _ = write!(out, " {c:>width$}");
+    }
+    let _ = writeln!(out);
+    for i in 0..m.nrows() {
+        let _ = write!(out, "{:>7}", row_names.get(i).copied().unwrap_or(""));
+        for j in 0..m.ncols() {
+            let _ = write!(out, " {:>width$}", cell(m[(i, j)]));
+        }
+        let _ = writeln!(out);
+    }
+    let _ = writeln!(out);
+}
+
+fn eigen_lines(out: &mut String, s: &LqrSolution, discrete: bool) {
+    let _ = writeln!(out, "closed-loop eigenvalues:");
+    for l in &s.closed_loop_eigenvalues {
+        let extra = if discrete {
+            format!("   |λ| = {:.6}", l.norm())
+        } else {
+            String::new()
+        };
+        let _ = writeln!(out, "  {:>14.6} {:+.6}i{extra}", l.re, l.im);
+    }
+    let _ = writeln!(
+        out,
+        "Riccati residual ‖·‖_F = {:.3e}   ({} doubling iterations)\n",
+        s.riccati_residual, s.iterations
+    );
+}
+
+fn to_tables(d: &Design) -> String {
+    let m = &d.model;
+    let mut o = String::new();
+    let _ = writeln!(o, "== operating point (hover) ==");
+    let _ = writeln!(o, "omega0 = {:.4} rad/s", m.omega0_rad_s);
+    let _ = writeln!(o, "PWM0   = [{}] us\n", m.pwm0_us.map(|p| format!("{p:.1}")).join(", "));
+    let _ = writeln!(o, "== linear model, paper eq. (13): x' = A x + B u, y = C x + D u ==");
+    let _ = writeln!(o, "u = PWM - PWM0 (us); x = deviation from hover\n");
+    table(&mut o, "A", &m.a, &m.states, &m.states);
+    table(&mut o, "B (per us)", &m.b, &m.states, &m.inputs);
+    table(&mut o, "C", &m.c, &m.outputs, &m.states);
+    table(&mut o, "D (per us)", &m.d, &m.outputs, &m.inputs);
+    let _ = writeln!(o, "== 8-state model, paper eq. (24) ==\n");
+    table(&mut o, "A8", &d.a8, &paper::STATES8, &paper::STATES8);
+    table(&mut o, "B8 (per us)", &d.b8, &paper::STATES8, &m.inputs);
+    let _ = writeln!(o, "== 12-state LQR (continuous), u = PWM0 - K (x - x_ref) ==\n");
+    table(&mut o, "K (us per state unit)", &d.lqr12.k, &m.inputs, &m.states);
+    table(&mut o, "P", &d.lqr12.p, &m.states, &m.states);
+    eigen_lines(&mut o, &d.lqr12, false);
+    let _ = writeln!(
+        o,
+        "== 8-state DLQR (discrete, zero-order hold, Ts = {} s), u = PWM0 - K (x - x_ref) ==\n",
+        d.dlqr8.ts_s
+    );
+    table(&mut o, "Ad", &d.dlqr8.ad, &paper::STATES8, &paper::STATES8);
+    table(&mut o, "Bd (per us)", &d.dlqr8.bd, &paper::STATES8, &m.inputs);
+    table(
+        &mut o,
+        "K (us per state unit)",
+        &d.dlqr8.lqr.k,
+        &m.inputs,
+        &paper::STATES8,
+    );
+    table(&mut o, "P", &d.dlqr8.lqr.p, &paper::STATES8, &paper::STATES8);
+    eigen_lines(&mut o, &d.dlqr8.lqr, true);
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(controller: Option<PathBuf>) -> Args {
+        Args {
+            vehicle: VehicleArg::default(),
+            controller,
+            json: true,
+            print_controller: false,
+        }
+    }
+
+    fn shape(v: &Value) -> (usize, usize) {
+        let rows = v.as_array().unwrap();
+        (rows.len(), rows[0].as_array().unwrap().len())
+    }
+
+    #[test]
+    fn json_has_every_section_with_the_right_shapes() {
+        let d = design(&args(None)).unwrap();
+        let j = to_json(&d);
+        assert_eq!(j["operating_point"]["pwm0_us"].as_array().unwrap().len(), 4);
+        assert!(j["operating_point"]["omega0_rad_s"].as_f64().unwrap() > 400.0);
+        assert_eq!(shape(&j["linear_model"]["A"]), (12, 12));
+        assert_eq!(shape(&j["linear_model"]["B"]), (12, 4));
+        assert_eq!(shape(&j["linear_model"]["C"]), (6, 12));
+        assert_eq!(shape(&j["linear_model"]["D"]), (6, 4));
+        assert_eq!(shape(&j["model8"]["A"]), (8, 8));
+        assert_eq!(shape(&j["lqr12"]["K"]), (4, 12));
+        assert_eq!(shape(&j["lqr12"]["P"]), (12, 12));
+        assert_eq!(j["lqr12"]["closed_loop_eigenvalues"].as_array().unwrap().len(), 12);
+        assert_eq!(shape(&j["dlqr8"]["Ad"]), (8, 8));
+        assert_eq!(shape(&j["dlqr8"]["Bd"]), (8, 4));
+        assert_eq!(shape(&j["dlqr8"]["K"]), (4, 8));
+        assert_eq!(j["dlqr8"]["ts_s"].as_f64(), Some(0.02));
+        // Row-major: K[i][j] is row i (motor), column j (state).
+        assert_eq!(j["lqr12"]["K"][1][3].as_f64(), Some(d.lqr12.k[(1, 3)]));
+        for e in j["lqr12"]["closed_loop_eigenvalues"].as_array().unwrap() {
+            assert!(e["re"].as_f64().unwrap() < 0.0);
+        }
+        for e in j["dlqr8"]["closed_loop_eigenvalues"].as_array().unwrap() {
+            assert!(e["re"].as_f64().unwrap().hypot(e["im"].as_f64().unwrap()) < 1.0);
+        }
+        // The vehicle's model is the paper's to ~1 % (B), so the gains are near the paper's design.
+        let paper_k = paper::lqr12_default().unwrap().k;
+        let rel = (&d.lqr12.k - &paper_k).amax() / paper_k.amax();
+        assert!(rel < 0.05, "K differs from the paper-matrix design by {rel}");
+        let text = to_tables(&d);
+        assert!(text.contains("12-state LQR") && text.contains("8-state DLQR") && text.contains("Riccati residual"));
+    }
+
+    #[test]
+    fn a_bad_controller_file_is_an_error_naming_the_file_and_the_reason() {
+        let dir = std::env::temp_dir().join(format!("hoverlab-design-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, "[dlqr8]\nr_diag = [0.01, 0.01, 0, 0.01]\n").unwrap();
+        let err = design(&args(Some(path.clone()))).err().expect("must fail");
+        let msg = format!("{err:#}");
+        assert!(msg.contains("R is not positive definite"), "{msg}");
+        std::fs::write(&path, "[dlqr8]\nts_s = -1\n").unwrap();
+        let msg = format!("{:#}", design(&args(Some(path.clone()))).err().expect("must fail"));
+        assert!(msg.contains("bad.toml") && msg.contains("sample time"), "{msg}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
