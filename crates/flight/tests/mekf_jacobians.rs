@@ -5,9 +5,10 @@
 //! O(H²·f''') ≈ 1e-12 and its rounding error O(ε/H) ≈ 1e-10, so agreement to
 //! 1e-7 is a tight test of the derivation, not of the arithmetic.
 
+use hoverlab_flight::attitude::{euler_from_quaternion, quaternion_from_euler};
 use hoverlab_flight::estimators::mekf::{
-    acc_jacobian, acc_model, compass_angle, compass_jacobian, error_transition, mag_heading, mag_heading_jacobian,
-    specific_force_direction, tangent_basis,
+    acc_jacobian, acc_model, atan2_near_zero, compass_angle, compass_jacobian, error_transition, euler_zyx,
+    exp_rotation, mag_heading, mag_heading_jacobian, specific_force_direction, tangent_basis,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;
@@ -126,5 +127,29 @@ proptest! {
             let d = hoverlab_flight::attitude::wrap_pi(fp - fm) / (2.0 * H);
             prop_assert!((d - jac[j]).abs() < TOL * 10.0, "component {}: fd {} vs {}", j, d, jac[j]);
         }
+    }
+
+    /// The fast Euler angles of the filters' output are the crate's ZYX angles, and
+    /// give back the attitude.
+    #[test]
+    fn fast_euler_angles_match_the_crate_s(q in quat()) {
+        let a = euler_zyx(&q);
+        let b = euler_from_quaternion(&q);
+        let back = quaternion_from_euler(&a);
+        prop_assert!(back.angle_to(&q) < 1e-7, "euler {:?} gives back a different attitude", a);
+        if b.pitch.abs() < 1.5 {
+            prop_assert!((a.roll - b.roll).abs() < 1e-12 && (a.pitch - b.pitch).abs() < 1e-12
+                && (a.yaw - b.yaw).abs() < 1e-12, "{:?} vs {:?}", a, b);
+        }
+    }
+
+    /// The series paths of `Exp` and `atan2` equal the library functions to f64 rounding.
+    #[test]
+    fn series_exp_and_atan2_match_the_library(phi in vec3(0.05), y in -0.1..0.1f64, x in 0.5..2.0f64) {
+        let q = exp_rotation(&phi);
+        prop_assert!(q.angle_to(&UnitQuaternion::from_scaled_axis(phi)) < 1e-15);
+        prop_assert!((q.norm() - 1.0).abs() < 1e-15);
+        prop_assert!((atan2_near_zero(y, x) - y.atan2(x)).abs() < 1e-15);
+        prop_assert!((atan2_near_zero(y, -x) - y.atan2(-x)).abs() < 1e-15);
     }
 }

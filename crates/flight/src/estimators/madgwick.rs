@@ -45,7 +45,7 @@
 
 use super::AttitudeEstimator;
 use super::mahony::{compass_north_body, mag_valid};
-use crate::attitude::euler_from_quaternion;
+use super::mekf::euler_zyx;
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
 use nalgebra::{Matrix3x4, Quaternion, UnitQuaternion, Vector3, Vector4};
@@ -112,7 +112,7 @@ impl<T: Float> Madgwick<T> {
         let st = &self.state;
         AttitudeEstimate {
             q_body_to_world: st.q,
-            euler: euler_from_quaternion(&st.q),
+            euler: euler_zyx(&st.q),
             gyro_bias: None,
             attitude_std: None,
             rates_body: None,

@@ -39,7 +39,7 @@
 //! ```
 
 use super::AttitudeEstimator;
-use crate::attitude::euler_from_quaternion;
+use super::mekf::euler_zyx;
 use crate::calibration::{attitude_from_acc_mag, horizontal_north_body};
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -139,7 +139,7 @@ impl<T: Float> Mahony<T> {
         let st = &self.state;
         AttitudeEstimate {
             q_body_to_world: st.q,
-            euler: euler_from_quaternion(&st.q),
+            euler: euler_zyx(&st.q),
             gyro_bias: Some(st.bias),
             attitude_std: None,
             rates_body: None,

@@ -109,9 +109,8 @@
 //! ```
 
 use super::AttitudeEstimator;
-use crate::attitude::euler_from_quaternion;
 use crate::calibration::attitude_from_acc_mag;
-use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
+use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector};
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
 /// First index of the attitude error δθ (body rotation vector, rad) in the error state.
@@ -526,7 +525,20 @@ impl<T: Float> Mekf<T> {
         // Pθb⁺ = A Pθb + B Pbb ;  Pθθ⁺ = (A Pθθ + B Pbθ) Aᵀ + Pθb⁺ Bᵀ  (Pbθ = Pθbᵀ)
         let x = mul3(&a, &ptb) + mul3(&b, &pbb);
         let y = mul3(&a, &ptt) + mul3_bt(&b, &ptb);
-        let mut ptt_new = mul3_bt(&y, &a) + mul3_bt(&x, &b);
+        // Pθθ⁺ is symmetric: its upper triangle, mirrored
+        let mut ptt_new = Matrix3::zeros();
+        for i in 0..3 {
+            for j in i..3 {
+                let v = y[(i, 0)] * a[(j, 0)]
+                    + y[(i, 1)] * a[(j, 1)]
+                    + y[(i, 2)] * a[(j, 2)]
+                    + x[(i, 0)] * b[(j, 0)]
+                    + x[(i, 1)] * b[(j, 1)]
+                    + x[(i, 2)] * b[(j, 2)];
+                ptt_new[(i, j)] = v;
+                ptt_new[(j, i)] = v;
+            }
+        }
         let mut ptb_new = x;
         let mut pbb_new = pbb;
         let k = &self.coef;
@@ -546,14 +558,15 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The accelerometer update (module docs); returns whether it was fused.
-    fn fuse_acc(&mut self, acc: &Vector3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+    fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         let nrm = acc.norm();
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
             return false;
         }
-        let z = acc / nrm;
-        let h = specific_force_direction(&self.state.q);
+        let z = acc * (T::one() / nrm);
+        // −R̂ᵀ e_D: minus the third row of R̂ (specific_force_direction)
+        let h = -r_bw.row(2).transpose();
         let (e1, e2) = tangent_basis(&h);
         // H_θ = [−e₂ᵀ; e₁ᵀ] (acc_jacobian)
         let y = Vector2::new(e1.dot(&z), e2.dot(&z));
@@ -584,10 +597,10 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The 3-axis magnetometer update (module docs); returns whether it was fused.
-    fn fuse_mag3(&mut self, m: &Vector3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+    fn fuse_mag3(&mut self, m: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
-        let w = st.q * m;
+        let w = r_bw * m;
         let w2 = w.norm_squared();
         let n = w.x * w.x + w.y * w.y;
         if st.mag.learning(p) {
@@ -622,16 +635,16 @@ impl<T: Float> Mekf<T> {
         let (rc, rs) = (st.mag.heading_cos, st.mag.heading_sin);
         let y = atan2_near_zero(w.x * rs - w.y * rc, w.x * rc + w.y * rs);
         // heading-only: H_θ = (R̂ᵀ e_D)ᵀ (module docs)
-        let down_body = st.q.inverse_transform_vector(&Vector3::z());
+        let down_body = r_bw.row(2).transpose();
         let r = self.coef.mag_psd / dt * w2 / n;
         rows.push(down_body, y, r);
         true
     }
 
     /// The 2-axis compass update (module docs); returns whether it was fused.
-    fn fuse_compass(&mut self, x: T, y: T, dt: T, rows: &mut Rows<T>) -> bool {
+    fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         let st = &mut self.state;
-        let nb = st.q.inverse_transform_vector(&Vector3::x());
+        let nb = r_bw.row(0).transpose();
         let n2 = nb.x * nb.x + nb.y * nb.y;
         let horizontal_enough = n2 >= c::<T>(COMPASS_HORIZONTAL_MIN);
         if !horizontal_enough {
@@ -640,9 +653,9 @@ impl<T: Float> Mekf<T> {
         }
         // wrap(atan2(y, x) − atan2(n_y, n_x)): the signed angle from the predicted to the measured reading
         let innovation = atan2_near_zero(nb.x * y - nb.y * x, nb.x * x + nb.y * y);
-        let hj = compass_jacobian(&st.q);
+        let hj = compass_jacobian_of_north(&nb);
         // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
-        let u = st.q.inverse_transform_vector(&Vector3::z());
+        let u = r_bw.row(2).transpose();
         let h = u * hj.dot(&u);
         let r = self.coef.compass_psd / dt;
         rows.push(h, innovation, r);
@@ -661,8 +674,9 @@ impl<T: Float> Mekf<T> {
     fn apply_correction(&mut self, dx: &Vector6<T>) {
         let st = &mut self.state;
         let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
-        st.q *= exp_rotation(&dtheta);
-        st.q = UnitQuaternion::new_normalize(st.q.into_inner());
+        let q = st.q.into_inner() * exp_rotation(&dtheta).into_inner();
+        // renormalize (one division, not four)
+        st.q = UnitQuaternion::new_unchecked(q * (T::one() / q.norm()));
         st.bias += dx.fixed_rows::<3>(BIAS);
         condition_covariance(&mut st.p);
     }
@@ -690,7 +704,7 @@ impl<T: Float> Mekf<T> {
             && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
         AttitudeEstimate {
             q_body_to_world: st.q,
-            euler: euler_from_quaternion(&st.q),
+            euler: euler_zyx(&st.q),
             gyro_bias: Some(st.bias),
             attitude_std: Some(Vector3::new(
                 p[(ATT, ATT)].sqrt(),
@@ -747,7 +761,8 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
 
         let mut dx = Vector6::zeros();
         let mut rows = Rows::new();
-        let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, dt, &mut rows);
+        let r_bw = self.state.q.to_rotation_matrix().into_inner();
+        let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
         if acc_fused {
             self.state.acc_rejected_time = T::zero();
         } else {
@@ -759,8 +774,8 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         flags.acc_rejected = !acc_fused;
 
         let mag_fused = match (sample.mag, mag_valid) {
-            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, dt, &mut rows),
-            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, dt, &mut rows),
+            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &r_bw, dt, &mut rows),
+            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, dt, &mut rows),
             _ => false,
         };
         // accelerometer and magnetometer rows in one Joseph update
@@ -838,6 +853,36 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
     (a, -jr * dt, dq)
 }
 
+/// ZYX Euler angles of `q` (`R = Rz(ψ) Ry(θ) Rx(φ)`): the angles of
+/// [`crate::attitude::euler_from_quaternion`] (to rounding), from
+/// `φ = atan2(r₂₁, r₂₂)`, `θ = −asin(r₂₀)`, `ψ = atan2(r₁₀, r₀₀)` without the
+/// `cos θ` and the four divisions by it that nalgebra's `euler_angles` spends
+/// (`atan2` needs no common positive factor). At `|r₂₀| ≥ 1` (θ = ∓90°) it takes
+/// nalgebra's branches: yaw 0 and the roll that keeps `R`.
+pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
+    let r = q.to_rotation_matrix().into_inner();
+    let r20 = r[(2, 0)];
+    if r20.abs() < T::one() {
+        Euler {
+            roll: r[(2, 1)].atan2(r[(2, 2)]),
+            pitch: -r20.asin(),
+            yaw: r[(1, 0)].atan2(r[(0, 0)]),
+        }
+    } else if r20 <= -T::one() {
+        Euler {
+            roll: r[(0, 1)].atan2(r[(0, 2)]),
+            pitch: T::frac_pi_2(),
+            yaw: T::zero(),
+        }
+    } else {
+        Euler {
+            roll: -(-r[(0, 1)]).atan2(-r[(0, 2)]),
+            pitch: -T::frac_pi_2(),
+            yaw: T::zero(),
+        }
+    }
+}
+
 /// `a b` for 3×3 matrices, written out (nalgebra's generic product loops are slower at this size).
 #[inline(always)]
 fn mul3<T: Float>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
@@ -906,7 +951,8 @@ pub fn tangent_basis<T: Float>(h: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
     } else {
         Vector3::z()
     };
-    let e1 = h.cross(&axis).normalize();
+    let c = h.cross(&axis);
+    let e1 = c * (T::one() / c.norm());
     let e2 = h.cross(&e1);
     (e1, e2)
 }
@@ -947,7 +993,11 @@ pub fn compass_angle<T: Float>(q: &UnitQuaternion<T>) -> T {
 
 /// `∂h/∂δθ` of [`compass_angle`]: `(n_x n_z, n_y n_z, −(n_x² + n_y²)) / (n_x² + n_y²)` (module docs).
 pub fn compass_jacobian<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
-    let n = q.inverse_transform_vector(&Vector3::x());
+    compass_jacobian_of_north(&q.inverse_transform_vector(&Vector3::x()))
+}
+
+/// [`compass_jacobian`] from the predicted body-frame north `n = R(q)ᵀ e_N`.
+fn compass_jacobian_of_north<T: Float>(n: &Vector3<T>) -> Vector3<T> {
     let h2 = n.x * n.x + n.y * n.y;
     Vector3::new(n.x * n.z / h2, n.y * n.z / h2, -T::one())
 }
@@ -1009,6 +1059,8 @@ fn fuse_rows<T: Float, const BLOCK: usize>(p: &mut Matrix6<T>, dx: &mut Vector6<
 /// exactly symmetric. When `S` is not positive definite (impossible with `R > 0`
 /// and `P` positive semi-definite; a NaN would do it) nothing is changed and
 /// `false` is returned.
+// index loops read like the formulas above
+#[allow(clippy::needless_range_loop)]
 #[inline]
 fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
     p: &mut Matrix6<T>,
@@ -1061,13 +1113,13 @@ fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
         let mut z = *ui;
         for a in 0..N {
             for c in 0..a {
-                z[a] = z[a] - l[a][c] * z[c];
+                z[a] -= l[a][c] * z[c];
             }
             z[a] *= inv_diag[a];
         }
         for a in (0..N).rev() {
             for c in (a + 1)..N {
-                z[a] = z[a] - l[c][a] * z[c];
+                z[a] -= l[c][a] * z[c];
             }
             z[a] *= inv_diag[a];
         }
