@@ -3,7 +3,7 @@
 
 use thiserror::Error;
 
-/// An identification step could not use its input.
+/// An identification step could not use its input (paper section II bench data).
 ///
 /// The message names the column, the line (1-based, the header is line 1) or
 /// the property of the data that is missing, so the user can fix the
@@ -88,5 +88,27 @@ pub enum IdentifyError {
     Merge(String),
 }
 
-/// Result of an identification step.
+/// Result of an identification step (paper section II bench data).
 pub type Result<T> = std::result::Result<T, IdentifyError>;
+
+/// Check that `columns` (name, values) all have `lines.len()` finite values:
+/// data built in code (not read by [`crate::Table`]) gets the same messages as a file.
+pub(crate) fn check_columns(columns: &[(&str, &[f64])], lines: &[usize]) -> Result<()> {
+    for (name, values) in columns {
+        if values.len() != lines.len() {
+            return Err(IdentifyError::BadData(format!(
+                "column `{name}` has {} values for {} lines",
+                values.len(),
+                lines.len()
+            )));
+        }
+        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(IdentifyError::NonFinite {
+                line: lines[i],
+                column: name.to_string(),
+                value: *v,
+            });
+        }
+    }
+    Ok(())
+}

@@ -4,7 +4,7 @@
 
 use nalgebra::Complex;
 
-/// The length given to [`fft`] was not a power of two.
+/// The length given to [`fft`] was not a power of two (paper section II-C noise PSD).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct NotPowerOfTwo(pub usize);
 
@@ -16,7 +16,7 @@ impl std::fmt::Display for NotPowerOfTwo {
 
 impl std::error::Error for NotPowerOfTwo {}
 
-/// In-place forward DFT `X_k = Σ_n x_n exp(−2πi kn/N)` (no scaling), N a power of two.
+/// In-place forward DFT `X_k = Σ_n x_n exp(−2πi kn/N)` (no scaling), N a power of two (paper section II-C noise PSD).
 ///
 /// # Example
 /// ```

@@ -14,7 +14,7 @@ use hoverlab_model::Vehicle;
 /// of paper section II supports, few enough to read.
 pub const FRAGMENT_DIGITS: usize = 7;
 
-/// `x` rounded to [`FRAGMENT_DIGITS`] significant digits, written as a TOML
+/// `x` rounded to [`FRAGMENT_DIGITS`] significant digits, written as a TOML (vehicle fields of paper Fig. 3, Tables I–II, section II-C)
 /// float (always with a `.` or an exponent, so it never reads back as an integer).
 ///
 /// # Example
@@ -27,13 +27,13 @@ pub fn toml_float(x: f64) -> String {
     format!("{rounded:?}")
 }
 
-/// A TOML array of floats, each as [`toml_float`].
+/// A TOML array of floats, each as [`toml_float`] (vehicle fields of paper Fig. 3, Tables I–II, section II-C).
 pub fn toml_array(xs: &[f64]) -> String {
     let items: Vec<String> = xs.iter().map(|x| toml_float(*x)).collect();
     format!("[{}]", items.join(", "))
 }
 
-/// Lay the TOML `fragment` over the full vehicle file `vehicle_toml` (tables
+/// Lay the TOML `fragment` over the full vehicle file `vehicle_toml` (tables (vehicle fields of paper Fig. 3, Tables I–II, section II-C)
 /// merged key by key, values replaced) and return the validated vehicle.
 ///
 /// A key of the fragment that the vehicle file does not have is an error

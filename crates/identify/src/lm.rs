@@ -42,7 +42,7 @@ impl Default for LmOptions {
 /// along any direction: a converged point, or a flat / broken model).
 const LAMBDA_MAX: f64 = 1e16;
 
-/// A converged least-squares fit.
+/// A converged least-squares fit (paper Fig. 3 and Fig. 6 fits).
 #[derive(Clone, Debug)]
 pub struct LmFit {
     /// Parameters at the optimum.
@@ -56,18 +56,18 @@ pub struct LmFit {
 }
 
 impl LmFit {
-    /// Standard error of parameter `i`: sqrt of the covariance diagonal.
+    /// Standard error of parameter `i`: sqrt of the covariance diagonal (paper Fig. 3 and Fig. 6 fits).
     pub fn std_error(&self, i: usize) -> f64 {
         self.covariance[(i, i)].max(0.0).sqrt()
     }
 
-    /// Root-mean-square residual.
+    /// Root-mean-square residual (paper Fig. 3 and Fig. 6 fits).
     pub fn rms(&self) -> f64 {
         (self.residuals.norm_squared() / self.residuals.len() as f64).sqrt()
     }
 }
 
-/// Why [`levenberg_marquardt`] failed.
+/// Why [`levenberg_marquardt`] failed (paper Fig. 3 and Fig. 6 fits).
 #[derive(Clone, Debug, PartialEq)]
 pub enum LmError {
     /// The residuals are not finite at the starting point.

@@ -16,16 +16,16 @@
 //! the dead zone instead. Points beyond the polynomial's vertex (where the
 //! motor saturates, DESIGN.md) are left out of the fit.
 
-use crate::error::{IdentifyError, Result};
+use crate::error::{IdentifyError, Result, check_columns};
 use crate::fragment::{toml_array, toml_float};
 use crate::table::Table;
 use hoverlab_model::Vehicle;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::Serialize;
 
-/// Fewest spinning points for the three polynomial coefficients plus one residual degree of freedom.
+/// Fewest spinning points for the three polynomial coefficients plus one residual degree of freedom (paper Table I, Fig. 5, Table II).
 pub const MIN_POLY_POINTS: usize = 4;
-/// Fewest distinct spinning PWM values (a polynomial through fewer is not determined).
+/// Fewest distinct spinning PWM values (a polynomial through fewer is not determined) (paper Table I, Fig. 5, Table II).
 pub const MIN_DISTINCT_PWM: usize = 3;
 /// Cap on the fit / drop-points-beyond-the-vertex rounds.
 const MAX_TRIM_ROUNDS: usize = 10;
@@ -44,10 +44,10 @@ pub struct MotorStaticData {
 }
 
 impl MotorStaticData {
-    /// The columns read from a CSV file.
+    /// The columns read from a CSV file (paper Table I, Fig. 5, Table II).
     pub const COLUMNS: &'static str = "motor,pwm_us,omega_rad_s";
 
-    /// Read `motor,pwm_us,omega_rad_s` (by name); `motor` is 1–4 or `M1`–`M4`.
+    /// Read `motor,pwm_us,omega_rad_s` (by name); `motor` is 1–4 or `M1`–`M4` (paper Table I, Fig. 5, Table II).
     pub fn from_csv(text: &str) -> Result<Self> {
         let table = Table::parse(text, Self::COLUMNS)?;
         let [pwm_us, omega_rad_s] = table.columns(["pwm_us", "omega_rad_s"])?;
@@ -79,7 +79,7 @@ impl MotorStaticData {
         })
     }
 
-    /// Points `(motor, pwm_us, omega_rad_s)` not from a file (line numbers as if under a header).
+    /// Points `(motor, pwm_us, omega_rad_s)` not from a file (line numbers as if under a header) (paper Table I, Fig. 5, Table II).
     pub fn from_points(points: &[(u8, f64, f64)]) -> Self {
         MotorStaticData {
             motor: points.iter().map(|p| p.0).collect(),
@@ -89,7 +89,7 @@ impl MotorStaticData {
         }
     }
 
-    /// The points as CSV with the header `motor,pwm_us,omega_rad_s`.
+    /// The points as CSV with the header `motor,pwm_us,omega_rad_s` (paper Table I, Fig. 5, Table II).
     pub fn to_csv(&self) -> String {
         let mut s = format!("{}\n", Self::COLUMNS);
         for i in 0..self.motor.len() {
@@ -102,7 +102,7 @@ impl MotorStaticData {
     }
 }
 
-/// Tuning of [`fit_motor_static`].
+/// Tuning of [`fit_motor_static`] (paper Table I, Fig. 5, Table II).
 #[derive(Clone, Copy, Debug)]
 pub struct MotorStaticOptions {
     /// A tachometer reading above this counts as spinning (rad/s). Default 10:
@@ -119,7 +119,7 @@ impl Default for MotorStaticOptions {
     }
 }
 
-/// How the dead zone was located.
+/// How the dead zone was located (paper Table I, Fig. 5, Table II).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DeadZoneMethod {
@@ -170,7 +170,7 @@ pub struct MotorStatic {
 }
 
 impl MotorStatic {
-    /// ω_ss of the fitted curve (rad/s) at `pwm_us`: 0 below the dead zone,
+    /// ω_ss of the fitted curve (rad/s) at `pwm_us`: 0 below the dead zone, (paper Table I, Fig. 5, Table II)
     /// the polynomial up to its vertex, constant beyond.
     pub fn omega_ss(&self, pwm_us: f64) -> f64 {
         if pwm_us < self.dead_zone_us {
@@ -185,7 +185,7 @@ impl MotorStatic {
     }
 }
 
-/// The static curves of the motors in the data, and the hover speed used.
+/// The static curves of the motors in the data, and the hover speed used (paper Table I, Fig. 5, Table II).
 #[derive(Clone, Debug, Serialize)]
 pub struct MotorStaticFit {
     /// Hover speed ω0 = sqrt(m g0 / (4 K_T)) from the vehicle (rad/s).
@@ -197,7 +197,7 @@ pub struct MotorStaticFit {
 }
 
 impl MotorStaticFit {
-    /// Write the identified motors into a vehicle (motors not in the data keep their values).
+    /// Write the identified motors into a vehicle (motors not in the data keep their values) (paper Table I, Fig. 5, Table II).
     pub fn apply(&self, vehicle: &mut Vehicle) {
         for m in &self.motors {
             let i = m.motor as usize - 1;
@@ -210,7 +210,7 @@ impl MotorStaticFit {
         }
     }
 
-    /// Mean vertex speed of the motors, when every motor's vertex was seen in
+    /// Mean vertex speed of the motors, when every motor's vertex was seen in (paper Table I, Fig. 5, Table II)
     /// the data (else `None`: an extrapolated vertex is not trusted).
     pub fn omega_max_rad_s(&self) -> Option<f64> {
         if self.motors.is_empty() || self.motors.iter().any(|m| !m.vertex_in_data) {
@@ -270,6 +270,28 @@ pub fn fit_motor_static(
     options: &MotorStaticOptions,
 ) -> Result<MotorStaticFit> {
     let omega0 = vehicle.hover_omega_rad_s();
+    check_columns(
+        &[("pwm_us", &data.pwm_us), ("omega_rad_s", &data.omega_rad_s)],
+        &data.lines,
+    )?;
+    if data.motor.len() != data.lines.len() {
+        return Err(IdentifyError::BadData(format!(
+            "column `motor` has {} values for {} lines",
+            data.motor.len(),
+            data.lines.len()
+        )));
+    }
+    if let Some(i) = data.motor.iter().position(|m| !(1..=4).contains(m)) {
+        return Err(IdentifyError::BadData(format!(
+            "line {}: motor {}: the vehicle has motors 1 to 4 (M1 front, M2 left, M3 rear, M4 right)",
+            data.lines[i], data.motor[i]
+        )));
+    }
+    if !(omega0.is_finite() && omega0 > 0.0) {
+        return Err(IdentifyError::BadData(format!(
+            "the vehicle's hover speed sqrt(m g0 / (4 K_T)) = {omega0} rad/s is not a positive number"
+        )));
+    }
     if data.motor.is_empty() {
         return Err(IdentifyError::TooFewPoints {
             what: "motor static curve (paper Fig. 5)".into(),

@@ -10,7 +10,7 @@
 //! The onset `t0` is free, so the delay between the logged command and the
 //! response (and the sampling phase of the step) does not bias τ.
 
-use crate::error::{IdentifyError, Result};
+use crate::error::{IdentifyError, Result, check_columns};
 use crate::fragment::toml_float;
 use crate::lm::{LmOptions, levenberg_marquardt};
 use crate::range_finder::lm_error;
@@ -19,14 +19,14 @@ use hoverlab_model::Vehicle;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-/// Fewest samples before the step (they fix ω_i).
+/// Fewest samples before the step (they fix ω_i) (paper Fig. 6).
 pub const MIN_BEFORE: usize = 2;
-/// Fewest samples after the step (they fix τ and ω_f).
+/// Fewest samples after the step (they fix τ and ω_f) (paper Fig. 6).
 pub const MIN_AFTER: usize = 5;
 /// A PWM change smaller than this (µs) is not a step: the speed controller
 /// takes integer µs (paper section II-D).
 pub const MIN_STEP_US: f64 = 0.5;
-/// The speed change must exceed this many noise standard deviations.
+/// The speed change must exceed this many noise standard deviations (paper Fig. 6).
 pub const MIN_CHANGE_SIGMAS: f64 = 5.0;
 
 /// A recorded PWM step response (paper Fig. 6).
@@ -43,10 +43,10 @@ pub struct MotorStepData {
 }
 
 impl MotorStepData {
-    /// The columns read from a CSV file.
+    /// The columns read from a CSV file (paper Fig. 6).
     pub const COLUMNS: &'static str = "t_s,pwm_us,omega_rad_s";
 
-    /// Read `t_s,pwm_us,omega_rad_s` (by name) from CSV text.
+    /// Read `t_s,pwm_us,omega_rad_s` (by name) from CSV text (paper Fig. 6).
     pub fn from_csv(text: &str) -> Result<Self> {
         let table = Table::parse(text, Self::COLUMNS)?;
         let [t_s, pwm_us, omega_rad_s] = table.columns(["t_s", "pwm_us", "omega_rad_s"])?;
@@ -58,7 +58,7 @@ impl MotorStepData {
         })
     }
 
-    /// Samples `(t_s, pwm_us, omega_rad_s)` not from a file.
+    /// Samples `(t_s, pwm_us, omega_rad_s)` not from a file (paper Fig. 6).
     pub fn from_samples(samples: &[(f64, f64, f64)]) -> Self {
         MotorStepData {
             t_s: samples.iter().map(|s| s.0).collect(),
@@ -68,7 +68,7 @@ impl MotorStepData {
         }
     }
 
-    /// The samples as CSV with the header `t_s,pwm_us,omega_rad_s`.
+    /// The samples as CSV with the header `t_s,pwm_us,omega_rad_s` (paper Fig. 6).
     pub fn to_csv(&self) -> String {
         let mut s = format!("{}\n", Self::COLUMNS);
         for i in 0..self.t_s.len() {
@@ -115,7 +115,7 @@ pub struct MotorStepFit {
 }
 
 impl MotorStepFit {
-    /// The fitted response ω(t) (rad/s).
+    /// The fitted response ω(t) (rad/s) (paper Fig. 6).
     pub fn omega_at(&self, t_s: f64) -> f64 {
         step_model(
             &[
@@ -138,7 +138,7 @@ impl MotorStepFit {
         )
     }
 
-    /// Write τ into a vehicle.
+    /// Write τ into a vehicle (paper Fig. 6).
     pub fn apply(&self, vehicle: &mut Vehicle) {
         vehicle.motors.tau_s = self.tau_s;
     }
@@ -171,6 +171,14 @@ fn noise_std(x: &[f64]) -> f64 {
 /// [`MIN_AFTER`] after it, and a speed that does not change (less than
 /// [`MIN_CHANGE_SIGMAS`] noise standard deviations).
 pub fn fit_motor_step(data: &MotorStepData) -> Result<MotorStepFit> {
+    check_columns(
+        &[
+            ("t_s", &data.t_s),
+            ("pwm_us", &data.pwm_us),
+            ("omega_rad_s", &data.omega_rad_s),
+        ],
+        &data.lines,
+    )?;
     let n = data.t_s.len();
     let need = MIN_BEFORE + MIN_AFTER;
     if n < need {

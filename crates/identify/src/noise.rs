@@ -2,7 +2,7 @@
 //! white-noise spectral power per axis (gyro 0.245, 0.301, 0.196 (°/s)²/Hz and
 //! accelerometer 0.0932, 0.0885, 0.0302 (m/s²)²/Hz with the motors on), the
 //! compass heading's (0.125 deg²/Hz), and whether a constant bias is present
-//! ("there is no bias affecting the [accelerometer] measurements").
+//! ("there is no bias affecting the measurements", of the accelerometer).
 //!
 //! Per channel:
 //!
@@ -25,7 +25,7 @@
 //! Units: input in SI as hoverlab's CSV schema (`gyr_*` rad/s, `acc_*` m/s²,
 //! `mag_*` any unit); results in the paper's units (gyro in °/s, heading in °).
 
-use crate::error::{IdentifyError, Result};
+use crate::error::{IdentifyError, Result, check_columns};
 use crate::fft::fft;
 use crate::fragment::{toml_array, toml_float};
 use crate::table::Table;
@@ -34,31 +34,31 @@ use nalgebra::Complex;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Gyro columns (rad/s).
+/// Gyro columns (rad/s) (paper section II-C).
 pub const GYRO_COLUMNS: [&str; 3] = ["gyr_x", "gyr_y", "gyr_z"];
-/// Accelerometer columns (m/s², specific force).
+/// Accelerometer columns (m/s², specific force) (paper section II-C).
 pub const ACC_COLUMNS: [&str; 3] = ["acc_x", "acc_y", "acc_z"];
-/// Magnetometer columns (any unit); `mag_x`, `mag_y` also give the compass heading.
+/// Magnetometer columns (any unit); `mag_x`, `mag_y` also give the compass heading (paper section II-C).
 pub const MAG_COLUMNS: [&str; 3] = ["mag_x", "mag_y", "mag_z"];
 /// Name of the derived heading channel ψ = atan2(−mag_y, mag_x) (paper eq. 10), in degrees.
 pub const HEADING: &str = "heading";
-/// Fewest samples for a PSD and an Allan curve.
+/// Fewest samples for a PSD and an Allan curve (paper section II-C).
 pub const MIN_SAMPLES: usize = 64;
-/// Fewest independent clusters at the longest Allan τ (fewer gives a ±30 % estimate and worse).
+/// Fewest independent clusters at the longest Allan τ (fewer gives a ±30 % estimate and worse) (paper section II-C).
 pub const ALLAN_MIN_CLUSTERS: usize = 9;
-/// A sampling interval further than this fraction from the median is a gap or a
+/// A sampling interval further than this fraction from the median is a gap or a (paper section II-C)
 /// duplicate: Welch and Allan need a constant rate.
 pub const MAX_DT_DEVIATION: f64 = 0.5;
-/// Allan log-log slope window around −1/2 (white noise) and +1/2 (rate random walk).
+/// Allan log-log slope window around −1/2 (white noise) and +1/2 (rate random walk) (paper section II-C).
 pub const SLOPE_TOLERANCE: f64 = 0.15;
-/// The Allan minimum divided by this is the bias instability (IEEE Std 952: 0.664 = sqrt(2 ln 2 / π)).
+/// The Allan minimum divided by this is the bias instability (IEEE Std 952: 0.664 = sqrt(2 ln 2 / π)) (paper section II-C).
 pub const BIAS_INSTABILITY_FACTOR: f64 = 0.664;
-/// Batches for the standard error of the mean.
+/// Batches for the standard error of the mean (paper section II-C).
 pub const BIAS_BATCHES: usize = 20;
-/// A mean further than this many standard errors from the expected value is a bias.
+/// A mean further than this many standard errors from the expected value is a bias (paper section II-C).
 pub const BIAS_SIGMAS: f64 = 3.0;
 
-/// IMU samples at rest (the paper's noise measurements, motors on or off).
+/// IMU samples at rest (the paper's noise measurements, motors on or off) (paper section II-C).
 #[derive(Clone, Debug, Default)]
 pub struct NoiseData {
     /// Time (s).
@@ -70,10 +70,10 @@ pub struct NoiseData {
 }
 
 impl NoiseData {
-    /// The columns read from a CSV file.
+    /// The columns read from a CSV file (paper section II-C).
     pub const COLUMNS: &'static str = "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z[,mag_x,mag_y,mag_z]";
 
-    /// Read `t_s` and every `gyr_*`, `acc_*`, `mag_*` column present (by name; at least one).
+    /// Read `t_s` and every `gyr_*`, `acc_*`, `mag_*` column present (by name; at least one) (paper section II-C).
     pub fn from_csv(text: &str) -> Result<Self> {
         let table = Table::parse(text, Self::COLUMNS)?;
         let t_s = table.column("t_s")?;
@@ -96,7 +96,7 @@ impl NoiseData {
         })
     }
 
-    /// The samples as CSV: `t_s` then the channels, in SI (hoverlab's CSV schema).
+    /// The samples as CSV: `t_s` then the channels, in SI (hoverlab's CSV schema) (paper section II-C).
     pub fn to_csv(&self) -> String {
         let mut s = String::from("t_s");
         for (name, _) in &self.channels {
@@ -115,13 +115,13 @@ impl NoiseData {
         s
     }
 
-    /// The samples of channel `name`, if present.
+    /// The samples of channel `name`, if present (paper section II-C).
     pub fn channel(&self, name: &str) -> Option<&[f64]> {
         self.channels.iter().find(|c| c.0 == name).map(|c| c.1.as_slice())
     }
 }
 
-/// Tuning of [`analyze_noise`].
+/// Tuning of [`analyze_noise`] (paper section II-C).
 #[derive(Clone, Copy, Debug)]
 pub struct NoiseOptions {
     /// Welch segment length (samples, a power of two; shortened for short records). Default 256.
@@ -154,7 +154,7 @@ pub struct Psd {
 }
 
 impl Psd {
-    /// The white level `N` (unit²/Hz) with `variance = N · fs`: half the
+    /// The white level `N` (unit²/Hz) with `variance = N · fs`: half the (paper section II-C)
     /// one-sided density averaged over bins 2 … L/2 − 1.
     pub fn white_level(&self) -> f64 {
         let n = self.one_sided.len();
@@ -163,7 +163,7 @@ impl Psd {
     }
 }
 
-/// Welch's PSD of `x` sampled at `fs` with Hann segments of `segment_len`
+/// Welch's PSD of `x` sampled at `fs` with Hann segments of `segment_len` (paper section II-C)
 /// (a power of two ≤ `x.len()`), 50 % overlap, segment means removed.
 ///
 /// # Example
@@ -224,7 +224,7 @@ pub fn welch(x: &[f64], fs: f64, segment_len: usize) -> Result<Psd> {
     })
 }
 
-/// An overlapping Allan deviation curve.
+/// An overlapping Allan deviation curve (paper section II-C).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct AllanCurve {
     /// Cluster times τ (s).
@@ -235,7 +235,7 @@ pub struct AllanCurve {
     pub clusters: Vec<f64>,
 }
 
-/// Overlapping Allan deviation of `x` sampled at `fs`, on a log grid of
+/// Overlapping Allan deviation of `x` sampled at `fs`, on a log grid of (paper section II-C)
 /// `points_per_decade` cluster sizes m = 1 … N / [`ALLAN_MIN_CLUSTERS`]:
 ///
 /// ```text
@@ -286,7 +286,7 @@ pub fn allan_deviation(x: &[f64], fs: f64, points_per_decade: usize) -> AllanCur
     curve
 }
 
-/// The noise terms read off an Allan curve (IEEE Std 952 slopes).
+/// The noise terms read off an Allan curve (IEEE Std 952 slopes) (paper section II-C).
 #[derive(Clone, Debug, Serialize)]
 pub struct AllanSummary {
     /// White-noise coefficient N_w: the −1/2 line at τ = 1 s (unit/√Hz); `N_w²` ≈ the PSD `N`.
@@ -320,7 +320,7 @@ fn log_slopes(c: &AllanCurve) -> Vec<f64> {
 }
 
 impl AllanSummary {
-    /// Read white noise, bias instability and rate random walk off `curve`.
+    /// Read white noise, bias instability and rate random walk off `curve` (paper section II-C).
     pub fn from_curve(curve: &AllanCurve) -> AllanSummary {
         let n = curve.tau_s.len();
         if n == 0 {
@@ -366,7 +366,7 @@ impl AllanSummary {
     }
 }
 
-/// The mean of a channel against its expected value (paper: "no bias affecting the measurements").
+/// The mean of a channel against its expected value (paper: "no bias affecting the measurements") (paper section II-C).
 #[derive(Clone, Debug, Serialize)]
 pub struct BiasCheck {
     /// Mean (unit of the channel).
@@ -405,7 +405,7 @@ fn bias_check(x: &[f64], expected: Option<f64>) -> BiasCheck {
     }
 }
 
-/// Units of one channel's results.
+/// Units of one channel's results (paper section II-C).
 #[derive(Clone, Debug, Serialize)]
 pub struct ChannelUnits {
     /// Unit of the PSD `N`.
@@ -450,7 +450,7 @@ fn units(name: &str) -> ChannelUnits {
     }
 }
 
-/// The PSD and Allan curves of one channel (for plots).
+/// The PSD and Allan curves of one channel (for plots) (paper section II-C).
 #[derive(Clone, Debug)]
 pub struct ChannelCurves {
     /// Channel name (`gyr_x`, …, `heading`).
@@ -492,7 +492,7 @@ impl NoiseReport {
         v.iter().any(Option::is_some).then_some(v)
     }
 
-    /// Write the identified PSDs (and, when every gyro axis shows a +1/2
+    /// Write the identified PSDs (and, when every gyro axis shows a +1/2 (paper section II-C)
     /// slope, the bias random walk) into a vehicle; absent channels keep their values.
     pub fn apply(&self, vehicle: &mut Vehicle) {
         if let Some(g) = self.axes(GYRO_COLUMNS) {
@@ -517,7 +517,7 @@ impl NoiseReport {
         }
     }
 
-    /// Mean gyro rate random walk ((°/s)/√s) when all three axes have one.
+    /// Mean gyro rate random walk ((°/s)/√s) when all three axes have one (paper section II-C).
     pub fn gyro_random_walk(&self) -> Option<f64> {
         let k: Option<Vec<f64>> = GYRO_COLUMNS
             .iter()
@@ -610,6 +610,14 @@ fn sample_rate(data: &NoiseData) -> Result<f64> {
 /// has gaps (naming the line), and a constant channel (a stuck sensor or an
 /// unconnected column).
 pub fn analyze_noise(data: &NoiseData, options: &NoiseOptions) -> Result<NoiseReport> {
+    let mut columns: Vec<(&str, &[f64])> = vec![("t_s", &data.t_s)];
+    columns.extend(data.channels.iter().map(|(n, v)| (n.as_str(), v.as_slice())));
+    check_columns(&columns, &data.lines)?;
+    if data.channels.is_empty() {
+        return Err(IdentifyError::BadData(
+            "no sensor channel (gyr_*, acc_*, mag_*) in the data".into(),
+        ));
+    }
     let n = data.t_s.len();
     if n < MIN_SAMPLES {
         return Err(IdentifyError::TooFewPoints {
@@ -619,7 +627,7 @@ pub fn analyze_noise(data: &NoiseData, options: &NoiseOptions) -> Result<NoiseRe
         });
     }
     let fs = sample_rate(data)?;
-    let mut seg = options.segment_len.max(8).next_power_of_two();
+    let mut seg = options.segment_len.clamp(8, 1 << 24).next_power_of_two();
     while seg > n / 2 {
         seg /= 2;
     }

@@ -10,7 +10,7 @@
 //! scan: for a fixed `b` the model is linear in `(a, c)`, so a grid over `b`
 //! with a 2×2 linear solve each gives a start inside the basin of the optimum.
 
-use crate::error::{IdentifyError, Result};
+use crate::error::{IdentifyError, Result, check_columns};
 use crate::fragment::toml_float;
 use crate::lm::{LmError, LmOptions, levenberg_marquardt};
 use crate::table::Table;
@@ -18,9 +18,9 @@ use hoverlab_model::Vehicle;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-/// Fewest points for three parameters and one residual degree of freedom.
+/// Fewest points for three parameters and one residual degree of freedom (paper Fig. 3).
 pub const MIN_POINTS: usize = 4;
-/// Fewest distinct distances that can pin down a three-parameter curve.
+/// Fewest distinct distances that can pin down a three-parameter curve (paper Fig. 3).
 pub const MIN_DISTINCT: usize = 3;
 /// Kendall's τ between distance and ADC above which the data is refused as
 /// non-monotonic: a Fig. 3 curve has τ = −1; noise at long range may swap a few
@@ -41,10 +41,10 @@ pub struct RangeFinderData {
 }
 
 impl RangeFinderData {
-    /// The columns read from a CSV file.
+    /// The columns read from a CSV file (paper Fig. 3).
     pub const COLUMNS: &'static str = "distance_cm,adc";
 
-    /// Read `distance_cm,adc` (by name) from CSV text.
+    /// Read `distance_cm,adc` (by name) from CSV text (paper Fig. 3).
     pub fn from_csv(text: &str) -> Result<Self> {
         let table = Table::parse(text, Self::COLUMNS)?;
         let [distance_cm, adc] = table.columns(["distance_cm", "adc"])?;
@@ -55,7 +55,7 @@ impl RangeFinderData {
         })
     }
 
-    /// Points `(distance_cm, adc)` not from a file (line numbers as if under a header).
+    /// Points `(distance_cm, adc)` not from a file (line numbers as if under a header) (paper Fig. 3).
     pub fn from_points(points: &[(f64, f64)]) -> Self {
         RangeFinderData {
             distance_cm: points.iter().map(|p| p.0).collect(),
@@ -64,17 +64,17 @@ impl RangeFinderData {
         }
     }
 
-    /// Number of points.
+    /// Number of points (paper Fig. 3).
     pub fn len(&self) -> usize {
         self.adc.len()
     }
 
-    /// True when there is no point.
+    /// True when there is no point (paper Fig. 3).
     pub fn is_empty(&self) -> bool {
         self.adc.is_empty()
     }
 
-    /// The points as CSV with the header `distance_cm,adc`.
+    /// The points as CSV with the header `distance_cm,adc` (paper Fig. 3).
     pub fn to_csv(&self) -> String {
         let mut s = format!("{}\n", Self::COLUMNS);
         for (z, a) in self.distance_cm.iter().zip(&self.adc) {
@@ -115,7 +115,7 @@ pub struct RangeFinderFit {
 }
 
 impl RangeFinderFit {
-    /// Distance (cm) the fitted curve gives for an ADC count.
+    /// Distance (cm) the fitted curve gives for an ADC count (paper Fig. 3).
     pub fn distance_cm(&self, adc: f64) -> f64 {
         self.a / (adc + self.b) + self.c
     }
@@ -133,7 +133,7 @@ impl RangeFinderFit {
         )
     }
 
-    /// Write the fitted constants into a vehicle.
+    /// Write the fitted constants into a vehicle (paper Fig. 3).
     pub fn apply(&self, vehicle: &mut Vehicle) {
         vehicle.range_finder.a_cm = self.a;
         vehicle.range_finder.b_counts = self.b;
@@ -224,6 +224,7 @@ pub(crate) fn lm_error(what: &str, e: LmError) -> IdentifyError {
 }
 
 fn check(data: &RangeFinderData) -> Result<()> {
+    check_columns(&[("distance_cm", &data.distance_cm), ("adc", &data.adc)], &data.lines)?;
     let n = data.len();
     if n < MIN_POINTS {
         return Err(IdentifyError::TooFewPoints {

@@ -23,16 +23,16 @@ use hoverlab_model::{Actuators, Plant, PlantState, SensorConfig, SensorSuite, Ve
 use rand::SeedableRng;
 use rand_chacha::ChaCha20Rng;
 
-/// Physics step of the step-response simulation (s): DESIGN.md's 1 kHz.
+/// Physics step of the step-response simulation (s): DESIGN.md's 1 kHz (paper Fig. 6).
 pub const PHYSICS_DT_S: f64 = 1e-3;
-/// PWM frame (s): the paper's 50 Hz square wave.
+/// PWM frame (s): the paper's 50 Hz square wave (paper section II-D).
 pub const PWM_FRAME_S: f64 = 0.02;
 
 fn tach_rng(seed: u64) -> ChaCha20Rng {
     ChaCha20Rng::seed_from_u64(seed)
 }
 
-/// The range finder of `vehicle` (forced to real mode) read `samples` times at
+/// The range finder of `vehicle` (forced to real mode) read `samples` times at (paper Fig. 3)
 /// each distance (cm); saturated readings are dropped, as on the bench.
 pub fn range_finder_sweep(vehicle: &Vehicle, distances_cm: &[f64], samples: usize, seed: u64) -> RangeFinderData {
     let mut p = vehicle.range_finder.clone();
@@ -50,7 +50,7 @@ pub fn range_finder_sweep(vehicle: &Vehicle, distances_cm: &[f64], samples: usiz
     RangeFinderData::from_points(&points)
 }
 
-/// Steady speeds of every motor at each PWM (µs), through the model's PWM chain
+/// Steady speeds of every motor at each PWM (µs), through the model's PWM chain (paper Table I, Fig. 5)
 /// (integer quantizer, dead zone, static curve), read by a tachometer with
 /// Gaussian noise `tach_noise_rad_s` on a spinning rotor (a stopped one reads 0).
 pub fn motor_sweep(vehicle: &Vehicle, pwm_us: &[f64], tach_noise_rad_s: f64, seed: u64) -> MotorStaticData {
@@ -71,7 +71,7 @@ pub fn motor_sweep(vehicle: &Vehicle, pwm_us: &[f64], tach_noise_rad_s: f64, see
     MotorStaticData::from_points(&points)
 }
 
-/// A PWM step `pwm_from → pwm_to` (µs) on every motor at `t_step_s` (rounded to a
+/// A PWM step `pwm_from → pwm_to` (µs) on every motor at `t_step_s` (rounded to a (paper Fig. 6)
 /// PWM frame), simulated by the model's plant at 1 kHz starting from the steady
 /// speed at `pwm_from`; motor `motor` (1–4) is read by a tachometer at `rate_hz`
 /// with Gaussian noise.
@@ -109,7 +109,7 @@ pub fn motor_step_response(
     MotorStepData::from_samples(&samples)
 }
 
-/// `duration_s` of IMU samples at `rate_hz` from the model's sensor suite
+/// `duration_s` of IMU samples at `rate_hz` from the model's sensor suite (paper section II-C)
 /// (gyroscope, accelerometer, compass), the vehicle at rest in the hover state,
 /// level with heading 0 (what the paper records to measure the noise). Columns:
 /// `t_s`, `gyr_*` (rad/s), `acc_*` (m/s²), `mag_x`, `mag_y` (and `mag_z` for a
@@ -118,7 +118,7 @@ pub fn imu_at_rest(vehicle: &Vehicle, rate_hz: f64, duration_s: f64, seed: u64, 
     imu_at_rest_with(vehicle, rate_hz, duration_s, seed, trial, |_| {})
 }
 
-/// [`imu_at_rest`] with the sensor suite adjusted by `configure` first (e.g. a known gyro bias).
+/// [`imu_at_rest`] with the sensor suite adjusted by `configure` first (e.g. a known gyro bias) (paper section II-C).
 pub fn imu_at_rest_with(
     vehicle: &Vehicle,
     rate_hz: f64,

@@ -51,32 +51,32 @@ impl Table {
         Ok(Table { header, rows })
     }
 
-    /// Number of data lines.
+    /// Number of data lines (paper section II bench files).
     pub fn len(&self) -> usize {
         self.rows.len()
     }
 
-    /// True when the file has a header and no data line.
+    /// True when the file has a header and no data line (paper section II bench files).
     pub fn is_empty(&self) -> bool {
         self.rows.is_empty()
     }
 
-    /// The file line number of data row `row` (0-based).
-    pub fn line(&self, row: usize) -> usize {
-        self.rows[row].0
+    /// The file line number of data row `row` (0-based), if there is such a row (paper section II bench files).
+    pub fn line(&self, row: usize) -> Option<usize> {
+        self.rows.get(row).map(|r| r.0)
     }
 
-    /// File line numbers of every data row.
+    /// File line numbers of every data row (paper section II bench files).
     pub fn lines(&self) -> Vec<usize> {
         self.rows.iter().map(|(l, _)| *l).collect()
     }
 
-    /// True when the header names `name`.
+    /// True when the header names `name` (paper section II bench files).
     pub fn has_column(&self, name: &str) -> bool {
         self.header.iter().any(|h| h == name)
     }
 
-    /// The column names, in file order.
+    /// The column names, in file order (paper section II bench files).
     pub fn header(&self) -> &[String] {
         &self.header
     }
@@ -91,7 +91,7 @@ impl Table {
             })
     }
 
-    /// Column `name` as finite numbers; a field that is not a number, NaN or
+    /// Column `name` as finite numbers; a field that is not a number, NaN or (paper section II bench files)
     /// infinite is an error naming its line.
     pub fn column(&self, name: &str) -> Result<Vec<f64>> {
         let i = self.index(name)?;
@@ -116,13 +116,13 @@ impl Table {
             .collect()
     }
 
-    /// Column `name` as the raw text of each field (for labels such as `M1`).
+    /// Column `name` as the raw text of each field (for labels such as `M1`) (paper section II bench files).
     pub fn text_column(&self, name: &str) -> Result<Vec<String>> {
         let i = self.index(name)?;
         Ok(self.rows.iter().map(|(_, f)| f[i].clone()).collect())
     }
 
-    /// Several columns at once, checked in the order given.
+    /// Several columns at once, checked in the order given (paper section II bench files).
     pub fn columns<const N: usize>(&self, names: [&str; N]) -> Result<[Vec<f64>; N]> {
         for n in names {
             self.index(n)?;
