@@ -136,6 +136,10 @@ fn motor_static_text_and_merge_into_a_given_vehicle() {
         );
     }
     assert_eq!((v.motors.tau_s, v.range_finder.a_cm), (0.2, 15000.0));
+    // `hoverlab design` takes the merged file: the identified k_i enter the B matrix (eq. 13b)
+    let design = ok(&["design", "--vehicle", s(&merged), "--json"]);
+    let d: Value = serde_json::from_str(&design).expect("design prints JSON");
+    assert!(d.get("lqr12").is_some(), "{design}");
 
     let j: Value = serde_json::from_str(&ok(&[
         "identify",

@@ -359,7 +359,7 @@ fn noise_text(r: &NoiseReport, label: &str) -> String {
             sig(r.psd[*name]),
             opt(a.white_noise),
             bi,
-            a.bias_instability_tau_s.map_or("-".into(), |t| format!("{t:.1} s")),
+            a.bias_instability_tau_s.map_or("-".into(), |t| format!("{} s", sig(t))),
             opt(a.random_walk),
             pm(b.mean, b.std_error),
         ));
