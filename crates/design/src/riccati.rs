@@ -37,6 +37,14 @@
 //!   See also T.-M. Huang, R.-C. Li and W.-W. Lin, *Structure-Preserving
 //!   Doubling Algorithms for Nonlinear Matrix Equations*, SIAM 2018.
 //!
+//! A second, independent CARE solver, [`care_sign`], uses the **matrix sign
+//! function** of the Hamiltonian (Newton iteration with determinant scaling:
+//! R. Byers, "Solving the algebraic Riccati equation with the matrix sign
+//! function", *Linear Algebra Appl.* 85:267–279, 1987; J. D. Gardiner and A. J.
+//! Laub, "A generalization of the matrix-sign-function solution for algebraic
+//! Riccati equations", *Int. J. Control* 44(3):823–832, 1986). It works on
+//! 2n x 2n matrices, so it is slower; the tests use it to cross-check the doubling.
+//!
 //! An optional **Newton refinement** step follows (Kleinman 1968 for the CARE,
 //! Hewer 1971 for the DARE): the correction `ΔX` solves the Lyapunov (Stein)
 //! equation of the closed loop with the residual as right-hand side, itself by
@@ -512,5 +520,97 @@ pub(crate) fn dare_with_gain(
         residual,
         iterations,
         refinements,
+    })
+}
+
+/// Solve the CARE by the matrix sign function of the Hamiltonian
+/// `H = [[A, −G], [−Q, −Aᵀ]]` (module docs), without refinement:
+/// ```text
+/// Z₀ = H,  Z_k+1 = (Z_k / c_k + c_k Z_k⁻¹) / 2,  c_k = |det Z_k|^(1/2n)   → W = sign(H)
+/// [W₁₂; W₂₂ + I] X = −[W₁₁ + I; W₂₁]                                      (least squares, QR)
+/// ```
+/// Stops when `‖Z_k+1 − Z_k‖₁ ≤ √tol · ‖Z_k+1‖₁` (the iteration converges
+/// quadratically, so the next step would be at `tol`) and takes one more step.
+///
+/// # Errors
+/// As [`care`].
+pub fn care_sign(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    opts: &RiccatiOptions,
+) -> Result<RiccatiSolution> {
+    check_problem(a, b, q, r)?;
+    let eig_a = checks::eigenvalues(a)?;
+    checks::check_stabilizable_with(a, &eig_a, b, Time::Continuous)?;
+    checks::check_detectable_with(a, &eig_a, q, Time::Continuous)?;
+    let g = gain_matrix(b, r)?;
+    let n = a.nrows();
+    let nn = 2 * n;
+    let mut z = DMatrix::<f64>::zeros(nn, nn);
+    z.view_mut((0, 0), (n, n)).copy_from(a);
+    z.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    z.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    z.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let mut iterations = 0;
+    let mut converged = false;
+    let mut last_change = f64::NAN;
+    while iterations < opts.max_iter {
+        iterations += 1;
+        let lu = z.clone().lu();
+        // log |det Z| from the LU diagonal, to scale without overflow.
+        let u = lu.u();
+        let log_det: f64 = (0..nn).map(|i| u[(i, i)].abs().ln()).sum();
+        let Some(z_inv) = lu.try_inverse() else {
+            return Err(DesignError::Singular {
+                what: "an iterate of the sign function (the Hamiltonian has an eigenvalue on the imaginary axis)",
+            });
+        };
+        let c = (log_det / nn as f64).exp();
+        let z_next = (&z / c + z_inv * c) * 0.5;
+        let change = one_norm_g(&(&z_next - &z));
+        let size = one_norm_g(&z_next);
+        last_change = change / size.max(f64::MIN_POSITIVE);
+        z = z_next;
+        if !z.iter().all(|v| v.is_finite()) {
+            break;
+        }
+        if converged {
+            break;
+        }
+        if change <= opts.tol.sqrt() * size {
+            converged = true; // one more (unscaled-quality) step
+        }
+    }
+    if !converged {
+        return Err(DesignError::NoConvergence {
+            algorithm: "matrix sign function (CARE)",
+            iterations,
+            last_change,
+        });
+    }
+    let id = DMatrix::<f64>::identity(n, n);
+    let mut lhs = DMatrix::<f64>::zeros(nn, n);
+    lhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n)).copy_from(&(z.view((n, n), (n, n)) + &id));
+    let mut rhs = DMatrix::<f64>::zeros(nn, n);
+    rhs.view_mut((0, 0), (n, n))
+        .copy_from(&(-(z.view((0, 0), (n, n)) + &id)));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-z.view((n, 0), (n, n))));
+    let qr = lhs.qr();
+    let mut x = qr
+        .r()
+        .solve_upper_triangular(&(qr.q().transpose() * rhs))
+        .ok_or(DesignError::Singular {
+            what: "[W12; W22 + I] of the sign-function solution",
+        })?;
+    symmetrize(&mut x);
+    let residual = care_residual_matrix(a, &g, q, &x).norm();
+    Ok(RiccatiSolution {
+        x,
+        residual,
+        iterations,
+        refinements: 0,
     })
 }

@@ -92,6 +92,21 @@ fn lqr12_matches_scipy_and_python_control() {
 }
 
 #[test]
+fn the_sign_function_solver_also_matches_scipy_on_lqr12() {
+    let f = fixture();
+    let c = &f["lqr12_continuous"];
+    let opts = hoverlab_design::RiccatiOptions::default();
+    let s =
+        hoverlab_design::riccati::care_sign(&mat(&c["A"]), &mat(&c["B"]), &mat(&c["Q"]), &mat(&c["R"]), &opts).unwrap();
+    let dp = rel(&s.x, &mat(&c["P"]));
+    println!(
+        "sign function: P {dp:e} relative, residual {:e}, {} iterations",
+        s.residual, s.iterations
+    );
+    assert!(dp <= 1e-9, "P differs from scipy by {dp:e} relative");
+}
+
+#[test]
 fn paper_matrices_are_the_fixture_inputs() {
     let f = fixture();
     let c = &f["lqr12_continuous"];

@@ -2,7 +2,7 @@
 //! systems (n ≤ 12, m ≤ 4) give a small residual and a stable closed loop;
 //! scalar systems match their closed forms.
 
-use hoverlab_design::riccati::{RiccatiOptions, care, dare};
+use hoverlab_design::riccati::{RiccatiOptions, care, care_sign, dare};
 use hoverlab_design::{dlqr, lqr};
 use nalgebra::{DMatrix, dmatrix};
 use proptest::prelude::*;
@@ -78,12 +78,32 @@ proptest! {
     }
 
     #[test]
+    fn doubling_and_sign_function_agree_on_random_cares((a, b, q, r) in problem()) {
+        // Two independent algorithms. A residual E moves X by about
+        // E / (2 min |Re λ(A − BK)|) (the inverse of the closed loop's Lyapunov
+        // operator; exact for a normal closed loop). E is at least the rounding
+        // floor of the residual (`care_tolerance`) and at most the residuals seen,
+        // so ten times that bounds their difference; a non-normal closed loop can
+        // amplify more, so 1e-7 ‖P‖ is allowed too.
+        let sda = lqr(&a, &b, &q, &r).unwrap();
+        let sign = care_sign(&a, &b, &q, &r, &RiccatiOptions::default()).unwrap();
+        let min_re = sda.closed_loop_eigenvalues.iter().map(|l| l.re.abs()).fold(f64::INFINITY, f64::min);
+        let e = (sda.riccati_residual + sign.residual).max(care_tolerance(&a, &b, &q, &r, &sda.p));
+        let bound = (10.0 * e / (2.0 * min_re)).max(1e-7 * sda.p.amax());
+        let d = (&sda.p - &sign.x).amax();
+        prop_assert!(d <= bound, "SDA and sign function differ by {d:e} > {bound:e} (residuals {:e}, {:e}, max P {:e})",
+            sda.riccati_residual, sign.residual, sda.p.amax());
+    }
+
+    #[test]
     fn scalar_care_matches_its_closed_form(
         a in -20.0f64..20.0, b in prop_oneof![-5.0f64..-0.1, 0.1f64..5.0],
         q in 0.01f64..10.0, r in 0.01f64..10.0,
     ) {
-        // (b²/r) x² − 2 a x − q = 0, stabilizing root x = q / (√(a² + b² q / r) − a).
-        let x = q / ((a * a + b * b * q / r).sqrt() - a);
+        // (b²/r) x² − 2 a x − q = 0, stabilizing root x = r (a + s) / b² = q / (s − a),
+        // s = √(a² + b² q / r); the first form for a ≥ 0, the second for a < 0 (no cancellation).
+        let s = (a * a + b * b * q / r).sqrt();
+        let x = if a >= 0.0 { r * (a + s) / (b * b) } else { q / (s - a) };
         let s = care(&dmatrix![a], &dmatrix![b], &dmatrix![q], &dmatrix![r], &RiccatiOptions::default()).unwrap();
         prop_assert!((s.x[(0, 0)] - x).abs() <= 1e-11 * x, "{} vs {x}", s.x[(0, 0)]);
     }
