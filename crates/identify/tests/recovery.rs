@@ -174,6 +174,20 @@ fn motor_time_constant_is_recovered_within_three_percent() {
 }
 
 #[test]
+fn a_step_from_standstill_gives_the_same_time_constant() {
+    // Fig. 6 may start with the motor stopped (PWM in the dead zone): ω_ss jumps from 0.
+    let v = Vehicle::default();
+    let data = synth::motor_step_response(&v, 3, 1000.0, 1300.0, 0.4, 1.6, 200.0, 4.0, 8);
+    let fit = fit_motor_step(&data).unwrap();
+    println!(
+        "from standstill: tau {:.4} ± {:.4} s (truth {})",
+        fit.tau_s, fit.tau_std_s, v.motors.tau_s
+    );
+    assert!(fit.omega_initial_rad_s.abs() < 1.0, "{fit:?}");
+    assert!(rel(fit.tau_s, v.motors.tau_s) < 0.03, "tau {}", fit.tau_s);
+}
+
+#[test]
 fn noise_psd_and_allan_white_noise_are_recovered_within_ten_percent() {
     for (v, seed) in [(Vehicle::default(), 11), (other_vehicle(), 12)] {
         // 10 minutes at 100 Hz, at rest

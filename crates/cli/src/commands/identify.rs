@@ -267,6 +267,16 @@ fn motor_static(c: &Common, spin_threshold: f64) -> Result<()> {
             if m.vertex_in_data { "" } else { " (extrapolated)" }
         ));
     }
+    for m in &fit.motors {
+        let gap = m.dead_zone_bracket_us[1] - m.dead_zone_bracket_us[0];
+        if gap > 2.0 {
+            text.push_str(&format!(
+                "  note: M{}'s sweep steps {gap} us across the dead zone: PWM_d is known to {gap} us only; step 1 us \
+                 there (Table I's procedure)\n",
+                m.motor
+            ));
+        }
+    }
     text.push_str(
         "  paper: PWM_d 1179, 1184, 1190, 1260; PWM_0 1254.2, 1250.0, 1265.9, 1322.9; k_i 2.53, 2.56, 3.47, 2.53\n",
     );
