@@ -22,6 +22,11 @@
 //!   (specific force, level) for the accelerometer. A tilted bench shows as an
 //!   x/y accelerometer bias.
 //!
+//! - **Heading** (when `mag_x`, `mag_y` are present): ψ = atan2(−mag_y, mag_x),
+//!   paper eq. (10), unwrapped, in degrees. A hard-iron bias `b` scales the
+//!   heading noise by about |N| / |N + b| (the paper's default bias: −4 % in the PSD);
+//!   it cannot be removed from a record at one heading.
+//!
 //! Units: input in SI as hoverlab's CSV schema (`gyr_*` rad/s, `acc_*` m/s²,
 //! `mag_*` any unit); results in the paper's units (gyro in °/s, heading in °).
 
