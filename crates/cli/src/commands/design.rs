@@ -14,7 +14,7 @@ use hoverlab_design::LqrSolution;
 use hoverlab_design::paper::{self, ControllerConfig, ControllerFile, DiscreteDesign};
 use hoverlab_model::{LinearModel, reduce_to_8, try_linearize};
 use nalgebra::DMatrix;
-use serde_json::{Value, json};
+use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -76,60 +76,141 @@ fn design(args: &Args) -> Result<Design> {
 /// Run `hoverlab design`.
 pub fn run(args: Args) -> Result<()> {
     if args.print_controller {
-        print!("{}", ControllerFile::paper().to_toml());
-        return Ok(());
+        return write_stdout(&ControllerFile::paper().to_toml());
     }
     let d = design(&args)?;
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&to_json(&d))?);
+    let text = if args.json {
+        serde_json::to_string_pretty(&to_json(&d))? + "\n"
     } else {
-        print!("{}", to_tables(&d));
+        to_tables(&d)
+    };
+    write_stdout(&text)
+}
+
+/// Write to stdout; a closed pipe (`hoverlab design | head`) is not an error.
+fn write_stdout(text: &str) -> Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("cannot write to stdout"),
+        _ => Ok(()),
     }
-    Ok(())
 }
 
-fn rows(m: &DMatrix<f64>) -> Value {
-    Value::Array(
-        (0..m.nrows())
-            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
-            .collect(),
-    )
+/// Row-major nested lists: `M[i][j]` = row i, column j.
+fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
-fn eigenvalues_json(s: &LqrSolution) -> Value {
-    Value::Array(
-        s.closed_loop_eigenvalues
-            .iter()
-            .map(|l| json!({"re": l.re, "im": l.im}))
-            .collect(),
-    )
+#[derive(Serialize)]
+struct EigenvalueJson {
+    re: f64,
+    im: f64,
 }
 
-fn to_json(d: &Design) -> Value {
+fn eigenvalues_json(s: &LqrSolution) -> Vec<EigenvalueJson> {
+    s.closed_loop_eigenvalues
+        .iter()
+        .map(|l| EigenvalueJson { re: l.re, im: l.im })
+        .collect()
+}
+
+/// The JSON document, fields in the order they are written.
+#[derive(Serialize)]
+struct DesignJson {
+    operating_point: OperatingPointJson,
+    linear_model: LinearModelJson,
+    model8: Model8Json,
+    lqr12: Lqr12Json,
+    dlqr8: Dlqr8Json,
+}
+
+#[derive(Serialize)]
+struct OperatingPointJson {
+    omega0_rad_s: f64,
+    pwm0_us: [f64; 4],
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct LinearModelJson {
+    states: Vec<&'static str>,
+    inputs: Vec<&'static str>,
+    outputs: Vec<&'static str>,
+    A: Vec<Vec<f64>>,
+    B: Vec<Vec<f64>>,
+    C: Vec<Vec<f64>>,
+    D: Vec<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Model8Json {
+    states: [&'static str; 8],
+    A: Vec<Vec<f64>>,
+    B: Vec<Vec<f64>>,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Lqr12Json {
+    K: Vec<Vec<f64>>,
+    P: Vec<Vec<f64>>,
+    closed_loop_eigenvalues: Vec<EigenvalueJson>,
+    riccati_residual: f64,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct Dlqr8Json {
+    ts_s: f64,
+    Ad: Vec<Vec<f64>>,
+    Bd: Vec<Vec<f64>>,
+    K: Vec<Vec<f64>>,
+    P: Vec<Vec<f64>>,
+    closed_loop_eigenvalues: Vec<EigenvalueJson>,
+    riccati_residual: f64,
+}
+
+fn to_json(d: &Design) -> DesignJson {
     let m = &d.model;
-    json!({
-        "operating_point": {"omega0_rad_s": m.omega0_rad_s, "pwm0_us": m.pwm0_us},
-        "linear_model": {
-            "states": m.states, "inputs": m.inputs, "outputs": m.outputs,
-            "A": rows(&m.a), "B": rows(&m.b), "C": rows(&m.c), "D": rows(&m.d),
+    DesignJson {
+        operating_point: OperatingPointJson {
+            omega0_rad_s: m.omega0_rad_s,
+            pwm0_us: m.pwm0_us,
         },
-        "model8": {"states": paper::STATES8, "A": rows(&d.a8), "B": rows(&d.b8)},
-        "lqr12": {
-            "K": rows(&d.lqr12.k),
-            "P": rows(&d.lqr12.p),
-            "closed_loop_eigenvalues": eigenvalues_json(&d.lqr12),
-            "riccati_residual": d.lqr12.riccati_residual,
+        linear_model: LinearModelJson {
+            states: m.states.clone(),
+            inputs: m.inputs.clone(),
+            outputs: m.outputs.clone(),
+            A: rows(&m.a),
+            B: rows(&m.b),
+            C: rows(&m.c),
+            D: rows(&m.d),
         },
-        "dlqr8": {
-            "ts_s": d.dlqr8.ts_s,
-            "Ad": rows(&d.dlqr8.ad),
-            "Bd": rows(&d.dlqr8.bd),
-            "K": rows(&d.dlqr8.lqr.k),
-            "P": rows(&d.dlqr8.lqr.p),
-            "closed_loop_eigenvalues": eigenvalues_json(&d.dlqr8.lqr),
-            "riccati_residual": d.dlqr8.lqr.riccati_residual,
+        model8: Model8Json {
+            states: paper::STATES8,
+            A: rows(&d.a8),
+            B: rows(&d.b8),
         },
-    })
+        lqr12: Lqr12Json {
+            K: rows(&d.lqr12.k),
+            P: rows(&d.lqr12.p),
+            closed_loop_eigenvalues: eigenvalues_json(&d.lqr12),
+            riccati_residual: d.lqr12.riccati_residual,
+        },
+        dlqr8: Dlqr8Json {
+            ts_s: d.dlqr8.ts_s,
+            Ad: rows(&d.dlqr8.ad),
+            Bd: rows(&d.dlqr8.bd),
+            K: rows(&d.dlqr8.lqr.k),
+            P: rows(&d.dlqr8.lqr.p),
+            closed_loop_eigenvalues: eigenvalues_json(&d.dlqr8.lqr),
+            riccati_residual: d.dlqr8.lqr.riccati_residual,
+        },
+    }
 }
 
 /// A matrix as a table with row and column names; exact zeros print as `0`.
@@ -221,6 +302,7 @@ fn to_tables(d: &Design) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::Value;
 
     fn args(controller: Option<PathBuf>) -> Args {
         Args {
@@ -239,7 +321,7 @@ mod tests {
     #[test]
     fn json_has_every_section_with_the_right_shapes() {
         let d = design(&args(None)).unwrap();
-        let j = to_json(&d);
+        let j = serde_json::to_value(to_json(&d)).unwrap();
         assert_eq!(j["operating_point"]["pwm0_us"].as_array().unwrap().len(), 4);
         assert!(j["operating_point"]["omega0_rad_s"].as_f64().unwrap() > 400.0);
         assert_eq!(shape(&j["linear_model"]["A"]), (12, 12));
