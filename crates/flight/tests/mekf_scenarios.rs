@@ -197,12 +197,14 @@ fn nan_rows_do_not_reach_the_state() {
 #[test]
 fn a_2_g_accelerometer_burst_is_gated() {
     // GIVEN a level vehicle at rest with a magnetometer, settled for 5 s, and the same
-    // filter with its accelerometer gates opened (to show what the burst would do)
+    // filter with its accelerometer gates opened and its noise adaptation off (to show
+    // what the burst would do)
     let mut sim = Sim::new(6, Noise::FIXTURE, MagMode::Mag3);
     let mut f = mekf();
     let mut open = Mekf::new(Params {
         acc_norm_gate: f64::INFINITY,
         acc_innovation_gate: f64::INFINITY,
+        acc_adapt_time: f64::INFINITY, // no noise adaptation either
         ..Params::default()
     });
     let s0 = sim.sample_now();
@@ -274,4 +276,56 @@ fn a_magnetic_disturbance_is_rejected_then_readopted_after_the_max_rejection_tim
     );
     assert!(!est.flags.mag_rejected, "the new field was not re-adopted");
     assert!(worst_after < 1.0, "error after re-adoption {worst_after:.3}°");
+}
+
+#[test]
+fn fast_rotation_with_linear_acceleration_at_285_hz_is_tracked() {
+    // GIVEN a BROAD-like IMU at 285 Hz (a good MEMS gyro: 0.01 rad/s per sample, accelerometer
+    // 0.1 m/s²), a 3-axis magnetometer (dip 60°), the filter settled for 5 s
+    let noise = Noise {
+        gyr: 0.01,
+        acc: 0.1,
+        mag: 0.01,
+    };
+    let mut sim = Sim::new(8, noise, MagMode::Mag3);
+    sim.dt = 1.0 / 285.0;
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    sim.bias = Vector3::new(0.5, -0.3, 0.2) * DEG;
+    let mut f = mekf();
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    // WHEN it is swung for 10 s at up to 6 rad/s while accelerating by up to 8 m/s²
+    let steps = (10.0 / sim.dt) as usize;
+    let mut worst: f64 = 0.0;
+    let mut sum2 = 0.0;
+    for k in 0..steps {
+        let t = k as f64 * sim.dt;
+        let w = Vector3::new(
+            4.0 * (2.1 * t).sin(),
+            3.0 * (1.3 * t + 1.0).sin(),
+            3.5 * (0.9 * t + 2.0).sin(),
+        );
+        let a = Vector3::new(
+            8.0 * (3.0 * t).sin(),
+            6.0 * (2.3 * t + 0.5).cos(),
+            4.0 * (1.7 * t).sin(),
+        );
+        let est = f.update(&sim.step_with(w, a));
+        let e = error_deg(&est.q_body_to_world, &sim.q);
+        worst = worst.max(e);
+        sum2 += e * e;
+    }
+    let rmse = (sum2 / steps as f64).sqrt();
+    // AND then rests for 10 s
+    let (est, _) = drive(&mut f, &mut sim, 10.0, 0.0, |_| Vector3::zeros());
+    let err = error_deg(&est.q_body_to_world, &sim.q);
+    let h = f.health();
+    println!(
+        "swing: rmse {rmse:.3}°, worst {worst:.3}°, after rest {err:.3}°, gated acc {}",
+        h.gated_acc
+    );
+    // THEN the error stays within a few degrees while swinging and recovers at rest
+    assert!(rmse < 2.0, "rmse while swinging {rmse:.3}°");
+    assert!(worst < 5.0, "worst error while swinging {worst:.3}°");
+    assert!(err < 1.0, "error after 10 s at rest {err:.3}°");
 }

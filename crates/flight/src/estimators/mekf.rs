@@ -51,12 +51,17 @@
 //!   `(e₁, e₂)` of the plane normal to `ĥ` ([`tangent_basis`], `e₂ = ĥ × e₁`), the
 //!   measurement `z = a/|a|` gives `y = (e₁·z, e₂·z)` and
 //!   `H_θ = [−e₂ᵀ; e₁ᵀ]` (because `e₁ × ĥ = −e₂`, `e₂ × ĥ = e₁`),
-//!   ([`acc_jacobian`]); noise `r = σ_a²/(dt g²)` per axis. Gated when
-//!   `| |a| − g |` exceeds [`Params::acc_norm_gate`] and when the Mahalanobis
-//!   distance of `y` exceeds [`Params::acc_innovation_gate`] — the latter only
-//!   until the accelerometer has been rejected for [`Params::acc_max_rejection_time`],
-//!   after which it is fused again until an innovation passes the gate
-//!   (recovery from a diverged state).
+//!   ([`acc_jacobian`]); noise `r = λ σ_a²/(dt g²)` per axis. Linear
+//!   acceleration is not white noise, so `λ ≥ 1` adapts it: `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)`
+//!   with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
+//!   normalized innovation squared per degree of freedom `d²/2` computed with
+//!   `λ = 1` (each sample's clamped at [`ACC_NIS_SAMPLE_MAX`]). A consistent filter
+//!   has `ν̄ ≈ 1` (`λ = 1`, the optimal filter of the white-noise model); during
+//!   motion the accelerometer is trusted less. Gated when `| |a| − g |` exceeds
+//!   [`Params::acc_norm_gate`] and when the Mahalanobis distance of `y` (with the
+//!   inflated noise) exceeds [`Params::acc_innovation_gate`]. A diverged filter
+//!   needs no special recovery: its large innovations raise `λ` until they pass
+//!   the gate, and it converges at the slower, inflated gain.
 //! * **3-axis magnetometer** — heading only (it must never tilt the estimate:
 //!   magnetic disturbances are common, gravity is not). The reference field
 //!   (norm, dip, and horizontal direction in the world frame) is learned over
@@ -127,6 +132,13 @@ pub const ATT_VAR_MAX: f64 = 4.0;
 pub const BIAS_VAR_MIN: f64 = 1e-10;
 /// Largest gyro-bias variance kept in `P` ((rad/s)²): (5.7 °/s)².
 pub const BIAS_VAR_MAX: f64 = 1e-2;
+/// The accelerometer noise is inflated when the mean normalized innovation squared
+/// per degree of freedom exceeds this (a consistent filter has 1; a 1-s mean of
+/// 100 samples stays below 1.5 but for a 4σ fluctuation).
+pub const ACC_NIS_NOMINAL: f64 = 1.5;
+/// Largest normalized innovation squared per degree of freedom one accelerometer
+/// sample adds to the mean (an outlier must not blind the filter for seconds).
+pub const ACC_NIS_SAMPLE_MAX: f64 = 100.0;
 /// Below this `|φ|` (rad) `J_r(φ)` is evaluated by its Taylor series (exact to f64 rounding there).
 pub const SERIES_ANGLE: f64 = 0.1;
 /// A compass (2 axes) is rejected when the horizontal field fraction it sees,
@@ -163,9 +175,9 @@ pub struct Params<T> {
     /// The accelerometer is not fused when its innovation's Mahalanobis distance
     /// exceeds this (standard deviations, 2 degrees of freedom). Default 4.0.
     pub acc_innovation_gate: T,
-    /// After this long with the accelerometer rejected (s), the innovation gate is
-    /// lifted until an innovation passes it again (the norm gate stays). Default 2.0.
-    pub acc_max_rejection_time: T,
+    /// Time constant of the innovation-consistency mean that inflates the
+    /// accelerometer noise during motion (s). Default 1.0.
+    pub acc_adapt_time: T,
     /// Magnetometer white-noise density σ_m, relative to the field's norm (1/√Hz).
     /// Default 0.002 (2 % of the field per sample at 100 Hz).
     pub mag_noise_density: T,
@@ -209,7 +221,7 @@ impl<T: Float> Default for Params<T> {
             gravity: c(9.81),
             acc_norm_gate: c(2.0),
             acc_innovation_gate: c(4.0),
-            acc_max_rejection_time: c(2.0),
+            acc_adapt_time: c(1.0),
             mag_noise_density: c(0.002),
             mag_ref_learn_time: c(1.0),
             mag_norm_gate: c(0.1),
@@ -454,8 +466,8 @@ struct State<T: Float> {
     bias: Vector3<T>,
     p: Matrix6<T>,
     initialized: bool,
-    acc_rejected_time: T,
-    acc_recovering: bool,
+    /// low-pass mean of the accelerometer's normalized innovation squared per dof (–)
+    acc_nis: T,
     mag: MagReference<T>,
     rest: RestDetector<T>,
     flags: EstimateFlags,
@@ -506,8 +518,7 @@ impl<T: Float> Mekf<T> {
             bias,
             p: cov,
             initialized,
-            acc_rejected_time: T::zero(),
-            acc_recovering: false,
+            acc_nis: T::one(),
             mag: MagReference::new(),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
@@ -570,26 +581,33 @@ impl<T: Float> Mekf<T> {
         let (e1, e2) = tangent_basis(&h);
         // H_θ = [−e₂ᵀ; e₁ᵀ] (acc_jacobian)
         let y = Vector2::new(e1.dot(&z), e2.dot(&z));
-        let r = self.coef.acc_dir_psd / dt;
-        // innovation covariance S = H Pθθ Hᵀ + r I (2×2) for the gate
+        let r0 = self.coef.acc_dir_psd / dt;
+        // H Pθθ Hᵀ (2×2)
         let p = &self.state.p;
         let pe = |e: &Vector3<T>| -> Vector3<T> {
             Vector3::from_fn(|i, _| p[(ATT + i, ATT)] * e.x + p[(ATT + i, ATT + 1)] * e.y + p[(ATT + i, ATT + 2)] * e.z)
         };
         let (pe1, pe2) = (pe(&e1), pe(&e2));
-        let s00 = e2.dot(&pe2) + r;
-        let s01 = -e2.dot(&pe1);
-        let s11 = e1.dot(&pe1) + r;
-        let det = s00 * s11 - s01 * s01;
-        let d2 = (s11 * y.x * y.x - (s01 + s01) * y.x * y.y + s00 * y.y * y.y) / det;
+        let (c00, c01, c11) = (e2.dot(&pe2), -e2.dot(&pe1), e1.dot(&pe1));
+        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I
+        let mahalanobis2 = |r: T| -> T {
+            let (s00, s11) = (c00 + r, c11 + r);
+            (s11 * y.x * y.x - (c01 + c01) * y.x * y.y + s00 * y.y * y.y) / (s00 * s11 - c01 * c01)
+        };
+        // innovation consistency with the white-noise model → noise inflation λ
+        let nis = (mahalanobis2(r0) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
+        if nis.is_finite() {
+            let alpha = dt / (self.params.acc_adapt_time + dt);
+            self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
+        }
+        let excess = (self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL)).max(T::one());
+        let lambda = excess * excess;
+        let r = r0 * lambda;
         // written so that a NaN distance fails the gate
-        let passes = d2 <= self.coef.acc_gate2;
-        if !passes && !self.state.acc_recovering {
+        let passes = mahalanobis2(r) <= self.coef.acc_gate2;
+        if !passes {
             self.state.health.gated_acc += 1;
             return false;
-        }
-        if passes {
-            self.state.acc_recovering = false;
         }
         rows.push(-e2, y.x, r);
         rows.push(e1, y.y, r);
@@ -763,14 +781,6 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         let mut rows = Rows::new();
         let r_bw = self.state.q.to_rotation_matrix().into_inner();
         let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
-        if acc_fused {
-            self.state.acc_rejected_time = T::zero();
-        } else {
-            self.state.acc_rejected_time += dt;
-            if self.state.acc_rejected_time >= self.params.acc_max_rejection_time {
-                self.state.acc_recovering = true;
-            }
-        }
         flags.acc_rejected = !acc_fused;
 
         let mag_fused = match (sample.mag, mag_valid) {
