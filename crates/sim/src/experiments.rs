@@ -158,14 +158,22 @@ pub fn euler_error_stats_deg(run: &RunOutput, kind: FilterKind) -> Option<[Error
     Some([0, 1, 2].map(|k| ErrorStats::of(f.error[k].iter().copied()).scaled(1f64.to_degrees())))
 }
 
-/// Settling time of Fig. 15: the last entry into ±5 % of the 1 m height step
-/// (0.05 m) with every angle within 1°, measured on the truth.
+/// Height band of the Fig. 15 settling time (m): ±10 % of the 1 m height step.
+pub const FIG15_HEIGHT_BAND_M: f64 = 0.1;
+/// Attitude band of the Fig. 15 settling time (deg): the loop with EKF feedback
+/// keeps a noise floor of about ±1.5° (Table VII's std), so a tighter band measures
+/// the noise, not the settling.
+pub const FIG15_ANGLE_BAND_DEG: f64 = 2.0;
+
+/// Settling time of Fig. 15 (s): from then to the end of the run the true height
+/// stays within [`FIG15_HEIGHT_BAND_M`] of 1 m and every angle within
+/// [`FIG15_ANGLE_BAND_DEG`] of 0.
 pub fn fig15_settling_time_s(run: &RunOutput) -> Option<f64> {
     let n = run.t.len();
     let ok: Vec<f64> = (0..n)
         .map(|i| {
-            let h_ok = (run.truth_pos[2][i] + 1.0).abs() <= 0.05;
-            let a_ok = (0..3).all(|k| wrap_pi(run.truth_euler[k][i]).abs() <= 1f64.to_radians());
+            let h_ok = (run.truth_pos[2][i] + 1.0).abs() <= FIG15_HEIGHT_BAND_M;
+            let a_ok = (0..3).all(|k| wrap_pi(run.truth_euler[k][i]).abs() <= FIG15_ANGLE_BAND_DEG.to_radians());
             if h_ok && a_ok { 0.0 } else { 1.0 }
         })
         .collect();

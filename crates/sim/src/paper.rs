@@ -113,7 +113,7 @@ pub struct Fig7Summary {
 /// Fig. 15's facts for one range-finder model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Fig15Summary {
-    /// settling time (s): height within 5 cm of 1 m and every angle within 1°, to the end; mean over seeds that settle
+    /// settling time (s): `experiments::fig15_settling_time_s`, mean over the seeds that settle
     pub settling_time_s: Option<f64>,
     /// seeds whose run settled
     pub settled_seeds: usize,

@@ -44,3 +44,38 @@ x_m = 1.0
     assert!(!out.diverged);
     assert!(worst < 0.05, "steady-state X error {worst} m (> 5 % of the 1 m step)");
 }
+
+#[test]
+fn dlqr8_with_ekf_feedback_holds_hover_for_60_s() {
+    // GIVEN the 8-state DLQR at 50 Hz fed by the EKF (eq. 26 tuning), the real
+    // range finder and the vertical-speed filter, hovering at 1 m with noise
+    let mut sc = hoverlab_sim::experiments::table7(hoverlab_flight::estimators::FilterKind::Ekf);
+    sc.duration_s = 60.0;
+    let v = Vehicle::default();
+    let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
+    // WHEN it flies for 60 s
+    let out = run(&sc, &v, &d, 3, RunOptions { record: false }).unwrap();
+    // THEN it never leaves hover: height within 0.2 m of 1 m and tilt within 10° throughout
+    assert!(!out.diverged);
+    assert_eq!(out.t.len(), 6000);
+    let worst_h = out.truth_pos[2].iter().map(|z| (z + 1.0).abs()).fold(0.0, f64::max);
+    let worst_tilt = out.truth_euler[0]
+        .iter()
+        .chain(&out.truth_euler[1])
+        .map(|a| a.abs().to_degrees())
+        .fold(0.0, f64::max);
+    assert!(worst_h < 0.2, "height left 1 m by {worst_h} m");
+    assert!(worst_tilt < 10.0, "tilt reached {worst_tilt}°");
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run_and_another_trial_differs() {
+    let sc = hoverlab_sim::experiments::table7(hoverlab_flight::estimators::FilterKind::Ekf);
+    let v = Vehicle::default();
+    let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
+    let a = run(&sc, &v, &d, 0, RunOptions::default()).unwrap();
+    let b = run(&sc, &v, &d, 0, RunOptions::default()).unwrap();
+    let c = run(&sc, &v, &d, 1, RunOptions::default()).unwrap();
+    assert_eq!(a.series.to_csv(), b.series.to_csv());
+    assert_ne!(a.series.to_csv(), c.series.to_csv());
+}

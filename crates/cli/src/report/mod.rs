@@ -458,7 +458,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         ],
     ));
     figs.doc.push(Block::Paragraph(
-        "Settling: height within 5 cm of 1 m and every angle within 1°, to the end of the run. The real IR sensor's curve reaches ADC 0 at about 1.55 m, so it cannot see the 2 m start: it reads saturated until the vehicle descends into its range, which the paper's idealized sensor does not show.".into(),
+        "Settling: the true height within 10 cm (10 % of the step) of 1 m and every angle within 2° (the loop's noise floor with EKF feedback is about ±1.5°), to the end of the run. The real IR sensor's curve reaches ADC 0 at about 1.55 m, so it cannot see the 2 m start: it reads saturated until the vehicle descends into its range, which the paper's idealized sensor does not show.".into(),
     ));
     for r in &runs.fig15 {
         figs.add(

@@ -490,8 +490,10 @@ pub(crate) fn scalar_update<T: Float>(x: &mut Vector6<T>, p: &mut Matrix6<T>, h:
     }
     let k = pht / s;
     *x += k * y;
-    let ikh = Matrix6::identity() - k * h;
-    *p = symmetrize(&(ikh * *p * ikh.transpose() + k * k.transpose() * r));
+    // Joseph form (I − K H) P (I − K H)ᵀ + K R Kᵀ, expanded for a scalar measurement
+    // (P symmetric, so H P = (P Hᵀ)ᵀ): P − K (P Hᵀ)ᵀ − (P Hᵀ) Kᵀ + K (H P Hᵀ + R) Kᵀ.
+    // The same matrix for any gain K, in O(n²) instead of three n×n products.
+    *p = symmetrize(&(*p - k * pht.transpose() - pht * k.transpose() + k * k.transpose() * s));
 }
 
 impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for EkfFilter<T, BIAS> {
