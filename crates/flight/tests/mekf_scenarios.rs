@@ -329,3 +329,41 @@ fn fast_rotation_with_linear_acceleration_at_285_hz_is_tracked() {
     assert!(worst < 5.0, "worst error while swinging {worst:.3}°");
     assert!(err < 1.0, "error after 10 s at rest {err:.3}°");
 }
+
+#[test]
+fn a_filter_started_40_deg_off_in_roll_converges() {
+    // GIVEN a vehicle at rest, level, with a magnetometer, and a filter told it is rolled
+    // 40° (a wrong start-up calibration; the heading it is given is taken as true, and the
+    // field's direction is learned relative to it)
+    let mut sim = Sim::new(9, Noise::FIXTURE, MagMode::Mag3);
+    let mut f = mekf();
+    f.initialize(
+        UnitQuaternion::from_euler_angles(40.0 * DEG, 0.0, 0.0),
+        Vector3::zeros(),
+    );
+    // WHEN 20 s pass
+    let mut t_converged = None;
+    let mut worst_total_after: f64 = 0.0;
+    for k in 0..2000 {
+        let est = f.update(&sim.step(Vector3::zeros()));
+        let tilt = tilt_error_deg(&est.q_body_to_world, &sim.q);
+        if tilt < 1.0 && t_converged.is_none() {
+            t_converged = Some(k as f64 * sim.dt);
+        } else if tilt >= 1.0 {
+            t_converged = None;
+        }
+        if k >= 500 {
+            worst_total_after = worst_total_after.max(error_deg(&est.q_body_to_world, &sim.q));
+        }
+    }
+    println!(
+        "started 40° off: tilt within 1° from t = {t_converged:?} s on, worst total error after 5 s {worst_total_after:.3}°"
+    );
+    // THEN the tilt is within 1° after at most 5 s and stays there, and the heading holds
+    // (the gyro-only stretch of the first seconds leaves it within a few degrees)
+    assert!(
+        t_converged.is_some_and(|t| t <= 5.0),
+        "tilt not within 1° after 5 s: {t_converged:?}"
+    );
+    assert!(worst_total_after < 4.0, "total error after 5 s {worst_total_after:.3}°");
+}

@@ -52,8 +52,8 @@
 //!   measurement `z = a/|a|` gives `y = (e₁·z, e₂·z)` and
 //!   `H_θ = [−e₂ᵀ; e₁ᵀ]` (because `e₁ × ĥ = −e₂`, `e₂ × ĥ = e₁`),
 //!   ([`acc_jacobian`]); noise `r = λ σ_a²/(dt g²)` per axis. Linear
-//!   acceleration is not white noise, so `λ ≥ 1` adapts it: `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)`
-//!   with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
+//!   acceleration is not white noise, so `λ ≥ 1` adapts it:
+//!   `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)²` with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
 //!   normalized innovation squared per degree of freedom `d²/2` computed with
 //!   `λ = 1` (each sample's clamped at [`ACC_NIS_SAMPLE_MAX`]). A consistent filter
 //!   has `ν̄ ≈ 1` (`λ = 1`, the optimal filter of the white-noise model); during
@@ -61,11 +61,15 @@
 //!   [`Params::acc_norm_gate`] and when the Mahalanobis distance of `y` (with the
 //!   inflated noise) exceeds [`Params::acc_innovation_gate`]. A diverged filter
 //!   needs no special recovery: its large innovations raise `λ` until they pass
-//!   the gate, and it converges at the slower, inflated gain.
+//!   the gate, and it converges at the inflated gain — at full gain and without
+//!   the innovation gate once the rest detector says the vehicle is still (`ν̄` is
+//!   reset to 1 there: at rest an inconsistent accelerometer means a wrong tilt,
+//!   not linear acceleration).
 //! * **3-axis magnetometer** — heading only (it must never tilt the estimate:
 //!   magnetic disturbances are common, gravity is not). The reference field
 //!   (norm, dip, and horizontal direction in the world frame) is learned over
-//!   the first [`Params::mag_ref_learn_time`] after initialization. With
+//!   the first [`Params::mag_ref_learn_time`] after initialization, from samples
+//!   whose accelerometer agrees with the tilt ([`MAG_LEARN_NIS_MAX`]). With
 //!   `w = R̂ m` the horizontal angle `α(w) = atan2(w_y, w_x)` and
 //!   `y = wrap(α_ref − α(w))`; with `φ = R̂ δθ` (world) and `dw = φ × w`,
 //!   `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²`
@@ -136,6 +140,10 @@ pub const BIAS_VAR_MAX: f64 = 1e-2;
 /// per degree of freedom exceeds this (a consistent filter has 1; a 1-s mean of
 /// 100 samples stays below 1.5 but for a 4σ fluctuation).
 pub const ACC_NIS_NOMINAL: f64 = 1.5;
+/// The magnetic reference is learned only from samples whose accelerometer agrees
+/// with the tilt: normalized innovation squared per degree of freedom at most this
+/// (`d² ≤ 9`, 99 % of consistent samples) and no noise inflation.
+pub const MAG_LEARN_NIS_MAX: f64 = 4.5;
 /// Largest normalized innovation squared per degree of freedom one accelerometer
 /// sample adds to the mean (an outlier must not blind the filter for seconds).
 pub const ACC_NIS_SAMPLE_MAX: f64 = 100.0;
@@ -468,6 +476,8 @@ struct State<T: Float> {
     initialized: bool,
     /// low-pass mean of the accelerometer's normalized innovation squared per dof (–)
     acc_nis: T,
+    /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
+    tilt_consistent: bool,
     mag: MagReference<T>,
     rest: RestDetector<T>,
     flags: EstimateFlags,
@@ -519,6 +529,7 @@ impl<T: Float> Mekf<T> {
             p: cov,
             initialized,
             acc_nis: T::one(),
+            tilt_consistent: false,
             mag: MagReference::new(),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
@@ -570,6 +581,7 @@ impl<T: Float> Mekf<T> {
 
     /// The accelerometer update (module docs); returns whether it was fused.
     fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+        self.state.tilt_consistent = false;
         let nrm = acc.norm();
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
@@ -596,15 +608,20 @@ impl<T: Float> Mekf<T> {
         };
         // innovation consistency with the white-noise model → noise inflation λ
         let nis = (mahalanobis2(r0) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
-        if nis.is_finite() {
+        if self.state.flags.at_rest {
+            // at rest there is no linear acceleration: an inconsistent innovation is the
+            // filter's own error, which the accelerometer must correct at full gain
+            self.state.acc_nis = T::one();
+        } else if nis.is_finite() {
             let alpha = dt / (self.params.acc_adapt_time + dt);
             self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
         }
         let excess = (self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL)).max(T::one());
         let lambda = excess * excess;
+        self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && excess <= T::one();
         let r = r0 * lambda;
         // written so that a NaN distance fails the gate
-        let passes = mahalanobis2(r) <= self.coef.acc_gate2;
+        let passes = mahalanobis2(r) <= self.coef.acc_gate2 || self.state.flags.at_rest;
         if !passes {
             self.state.health.gated_acc += 1;
             return false;
@@ -622,6 +639,11 @@ impl<T: Float> Mekf<T> {
         let w2 = w.norm_squared();
         let n = w.x * w.x + w.y * w.y;
         if st.mag.learning(p) {
+            if !st.tilt_consistent {
+                // the field seen through a wrong tilt would be learned wrong: wait
+                st.health.gated_mag += 1;
+                return false;
+            }
             st.mag.learn(&w, dt);
         } else {
             let nrm = w2.sqrt();
