@@ -454,7 +454,7 @@ pub struct Args {
 
 /// Run `hoverlab estimate`.
 pub fn run(args: Args) -> Result<()> {
-    if !(args.skip_s >= 0.0) {
+    if args.skip_s.is_nan() || args.skip_s < 0.0 {
         bail!("--skip-s must be ≥ 0");
     }
     let selection = args.filters.selection()?;

@@ -89,7 +89,7 @@ pub fn mean_over(reports: &[RecordingReport]) -> BTreeMap<String, MeanRmse> {
 
 /// Run `hoverlab evaluate`.
 pub fn run(args: Args) -> Result<()> {
-    if !(args.skip_s >= 0.0) {
+    if args.skip_s.is_nan() || args.skip_s < 0.0 {
         bail!("--skip-s must be ≥ 0");
     }
     let selection = args.filters.selection()?;

@@ -149,13 +149,13 @@ pub fn nelder_mead(
             } else {
                 // shrink towards the best
                 let best = simplex[0].0.clone();
-                for k in 1..=n {
+                for vertex in simplex.iter_mut().skip(1) {
                     if evals >= max_evals {
                         break;
                     }
-                    let x = lerp(&best, &simplex[k].0, 0.5);
+                    let x = lerp(&best, &vertex.0, 0.5);
                     let v = eval(&x, &mut evals);
-                    simplex[k] = (x, v);
+                    *vertex = (x, v);
                 }
             }
         }

@@ -230,11 +230,9 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("gyr_z"), "{e}");
-        let e = parse_str(&format!(
-            "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,quat_w\n0,0,0,0,0,0,1,1\n"
-        ))
-        .unwrap_err()
-        .to_string();
+        let e = parse_str("t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,quat_w\n0,0,0,0,0,0,1,1\n")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("quat_x"), "{e}");
     }
 

@@ -5,17 +5,23 @@
 //! `t ; q_w q_x q_y q_z ; acc_xyz ; gyr_xyz ; mag_xyz`. Numbers may carry 3-digit exponents
 //! (`1.6232e-035`). The sensor frame is z-up and converted like BROAD's ([`super::frames`]).
 //!
-//! The Vicon world is the IMU's own pose at the start: its z axis is tilted ≈ 1.6° from the
-//! vertical and its x axis is not north. The reader therefore aligns the reference to the NED
-//! frame the sensors see: over the rest at the start (the longest prefix of the first
-//! [`REST_MAX_S`] with `|gyr| <` [`REST_GYR_MAX`]) it takes the mean accelerometer and
-//! magnetometer, their TRIAD attitude `q_NB`, and the mean reference `q_WB`, and applies the
-//! constant world rotation `q_NW = q_NB ⊗ q_WB⁻¹` to every reference sample. The heading and
-//! tilt parts of that rotation go into the recording's notes.
+//! The reference starts at identity while the sensor is tilted ≈ 1.6° at the start, and the
+//! Vicon x axis is not north. The reader aligns the reference to the NED frame the sensors
+//! see, with `q_NS = q_NW ⊗ q_ref ⊗ q_BS`: over the rest at the start (the longest prefix of the
+//! first [`REST_MAX_S`] with `|gyr| <` [`REST_GYR_MAX`]) it takes the TRIAD attitude `q_NS` of
+//! the mean accelerometer and magnetometer and the mean reference; the heading part of
+//! `q_NS ⊗ q_ref⁻¹` is the world rotation `q_NW` (Vicon x is arbitrary, its z vertical), and the
+//! remaining constant tilt `q_BS` is the sensor's misalignment against the Vicon body frame
+//! (which Vicon set equal to the world at the start). Both go into the recording's notes.
+//!
+//! Why the tilt goes on the body side: the rest alone cannot tell a tilted world from a tilted
+//! sensor, but during the motion they differ, and with the tilt on the body side every
+//! estimator's inclination RMSE on Test04_Trial1 halves (mekf 4.09° → 2.17°, all eight alike)
+//! while Test08_Trial1 is unchanged (0.90°); with it on the world side (a Vicon world tilted
+//! 1.6°), Test04 shows a constant +2.7° roll error in every estimator.
 
 use super::frames::{attitude_from_acc_mag, enu_sensor_to_ned_body, mean_attitude, sensor_to_body};
 use super::{Format, Recording, ReferenceKind, reference_quaternion, steps_from_times};
-use crate::metrics::attitude_error;
 use anyhow::{Context, Result, bail};
 use hoverlab_flight::{ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -145,18 +151,28 @@ fn align_reference(
     let refs: Vec<UnitQuaternion<f64>> = reference[..rest_end].iter().flatten().copied().collect();
     let q_ref = mean_attitude(&refs)
         .ok_or_else(|| anyhow::anyhow!("cannot align the reference: no reference in the rest phase"))?;
-    let q_nw = q_sensors * q_ref.inverse();
+    // q_NS = q_NW ⊗ q_WB ⊗ q_BS with q_WB ≈ q_ref at rest: split the constant offset into a heading
+    // about the vertical on the world side and the rest (the tilt) on the body side.
+    let q_nw_full = q_sensors * q_ref.inverse();
+    let q_nw = heading_part(&q_nw_full);
+    let q_bs = q_ref.inverse() * q_nw.inverse() * q_sensors;
     for q in reference.iter_mut().flatten() {
-        *q = q_nw * *q;
+        *q = q_nw * *q * q_bs;
     }
-    let e = attitude_error(&q_nw, &UnitQuaternion::identity());
+    let tilt = q_bs.angle();
     Ok(format!(
-        "reference aligned to magnetic NED over the rest {:.2}–{:.2} s: heading offset {:.1}°, tilt offset {:.2}° removed",
+        "reference aligned to magnetic NED over the rest {:.2}–{:.2} s: heading offset {:.1}° (world), tilt offset {:.2}° (sensor vs Vicon body) removed",
         t0,
         t_s[rest_end - 1],
         heading_signed_deg(&q_nw),
-        e.inclination.to_degrees()
+        tilt.to_degrees()
     ))
+}
+
+/// The rotation about the vertical in `q` (its `w`, `z` components, normalized): BROAD's heading part.
+fn heading_part(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::try_new(nalgebra::Quaternion::new(q.w, 0.0, 0.0, q.k), 1e-12)
+        .unwrap_or_else(UnitQuaternion::identity)
 }
 
 /// The signed heading part (deg) of a world-frame rotation: `2·atan(z / w)`.

@@ -79,17 +79,11 @@ pub fn ulog_without_topic(buf: &[u8], name: &str) -> Vec<u8> {
     for (s, e, kind) in ulog_records(buf) {
         let payload = &buf[s + 3..e];
         match kind {
-            b'A' => {
-                if &payload[3..] == name.as_bytes() {
-                    ids.push(u16::from_le_bytes([payload[1], payload[2]]));
-                    continue;
-                }
+            b'A' if &payload[3..] == name.as_bytes() => {
+                ids.push(u16::from_le_bytes([payload[1], payload[2]]));
+                continue;
             }
-            b'D' => {
-                if ids.contains(&u16::from_le_bytes([payload[0], payload[1]])) {
-                    continue;
-                }
-            }
+            b'D' if ids.contains(&u16::from_le_bytes([payload[0], payload[1]])) => continue,
             _ => {}
         }
         out.extend_from_slice(&buf[s..e]);

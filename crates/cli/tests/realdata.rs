@@ -1,0 +1,145 @@
+//! The full recordings of the developer data set (`../shared/data`, or `$HOVERLAB_DATA`):
+//! BROAD trials 07 and 16, the two RepoIMU T-stick trials, and pyulog's PX4 sample log.
+//! They are not in the repository, so these tests are `#[ignore]`d and `.ci/real-data` runs them
+//! (`--include-ignored`); every test prints its table.
+
+#[path = "data/helpers.rs"]
+mod helpers;
+use helpers::*;
+use serde_json::Value;
+
+fn evaluate(paths: &[&str]) -> Value {
+    let root = shared_data();
+    let mut args: Vec<String> = vec!["evaluate".into(), "--json".into()];
+    for p in paths {
+        let full = root.join(p);
+        assert!(full.exists(), "{} missing (set HOVERLAB_DATA)", full.display());
+        args.push(full.to_str().unwrap().into());
+    }
+    let r = hoverlab(&args);
+    assert!(r.ok(), "{}", r.stderr);
+    r.json()
+}
+
+fn rmse(f: &Value, key: &str) -> f64 {
+    f["rmse_deg"][key].as_f64().unwrap_or(f64::NAN)
+}
+
+fn print_table(rec: &Value) {
+    println!("{}", rec["input"].as_str().unwrap());
+    println!("  {:<27} {:>7} {:>7} {:>7}", "RMSE (deg)", "total", "incl.", "head.");
+    for f in rec["filters"].as_array().unwrap() {
+        println!(
+            "  {:<27} {:>7.2} {:>7.2} {:>7.2}",
+            f["name"].as_str().unwrap(),
+            rmse(f, "total"),
+            rmse(f, "inclination"),
+            rmse(f, "heading")
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn broad_07_and_16_score_every_filter_over_the_movement_phase() {
+    let j = evaluate(&[
+        "broad/07_undisturbed_fast_rotation_B_std.csv",
+        "broad/16_undisturbed_fast_translation_B_std.csv",
+    ]);
+    let recs = j["recordings"].as_array().unwrap();
+    // The movement phases of BROAD's README: 33617 and 32073 samples, all with a reference.
+    for (rec, (n, moving)) in recs.iter().zip([(52518, 33617), (53392, 32073)]) {
+        print_table(rec);
+        assert_eq!(rec["samples"], n);
+        for f in rec["filters"].as_array().unwrap() {
+            assert_eq!(f["scored_samples"], moving, "{}", f["name"]);
+            assert_eq!(f["skipped_samples"], 0);
+            assert!(rmse(f, "total").is_finite(), "{}", f["name"]);
+        }
+    }
+    // The reference NaNs (3 % / 6 %, outside the movement phase) are counted.
+    assert_eq!(recs[0]["reference_nan_samples"], 1594);
+    assert_eq!(recs[1]["reference_nan_samples"], 3268);
+    // Published baseline (BROAD repo, Madgwick β = 0.12 at TAGP): 5.00° / 4.82° total. Ours, with its
+    // own defaults, must be in the same range — a frame or sign error gives tens of degrees.
+    for rec in recs {
+        let m = rmse(filter(rec, "madgwick"), "total");
+        assert!(m < 10.0, "madgwick {m}");
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn mekf_meets_its_broad_targets() {
+    let j = evaluate(&[
+        "broad/07_undisturbed_fast_rotation_B_std.csv",
+        "broad/16_undisturbed_fast_translation_B_std.csv",
+    ]);
+    let recs = j["recordings"].as_array().unwrap();
+    let t07 = rmse(filter(&recs[0], "mekf"), "total");
+    let t16 = rmse(filter(&recs[1], "mekf"), "total");
+    println!("mekf total RMSE: trial 07 {t07:.2}° (target ≤ 1.75°), trial 16 {t16:.2}° (target ≤ 0.74°)");
+    assert!(t07 <= 1.75 && t16 <= 0.74, "07: {t07:.2}°, 16: {t16:.2}°");
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn repoimu_is_aligned_and_every_filter_tracks_the_inclination() {
+    let j = evaluate(&["repoimu/TStick_Test04_Trial1.csv", "repoimu/TStick_Test08_Trial1.csv"]);
+    for rec in j["recordings"].as_array().unwrap() {
+        print_table(rec);
+        let note = rec["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_str)
+            .find(|n| n.starts_with("reference aligned"))
+            .expect("alignment note")
+            .to_string();
+        println!("  {note}");
+        // README: world z tilted 1.6–1.7° from the vertical, the horizontal field 144–152° from Vicon +x,
+        // i.e. 54–62° from Vicon +y, which is north after the z-up → NED relabelling.
+        let num = |after: &str| -> f64 {
+            let s = &note[note.find(after).unwrap() + after.len()..];
+            s.trim_start().split('°').next().unwrap().parse().unwrap()
+        };
+        let (heading, tilt) = (num("heading offset"), num("tilt offset"));
+        assert!((1.4..1.9).contains(&tilt), "tilt {tilt}");
+        assert!((50.0..66.0).contains(&heading.abs()), "heading {heading}");
+        for f in rec["filters"].as_array().unwrap() {
+            let inc = rmse(f, "inclination");
+            assert!(inc.is_finite(), "{}", f["name"]);
+        }
+        let inc = rmse(filter(rec, "mekf"), "inclination");
+        assert!(inc < 5.0, "mekf inclination {inc}");
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn px4_sample_log_agrees_with_px4s_own_estimate_and_with_its_std_csv() {
+    let j = evaluate(&["px4_pyulog/sample.ulg", "px4_pyulog/sample_std.csv"]);
+    let recs = j["recordings"].as_array().unwrap();
+    for rec in recs {
+        print_table(rec);
+    }
+    let ulog = filter(&recs[0], "mekf");
+    let csv = filter(&recs[1], "mekf");
+    assert!(recs[0]["reference"].as_str().unwrap().contains("not ground truth"));
+    assert_eq!(recs[0]["samples"], 17070);
+    println!(
+        "mekf vs PX4 attitude_estimator_q: total {:.2}°, inclination {:.2}°, heading {:.2}°",
+        rmse(ulog, "total"),
+        rmse(ulog, "inclination"),
+        rmse(ulog, "heading")
+    );
+    assert!(rmse(ulog, "inclination") < 0.5 && rmse(ulog, "total") < 2.0, "{ulog}");
+    // The _std.csv was made from the same log (held magnetometer, slerped reference): the ULog
+    // reader must give nearly the same score.
+    assert_eq!(recs[1]["samples"], 17070);
+    assert!(
+        (rmse(ulog, "inclination") - rmse(csv, "inclination")).abs() < 0.05,
+        "{ulog}\n{csv}"
+    );
+    assert!((rmse(ulog, "total") - rmse(csv, "total")).abs() < 0.3, "{ulog}\n{csv}");
+}
