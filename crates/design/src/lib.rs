@@ -27,5 +27,5 @@ pub mod riccati;
 
 pub use discretize::zoh;
 pub use error::{DesignError, Result};
-pub use lqr::{LqrSolution, dlqr, dlqr_with, lqr, lqr_with};
+pub use lqr::{LqrSolution, dlqr, dlqr_with, lqr, lqr_with, sampled_closed_loop_eigenvalues, spectral_radius};
 pub use riccati::{RiccatiOptions, RiccatiSolution, care, dare};

@@ -124,3 +124,28 @@ pub fn dlqr_with(
         iterations: sol.iterations,
     })
 }
+
+/// The eigenvalues of the loop closed by a **continuous** gain `K` applied through a
+/// zero-order hold at `ts_s` (sampled-data control): those of `Ad − Bd K`, with
+/// `(Ad, Bd)` the ZOH discretization of `(A, B)`. A continuous design whose
+/// closed-loop eigenvalues are fast compared with `1/ts_s` becomes unstable when
+/// sampled: the paper's 12-state LQR (eigenvalues down to −182 rad/s) is stable
+/// sampled at 100 Hz and unstable at 50 Hz.
+///
+/// # Errors
+/// Those of [`crate::zoh`], a `K` that is not `m x n`, and eigenvalue non-convergence.
+pub fn sampled_closed_loop_eigenvalues(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    ts_s: f64,
+) -> Result<Vec<Complex<f64>>> {
+    let (ad, bd) = crate::discretize::zoh(a, b, ts_s)?;
+    checks::expect_shape("K", k, b.ncols(), a.nrows())?;
+    checks::eigenvalues(&(ad - bd * k))
+}
+
+/// The largest modulus of a set of eigenvalues (< 1: a stable discrete loop).
+pub fn spectral_radius(eigenvalues: &[Complex<f64>]) -> f64 {
+    eigenvalues.iter().map(|l| l.norm()).fold(0.0, f64::max)
+}

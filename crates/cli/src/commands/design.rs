@@ -280,6 +280,21 @@ fn to_tables(d: &Design) -> String {
     table(&mut o, "K (us per state unit)", &d.lqr12.k, &m.inputs, &m.states);
     table(&mut o, "P", &d.lqr12.p, &m.states, &m.states);
     eigen_lines(&mut o, &d.lqr12, false);
+    for ts in [0.01, d.dlqr8.ts_s] {
+        if let Ok(eig) = hoverlab_design::sampled_closed_loop_eigenvalues(&m.a, &m.b, &d.lqr12.k, ts) {
+            let rho = hoverlab_design::spectral_radius(&eig);
+            let verdict = if rho < 1.0 {
+                "stable"
+            } else {
+                "UNSTABLE: run this gain faster"
+            };
+            let _ = writeln!(
+                o,
+                "applied through a zero-order hold at Ts = {ts} s: spectral radius {rho:.4} ({verdict})"
+            );
+        }
+    }
+    let _ = writeln!(o);
     let _ = writeln!(
         o,
         "== 8-state DLQR (discrete, zero-order hold, Ts = {} s), u = PWM0 - K (x - x_ref) ==\n",
