@@ -1,0 +1,165 @@
+//! `hoverlab paper` end to end: the report's files, every figure inline in the
+//! HTML, the summary's keys, and bad arguments refused.
+
+use std::process::Command;
+
+fn hoverlab() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hoverlab"))
+}
+
+#[test]
+fn paper_writes_the_report_with_every_figure_and_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = hoverlab()
+        .args(["paper", "--seeds", "1", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
+    let md = std::fs::read_to_string(dir.path().join("report.md")).unwrap();
+    let svgs: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().extension().is_some_and(|x| x == "svg"))
+        .collect();
+    // Fig. 7 (3), 8, 9, 12 (2), 14 (2), 15 (2)
+    assert!(svgs.len() >= 11, "{} SVG files", svgs.len());
+    // every SVG file is inline in the HTML and linked from the Markdown
+    assert_eq!(html.matches("<svg").count(), svgs.len());
+    for s in &svgs {
+        let name = s.file_name().into_string().unwrap();
+        assert!(md.contains(&format!("]({name})")), "report.md does not link {name}");
+    }
+    for t in [
+        "Table III",
+        "Table IV",
+        "Table V",
+        "Table VI",
+        "Table VII",
+        "Fig. 15",
+        "(paper)",
+    ] {
+        assert!(html.contains(t) && md.contains(t), "{t} missing from the report");
+    }
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    for k in [
+        "table3",
+        "linear_kf_max_abs_yaw_deg",
+        "true_max_abs_yaw_deg",
+        "table4",
+        "table5",
+        "table6",
+        "table7",
+        "fig7",
+        "fig15",
+        "seeds",
+        "elapsed_s",
+    ] {
+        assert!(s.get(k).is_some(), "summary.json has no {k}");
+    }
+    assert_eq!(s["fig7"]["closed_loop_stable"], true);
+    for f in ["ekf", "linear-kf", "mekf", "dcm-complementary", "madgwick"] {
+        for a in ["roll", "pitch", "yaw"] {
+            for q in ["mean_deg", "std_deg", "mae_deg"] {
+                assert!(s["table3"][f][a][q].is_f64(), "table3.{f}.{a}.{q}");
+            }
+        }
+    }
+    assert!(s["table7"]["ekf"]["roll"]["std_deg"].is_f64() && s["table7"]["mekf"]["roll"]["std_deg"].is_f64());
+    assert!(s["fig15"]["range_finder_saturated"].is_boolean());
+    for csv in ["fig7.csv", "table7-ekf.csv", "fig15-real.csv"] {
+        let text = std::fs::read_to_string(dir.path().join(csv)).unwrap();
+        let header = text.lines().next().unwrap();
+        for c in [
+            "t_s",
+            "roll_deg",
+            "pwm_1",
+            "gyr_x",
+            "acc_z",
+            "omega1_rad_s",
+            "range_height_m",
+        ] {
+            assert!(header.split(',').any(|h| h == c), "{csv} has no column {c}");
+        }
+        assert!(text.lines().count() > 1000);
+    }
+}
+
+#[test]
+fn paper_refuses_zero_seeds_and_a_bad_vehicle_file() {
+    let out = hoverlab().args(["paper", "--seeds", "0"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--seeds"));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("v.toml");
+    std::fs::write(&bad, "[rigid_body]\nmass_kg = -1\n").unwrap();
+    let out = hoverlab()
+        .args(["paper", "--out"])
+        .arg(dir.path().join("o"))
+        .arg("--vehicle")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("v.toml"), "{err}");
+    assert!(
+        !dir.path().join("o").exists(),
+        "nothing is written on a refused vehicle"
+    );
+}
+
+#[test]
+fn simulate_runs_a_scenario_file_and_names_a_bad_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("hover.toml");
+    std::fs::write(
+        &sc,
+        r#"
+name = "hover"
+duration_s = 5.0
+accelerometer = "quasi-static"
+[controller]
+kind = "dlqr8"
+feedback = "mekf"
+[estimators]
+alongside = ["ekf", "madgwick"]
+[[reference]]
+t_s = 0.0
+z_m = -1.0
+"#,
+    )
+    .unwrap();
+    let out = hoverlab()
+        .args(["simulate", "--json", "--seeds", "2", "--out"])
+        .arg(dir.path().join("o"))
+        .arg(&sc)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(m["trials"].as_array().unwrap().len(), 2);
+    let names: Vec<&str> = m["trials"][0]["filters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["mekf", "ekf", "madgwick"]);
+    assert!(dir.path().join("o/hover_trial1.csv").exists() && dir.path().join("o/metrics.json").exists());
+
+    std::fs::write(
+        &sc,
+        "name = \"x\"\nduration_s = 5.0\n[controller]\nkind = \"dlqr8\"\nfeedback = \"kalman\"\n",
+    )
+    .unwrap();
+    let out = hoverlab().arg("simulate").arg(&sc).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("controller.feedback") && err.contains("kalman") && err.contains("hover.toml"),
+        "{err}"
+    );
+}
