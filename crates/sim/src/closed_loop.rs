@@ -316,8 +316,8 @@ pub fn run(
         truth_euler[0].push(truth.roll);
         truth_euler[1].push(truth.pitch);
         truth_euler[2].push(truth.yaw);
-        for k in 0..3 {
-            truth_pos[k].push(plant.state.pos_ned[k]);
+        for (column, x) in truth_pos.iter_mut().zip(plant.state.pos_ned.iter()) {
+            column.push(*x);
         }
         if opts.record {
             row.clear();

@@ -362,10 +362,10 @@ impl Scenario {
                 Some(_) => {}
             }
         }
-        if let Some(bw) = self.noise.bandwidth_hz {
-            if !(bw.is_finite() && bw > 0.0) {
-                return Err(invalid("noise.bandwidth_hz", "must be a positive number of Hz"));
-            }
+        if let Some(bw) = self.noise.bandwidth_hz
+            && !(bw.is_finite() && bw > 0.0)
+        {
+            return Err(invalid("noise.bandwidth_hz", "must be a positive number of Hz"));
         }
         let mut last = f64::NEG_INFINITY;
         for (i, sp) in self.reference.iter().enumerate() {
