@@ -15,7 +15,6 @@
 use crate::actuators::Actuators;
 use crate::dynamics::{BodyAccelerations, body_accelerations, rotor_wrench};
 use crate::error::{ModelError, positive_arg};
-use crate::integrator::rk4_step;
 use crate::params::Vehicle;
 use crate::state::PlantState;
 use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
@@ -122,9 +121,18 @@ impl Plant {
         }
         let cmd = omega_cmd_rad_s.map(|w| if w > 0.0 { w } else { 0.0 });
         self.omega_cmd_rad_s = cmd;
-        let x = to_flat(&self.state);
-        let x_next = rk4_step(&x, dt, |x| derivative(&self.vehicle, &self.actuators, &cmd, x));
-        self.state = from_flat(&x_next);
+        let x = to_flat(&self.state).data.0[0];
+        let coef = Coefficients::new(&self.vehicle, &self.actuators);
+        // The classical RK4 of `integrator::rk4_step`, on plain arrays (the hot loop).
+        let f = |x: &[f64; flat::LEN]| derivative_with(&coef, &cmd, x);
+        let stage = |k: &[f64; flat::LEN], h: f64| core::array::from_fn(|i| x[i] + h * k[i]);
+        let k1 = f(&x);
+        let k2 = f(&stage(&k1, 0.5 * dt));
+        let k3 = f(&stage(&k2, 0.5 * dt));
+        let k4 = f(&stage(&k3, dt));
+        let x_next: [f64; flat::LEN] =
+            core::array::from_fn(|i| x[i] + (dt / 6.0) * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.state = from_flat(&FlatState::from(x_next));
     }
 
     /// The steady-state speed commands ω_ss (rad/s) in force since the last step.
@@ -193,26 +201,115 @@ fn flat_quaternion(x: &FlatState) -> Quaternion<f64> {
     )
 }
 
+/// The constants of [`derivative`], derived once from the vehicle so the RK4
+/// stages do no divisions and read no parameter structs (paper eq. 1–5, 12).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    /// thrust coefficient K_T (N/(rad/s)²)
+    k_t: f64,
+    /// arm d (m)
+    arm: f64,
+    /// yaw-moment coefficient K (m)
+    k_m: f64,
+    /// 1 / m (1/kg)
+    inv_mass: f64,
+    /// Ixx, Iyy, Izz (kg·m²)
+    inertia: [f64; 3],
+    /// 1 / Ixx, 1 / Iyy, 1 / Izz
+    inv_inertia: [f64; 3],
+    /// g0 (m/s²)
+    g0: f64,
+    /// 1 / τ (1/s)
+    inv_tau: f64,
+}
+
+impl Coefficients {
+    /// The constants of `v` and its actuators' time constant.
+    pub fn new(v: &Vehicle, act: &Actuators) -> Self {
+        let i = v.rigid_body.inertia_kg_m2;
+        Coefficients {
+            k_t: v.propeller.thrust_coeff,
+            arm: v.rigid_body.arm_m,
+            k_m: v.propeller.yaw_moment_coeff_m,
+            inv_mass: 1.0 / v.rigid_body.mass_kg,
+            inertia: i,
+            inv_inertia: i.map(|x| 1.0 / x),
+            g0: v.rigid_body.g0_m_s2,
+            inv_tau: 1.0 / act.tau_s,
+        }
+    }
+}
+
 /// Time derivative of the integration vector (the block comment at the top of this file).
 pub fn derivative(v: &Vehicle, act: &Actuators, omega_cmd_rad_s: &[f64; 4], x: &FlatState) -> FlatState {
-    let q = flat_quaternion(x);
-    // Inside an RK4 stage q drifts off the unit sphere by O(h⁵); rotate with its direction.
-    let r = UnitQuaternion::new_normalize(q).to_rotation_matrix().into_inner();
-    let vel_body: Vector3<f64> = x.fixed_rows::<3>(flat::VEL_BODY).into_owned();
-    let omega_body: Vector3<f64> = x.fixed_rows::<3>(flat::OMEGA_BODY).into_owned();
+    FlatState::from(derivative_with(
+        &Coefficients::new(v, act),
+        omega_cmd_rad_s,
+        &x.data.0[0],
+    ))
+}
+
+/// [`derivative`] with the constants derived once, written out component by component
+/// (the physics loop's hot path; the same equations as [`body_accelerations`] and
+/// [`rotor_wrench`], which the tests compare it with).
+#[inline(always)]
+pub fn derivative_with(c: &Coefficients, omega_cmd_rad_s: &[f64; 4], x: &[f64; flat::LEN]) -> [f64; flat::LEN] {
+    let (qw, qx, qy, qz) = (
+        x[flat::QUAT_WXYZ],
+        x[flat::QUAT_WXYZ + 1],
+        x[flat::QUAT_WXYZ + 2],
+        x[flat::QUAT_WXYZ + 3],
+    );
+    // R(q / |q|), body to world: inside an RK4 stage q drifts off the unit sphere by O(h⁵).
+    let s = 2.0 / (qw * qw + qx * qx + qy * qy + qz * qz);
+    let (r00, r01, r02) = (
+        1.0 - s * (qy * qy + qz * qz),
+        s * (qx * qy - qw * qz),
+        s * (qx * qz + qw * qy),
+    );
+    let (r10, r11, r12) = (
+        s * (qx * qy + qw * qz),
+        1.0 - s * (qx * qx + qz * qz),
+        s * (qy * qz - qw * qx),
+    );
+    let (r20, r21, r22) = (
+        s * (qx * qz - qw * qy),
+        s * (qy * qz + qw * qx),
+        1.0 - s * (qx * qx + qy * qy),
+    );
+    let (u, v, w) = (x[flat::VEL_BODY], x[flat::VEL_BODY + 1], x[flat::VEL_BODY + 2]);
+    let (p, q, r) = (x[flat::OMEGA_BODY], x[flat::OMEGA_BODY + 1], x[flat::OMEGA_BODY + 2]);
     let motor = [0, 1, 2, 3].map(|i| x[flat::MOTOR_OMEGA + i]);
-    let acc = body_accelerations(v, &r, &vel_body, &omega_body, &rotor_wrench(v, &motor));
-    let q_dot = q * Quaternion::from_imag(omega_body) * 0.5; // q̇ = ½ q ⊗ (0, Ω)
-    let mut dx = FlatState::zeros();
-    dx.fixed_rows_mut::<3>(flat::POS_NED).copy_from(&(r * vel_body));
-    dx.fixed_rows_mut::<3>(flat::VEL_BODY).copy_from(&acc.vel_dot_body);
-    dx[flat::QUAT_WXYZ] = q_dot.w;
-    dx[flat::QUAT_WXYZ + 1] = q_dot.i;
-    dx[flat::QUAT_WXYZ + 2] = q_dot.j;
-    dx[flat::QUAT_WXYZ + 3] = q_dot.k;
-    dx.fixed_rows_mut::<3>(flat::OMEGA_BODY).copy_from(&acc.omega_dot_body);
+    // (5): F_i = K_T ω|ω|; M1 front, M2 left, M3 rear, M4 right
+    let f = motor.map(|wi| c.k_t * wi * wi.abs());
+    let thrust = f[0] + f[1] + f[2] + f[3];
+    let (mx, my, mz) = (
+        (f[1] - f[3]) * c.arm,
+        (f[0] - f[2]) * c.arm,
+        (f[0] + f[2] - f[1] - f[3]) * c.k_m,
+    );
+    let mut dx = [0.0; flat::LEN];
+    // (1): ṗ = R v
+    dx[flat::POS_NED] = r00 * u + r01 * v + r02 * w;
+    dx[flat::POS_NED + 1] = r10 * u + r11 * v + r12 * w;
+    dx[flat::POS_NED + 2] = r20 * u + r21 * v + r22 * w;
+    // (3): v̇ = F/m + Rᵀ g − Ω × v, F = (0, 0, −Σ F_i)
+    dx[flat::VEL_BODY] = c.g0 * r20 - (q * w - r * v);
+    dx[flat::VEL_BODY + 1] = c.g0 * r21 - (r * u - p * w);
+    dx[flat::VEL_BODY + 2] = -thrust * c.inv_mass + c.g0 * r22 - (p * v - q * u);
+    // q̇ = ½ q ⊗ (0, Ω)
+    dx[flat::QUAT_WXYZ] = -0.5 * (qx * p + qy * q + qz * r);
+    dx[flat::QUAT_WXYZ + 1] = 0.5 * (qw * p + qy * r - qz * q);
+    dx[flat::QUAT_WXYZ + 2] = 0.5 * (qw * q + qz * p - qx * r);
+    dx[flat::QUAT_WXYZ + 3] = 0.5 * (qw * r + qx * q - qy * p);
+    // (2): I Ω̇ = −Ω × I Ω + M, I diagonal
+    let [ixx, iyy, izz] = c.inertia;
+    dx[flat::OMEGA_BODY] = (mx - (q * izz * r - r * iyy * q)) * c.inv_inertia[0];
+    dx[flat::OMEGA_BODY + 1] = (my - (r * ixx * p - p * izz * r)) * c.inv_inertia[1];
+    dx[flat::OMEGA_BODY + 2] = (mz - (p * iyy * q - q * ixx * p)) * c.inv_inertia[2];
+    // (12): ω̇ = (ω_ss − ω) / τ
     for i in 0..4 {
-        dx[flat::MOTOR_OMEGA + i] = act.omega_dot(omega_cmd_rad_s[i], motor[i]);
+        dx[flat::MOTOR_OMEGA + i] = (omega_cmd_rad_s[i] - motor[i]) * c.inv_tau;
     }
     dx
 }
@@ -220,6 +317,42 @@ pub fn derivative(v: &Vehicle, act: &Actuators, omega_cmd_rad_s: &[f64; 4], x: &
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::rk4_step;
+
+    #[test]
+    fn the_written_out_derivative_matches_the_equation_functions() {
+        // body_accelerations (eq. 2–3) and rotor_wrench (eq. 5) against derivative_with
+        let v = Vehicle::default();
+        let act = Actuators::new(&v);
+        let mut s = PlantState::hover(&v).at_height(1.0);
+        s.vel_body = Vector3::new(0.7, -0.4, 0.3);
+        s.omega_body = Vector3::new(0.5, -0.9, 0.6);
+        s.q_body_to_world = UnitQuaternion::from_euler_angles(0.3, -0.5, 2.0);
+        s.motor_omega_rad_s = [430.0, 380.0, 400.0, 415.0];
+        let mut x = to_flat(&s);
+        for i in 0..4 {
+            x[flat::QUAT_WXYZ + i] *= 1.001; // an RK4 stage's slightly non-unit q
+        }
+        let dx = derivative(&v, &act, &[500.0, 300.0, 410.0, 0.0], &x);
+        let r = s.q_body_to_world.to_rotation_matrix().into_inner();
+        let acc = body_accelerations(
+            &v,
+            &r,
+            &s.vel_body,
+            &s.omega_body,
+            &rotor_wrench(&v, &s.motor_omega_rad_s),
+        );
+        let close = |a: Vector3<f64>, b: Vector3<f64>| (a - b).norm() < 1e-12 * (1.0 + b.norm());
+        assert!(close(dx.fixed_rows::<3>(flat::VEL_BODY).into_owned(), acc.vel_dot_body));
+        assert!(close(
+            dx.fixed_rows::<3>(flat::OMEGA_BODY).into_owned(),
+            acc.omega_dot_body
+        ));
+        assert!(close(dx.fixed_rows::<3>(flat::POS_NED).into_owned(), r * s.vel_body));
+        let qd = flat_quaternion(&x) * Quaternion::from_imag(s.omega_body) * 0.5;
+        assert!((dx[flat::QUAT_WXYZ] - qd.w).abs() < 1e-12 && (dx[flat::QUAT_WXYZ + 3] - qd.k).abs() < 1e-12);
+        assert!((dx[flat::MOTOR_OMEGA + 3] - act.omega_dot(0.0, 415.0)).abs() < 1e-9);
+    }
 
     #[test]
     fn flat_round_trip() {
