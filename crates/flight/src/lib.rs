@@ -9,6 +9,28 @@
 //! Generic over the float type `T: RealField + Copy` ([`Float`]): `f32` on a
 //! board, `f64` in simulation.
 //!
+//! # Example: the estimator and the 8-state control law on a board (f32)
+//! ```
+//! use hoverlab_flight::control::{error8, LqrLaw, PwmLimits};
+//! use hoverlab_flight::estimators::{mekf::{Mekf, Params}, AttitudeEstimator};
+//! use hoverlab_flight::{ImuSample, MagReading};
+//! use nalgebra::{SMatrix, SVector, Vector3};
+//!
+//! let mut est = Mekf::<f32>::new(Params::default());
+//! // the 4×8 gain `hoverlab design --json` prints as dlqr8.K (zero here)
+//! let k8: SMatrix<f32, 4, 8> = SMatrix::zeros();
+//! let law = LqrLaw::new(k8, [1254.2, 1250.0, 1265.9, 1322.9], PwmLimits::paper()).unwrap();
+//! // every 10 ms: gyro (rad/s), specific force (m/s²), compass
+//! let sample = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
+//!     .with_mag(MagReading::Compass2 { x: 1.0, y: 0.0 });
+//! let e = est.update(&sample);
+//! // every 20 ms: x = [W, P, Q, R, Z, φ, θ, ψ] against hover at 1 m
+//! let x = SVector::<f32, 8>::from([0.0, 0.0, 0.0, 0.0, -1.0, e.euler.roll, e.euler.pitch, e.euler.yaw]);
+//! let x_ref = SVector::<f32, 8>::from([0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
+//! let pwm_us: [u16; 4] = law.command_from_error(&error8(&x, &x_ref)).to_u16();
+//! assert_eq!(pwm_us, [1254, 1250, 1266, 1323]); // PWM₀ rounded to integer µs
+//! ```
+//!
 //! ## Conventions (DESIGN.md)
 //! - World frame NED, body frame FRD; quaternions are body-to-world
 //!   (`v_ned = q ⊗ v_body ⊗ q*`), Hamilton, scalar first in [`nalgebra::Quaternion::new`].
