@@ -330,6 +330,15 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         s.linear_kf_max_abs_yaw_deg, s.true_max_abs_yaw_deg
     )));
 
+    figs.doc.push(Block::Paragraph(
+        "The same flight with DESIGN's noise reading instead of the paper's: each white-noise sample with variance PSD · fs at 100 Hz, ten times the paper's per-sample std (3 m/s² on the accelerometer). Filters tuned as the paper's (R_k = the PSD numbers) then trust the accelerometer far too much; the complementary filters, whose gains are bandwidths, hold up.".into(),
+    ));
+    let rows: Vec<Vec<String>> = s
+        .table3_design_noise
+        .iter()
+        .map(|(k, t)| euler_row(k, t, seeds))
+        .collect();
+    figs.doc.push(Block::Table(euler_header(), rows));
     figs.doc.push(Block::Heading(
         2,
         "Tables IV–VI — the EKF held still with motors on (simulated)".into(),
@@ -403,6 +412,26 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         rows.push(euler_row(&format!("{k} feedback"), t, seeds));
     }
     figs.doc.push(Block::Table(euler_header(), rows));
+    figs.doc.push(Block::Paragraph(format!(
+        "With DESIGN's noise reading (variance = PSD · fs at 100 Hz) the same loop gives:{}",
+        if s.table7_design_noise_diverged.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " (diverged with {} feedback in some seed)",
+                s.table7_design_noise_diverged.join(", ")
+            )
+        }
+    )));
+    let rows: Vec<Vec<String>> = s
+        .table7_design_noise
+        .iter()
+        .map(|(k, t)| euler_row(&format!("{k} feedback"), t, seeds))
+        .collect();
+    figs.doc.push(Block::Table(euler_header(), rows));
+    figs.doc.push(Block::Paragraph(
+        "Differences from the paper: our heading error in this loop is the compass noise the eq. (26) EKF follows (R = 0.01 rad², Q = 0.1 per step), 0.35° under the paper's noise reading; the paper's 0.70° is about twice that, which nothing it states explains. Our φ, θ errors come from the accelerometer noise the EKF passes, as the paper's do.".into(),
+    ));
     for r in &runs.table7 {
         let fb = r.filters.first().map(|f| f.kind.name()).unwrap_or("?");
         figs.add(
