@@ -61,6 +61,10 @@ pub mod state12 {
     pub const THETA: usize = 10;
     /// yaw ψ (rad)
     pub const PSI: usize = 11;
+    /// number of states
+    pub const LEN: usize = 12;
+    /// names, in order
+    pub const NAMES: [&str; LEN] = ["U", "V", "W", "P", "Q", "R", "X", "Y", "Z", "phi", "theta", "psi"];
 }
 
 /// Indices of the 8-state vector `[W, P, Q, R, Z, φ, θ, ψ]` (paper eq. 24).
@@ -81,8 +85,21 @@ pub mod state8 {
     pub const THETA: usize = 6;
     /// yaw ψ (rad)
     pub const PSI: usize = 7;
+    /// number of states
+    pub const LEN: usize = 8;
+    /// names, in order
+    pub const NAMES: [&str; LEN] = ["W", "P", "Q", "R", "Z", "phi", "theta", "psi"];
     /// Where each of the 8 states sits in the 12-state vector.
-    pub const IN_12: [usize; 8] = [2, 3, 4, 5, 8, 9, 10, 11];
+    pub const IN_12: [usize; LEN] = [
+        super::state12::W,
+        super::state12::P,
+        super::state12::Q,
+        super::state12::R,
+        super::state12::Z,
+        super::state12::PHI,
+        super::state12::THETA,
+        super::state12::PSI,
+    ];
 }
 
 /// The PWM pulse range (µs).

@@ -209,8 +209,8 @@ pub fn reduce_to_8(m: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>) {
     if m.a.shape() != (x12::LEN, x12::LEN) || m.b.nrows() != x12::LEN {
         return (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
     }
-    let a8 = DMatrix::from_fn(x8::LEN, x8::LEN, |i, j| m.a[(x8::FROM_X12[i], x8::FROM_X12[j])]);
-    let b8 = DMatrix::from_fn(x8::LEN, m.b.ncols(), |i, j| m.b[(x8::FROM_X12[i], j)]);
+    let a8 = DMatrix::from_fn(x8::LEN, x8::LEN, |i, j| m.a[(x8::IN_12[i], x8::IN_12[j])]);
+    let b8 = DMatrix::from_fn(x8::LEN, m.b.ncols(), |i, j| m.b[(x8::IN_12[i], j)]);
     (a8, b8)
 }
 

@@ -85,73 +85,10 @@ impl PlantState {
     }
 }
 
-/// Indices of the paper's 12-state vector (eq. 13):
-/// `X = [U, V, W, P, Q, R, X, Y, Z, φ, θ, ψ]`.
-pub mod x12 {
-    /// body-x velocity U (m/s)
-    pub const U: usize = 0;
-    /// body-y velocity V (m/s)
-    pub const V: usize = 1;
-    /// body-z velocity W (m/s)
-    pub const W: usize = 2;
-    /// roll rate P (rad/s)
-    pub const P: usize = 3;
-    /// pitch rate Q (rad/s)
-    pub const Q: usize = 4;
-    /// yaw rate R (rad/s)
-    pub const R: usize = 5;
-    /// north position X (m)
-    pub const X: usize = 6;
-    /// east position Y (m)
-    pub const Y: usize = 7;
-    /// down position Z (m)
-    pub const Z: usize = 8;
-    /// roll φ (rad)
-    pub const PHI: usize = 9;
-    /// pitch θ (rad)
-    pub const THETA: usize = 10;
-    /// yaw ψ (rad)
-    pub const PSI: usize = 11;
-    /// number of states
-    pub const LEN: usize = 12;
-    /// names, in order
-    pub const NAMES: [&str; LEN] = ["U", "V", "W", "P", "Q", "R", "X", "Y", "Z", "phi", "theta", "psi"];
-}
-
-/// Indices of the paper's 8-state vector (eq. 24): `X = [W, P, Q, R, Z, φ, θ, ψ]`.
-pub mod x8 {
-    /// body-z velocity W (m/s)
-    pub const W: usize = 0;
-    /// roll rate P (rad/s)
-    pub const P: usize = 1;
-    /// pitch rate Q (rad/s)
-    pub const Q: usize = 2;
-    /// yaw rate R (rad/s)
-    pub const R: usize = 3;
-    /// down position Z (m)
-    pub const Z: usize = 4;
-    /// roll φ (rad)
-    pub const PHI: usize = 5;
-    /// pitch θ (rad)
-    pub const THETA: usize = 6;
-    /// yaw ψ (rad)
-    pub const PSI: usize = 7;
-    /// number of states
-    pub const LEN: usize = 8;
-    /// names, in order
-    pub const NAMES: [&str; LEN] = ["W", "P", "Q", "R", "Z", "phi", "theta", "psi"];
-    /// Where each 8-state lives in the 12-state vector.
-    pub const FROM_X12: [usize; LEN] = [
-        super::x12::W,
-        super::x12::P,
-        super::x12::Q,
-        super::x12::R,
-        super::x12::Z,
-        super::x12::PHI,
-        super::x12::THETA,
-        super::x12::PSI,
-    ];
-}
+/// Indices of the paper's 12-state vector (eq. 13), `X = [U, V, W, P, Q, R, X, Y, Z, φ, θ, ψ]`,
+/// and of its 8-state reduction (eq. 24), `[W, P, Q, R, Z, φ, θ, ψ]`: the flight
+/// crate's, so the model, the design and the control law share one definition.
+pub use hoverlab_flight::control::{state8 as x8, state12 as x12};
 
 /// Indices of the paper's output vector (eq. 13): `Y = [ā_x, ā_y, ḡ_x, ḡ_y, ḡ_z, N̄_y]`.
 pub mod y6 {
