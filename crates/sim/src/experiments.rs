@@ -104,43 +104,28 @@ pub fn table7(feedback: FilterKind) -> Scenario {
     }
 }
 
-/// Fig. 15: from 0.2 rad on every angle and 2 m height, the same reference.
+/// Fig. 15: Table VII's loop with EKF feedback, from 0.2 rad on every angle and 2 m
+/// height, the same reference; with the real range finder or the idealized one.
 pub fn fig15(ideal_range_finder: bool) -> Scenario {
     let a = 0.2f64.to_degrees();
-    Scenario {
-        name: if ideal_range_finder {
-            "fig15-ideal".into()
-        } else {
-            "fig15-real".into()
-        },
-        duration_s: 30.0,
-        seed: 1,
-        calibration_s: 2.0,
-        vehicle: None,
-        rates: Rates::default(),
-        noise: Noise {
-            enabled: true,
-            bandwidth_hz: Some(PAPER_NOISE_BANDWIDTH_HZ),
-        },
-        accelerometer: AccelerometerModel::QuasiStatic,
-        controller: ControllerConfig {
-            kind: ControllerKind::Dlqr8,
-            feedback: "ekf".into(),
-            range_finder: if ideal_range_finder {
-                RangeFinderChoice::Ideal
-            } else {
-                RangeFinderChoice::Real
-            },
-        },
-        estimators: Estimators::default(),
-        initial: Initial {
-            pos_ned_m: [0.0, 0.0, -2.0],
-            vel_body_m_s: [0.0; 3],
-            euler_deg: [a, a, a],
-            omega_body_deg_s: [0.0; 3],
-        },
-        reference: vec![sp(0.0, |s| s.z_m = Some(-1.0))],
+    let mut sc = table7(FilterKind::Ekf);
+    sc.name = if ideal_range_finder {
+        "fig15-ideal"
+    } else {
+        "fig15-real"
     }
+    .into();
+    sc.controller.range_finder = if ideal_range_finder {
+        RangeFinderChoice::Ideal
+    } else {
+        RangeFinderChoice::Real
+    };
+    sc.initial = Initial {
+        pos_ned_m: [0.0, 0.0, -2.0],
+        euler_deg: [a, a, a],
+        ..Initial::default()
+    };
+    sc
 }
 
 /// The same scenario with DESIGN's noise reading instead of the paper's: each
