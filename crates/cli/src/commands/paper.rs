@@ -57,27 +57,26 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn print_tables(s: &hoverlab_sim::paper::Summary) {
-    println!(
-        "Table III (std / mean, deg; paper EKF 2.02/0.33 1.78/0.12 1.02/0.13, linear KF 4.80/2.62 3.09/0.40 7.38/7.06):"
-    );
-    for (k, t) in &s.table3 {
+fn print_euler_table(title: &str, table: &std::collections::BTreeMap<String, hoverlab_sim::paper::EulerTable>) {
+    println!("{title}");
+    for (k, t) in table {
         println!(
             "  {k:28} φ {:6.2}/{:6.2}  θ {:6.2}/{:6.2}  ψ {:6.2}/{:6.2}",
             t.roll.std_deg, t.roll.mean_deg, t.pitch.std_deg, t.pitch.mean_deg, t.yaw.std_deg, t.yaw.mean_deg
         );
     }
+}
+
+fn print_tables(s: &hoverlab_sim::paper::Summary) {
+    print_euler_table(
+        "Table III (std / mean, deg; paper EKF 2.02/0.33 1.78/0.12 1.02/0.13, linear KF 4.80/2.62 3.09/0.40 7.38/7.06):",
+        &s.table3,
+    );
     println!(
         "  linear KF max |ψ̂| {:.1}° (true max {:.1}°)",
         s.linear_kf_max_abs_yaw_deg, s.true_max_abs_yaw_deg
     );
-    println!("Table VII (paper 2.26/0.25 1.75/0.10 0.70/0.11):");
-    for (k, t) in &s.table7 {
-        println!(
-            "  {k:28} φ {:6.2}/{:6.2}  θ {:6.2}/{:6.2}  ψ {:6.2}/{:6.2}",
-            t.roll.std_deg, t.roll.mean_deg, t.pitch.std_deg, t.pitch.mean_deg, t.yaw.std_deg, t.yaw.mean_deg
-        );
-    }
+    print_euler_table("Table VII (paper 2.26/0.25 1.75/0.10 0.70/0.11):", &s.table7);
     println!(
         "Fig. 15: settling {:?} s (real range finder, saturated: {}), {:?} s (idealized)",
         s.fig15.settling_time_s, s.fig15.range_finder_saturated, s.fig15_ideal.settling_time_s
