@@ -186,6 +186,16 @@ pub struct Params<T> {
     /// Time constant of the innovation-consistency mean that inflates the
     /// accelerometer noise during motion (s). Default 1.0.
     pub acc_adapt_time: T,
+    /// Longest time constant of the low-pass filter applied to the specific force in
+    /// the (quasi-inertial) estimated world frame before it is fused (s); 0 fuses each raw
+    /// sample. The time constant in use is `min(acc_lowpass_time, acc_lowpass_fraction · τ)`
+    /// with `τ = (σ_a/g)/σ_g` the filter's own tilt time constant. Default 2.0.
+    pub acc_lowpass_time: T,
+    /// See [`Params::acc_lowpass_time`]. Default 0.5.
+    pub acc_lowpass_fraction: T,
+    /// Measure the gyro white noise at rest and use it when it is below
+    /// [`Params::gyr_noise_density`] (the smallest seen so far). Default true.
+    pub gyr_noise_from_rest: bool,
     /// Magnetometer white-noise density σ_m, relative to the field's norm (1/√Hz).
     /// Default 0.002 (2 % of the field per sample at 100 Hz).
     pub mag_noise_density: T,
@@ -230,7 +240,10 @@ impl<T: Float> Default for Params<T> {
             acc_norm_gate: c(2.0),
             acc_innovation_gate: c(4.0),
             acc_adapt_time: c(1.0),
-            mag_noise_density: c(0.002),
+            acc_lowpass_time: c(2.0),
+            acc_lowpass_fraction: c(0.5),
+            gyr_noise_from_rest: true,
+            mag_noise_density: c(0.005),
             mag_ref_learn_time: c(1.0),
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
@@ -478,6 +491,18 @@ struct State<T: Float> {
     acc_nis: T,
     /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
     tilt_consistent: bool,
+    /// low-pass filtered specific force in the estimated world frame (m/s²)
+    acc_lp: Vector3<T>,
+    /// the low-pass filter's two state vectors (transposed direct form II)
+    acc_lp_s: [Vector3<T>; 2],
+    /// `acc_lp` holds a value
+    acc_lp_primed: bool,
+    /// the low-pass coefficients `(τ, dt, b₀, a₁, a₂)` they were computed for
+    acc_lp_coef: [T; 5],
+    /// time since the low-pass filter was started (s)
+    acc_lp_age: T,
+    /// gyro white-noise PSD in use: the parameter's, or less as measured at rest ((rad/s)²/Hz)
+    gyr_psd: T,
     mag: MagReference<T>,
     rest: RestDetector<T>,
     flags: EstimateFlags,
@@ -510,6 +535,12 @@ impl<T: Float> Mekf<T> {
         &self.state.p
     }
 
+    /// The gyro white-noise density in use (rad/s/√Hz): [`Params::gyr_noise_density`], or
+    /// less once measured at rest.
+    pub fn gyr_noise_density(&self) -> T {
+        self.state.gyr_psd.sqrt()
+    }
+
     /// Whether the filter has an attitude yet (from TRIAD or [`AttitudeEstimator::initialize`]).
     pub fn is_initialized(&self) -> bool {
         self.state.initialized
@@ -530,6 +561,12 @@ impl<T: Float> Mekf<T> {
             initialized,
             acc_nis: T::one(),
             tilt_consistent: false,
+            acc_lp: Vector3::zeros(),
+            acc_lp_s: [Vector3::zeros(); 2],
+            acc_lp_primed: false,
+            acc_lp_coef: [T::zero(); 5],
+            acc_lp_age: T::zero(),
+            gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
             mag: MagReference::new(),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
@@ -564,7 +601,7 @@ impl<T: Float> Mekf<T> {
         let mut ptb_new = x;
         let mut pbb_new = pbb;
         let k = &self.coef;
-        let q_tt = k.gyr_psd * dt + k.bias_psd * dt * dt * dt / c::<T>(3.0);
+        let q_tt = self.state.gyr_psd * dt + k.bias_psd * dt * dt * dt / c::<T>(3.0);
         let q_tb = -k.bias_psd * dt * dt / c::<T>(2.0);
         let q_bb = k.bias_psd * dt;
         for i in 0..3 {
@@ -583,11 +620,44 @@ impl<T: Float> Mekf<T> {
     fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         self.state.tilt_consistent = false;
         let nrm = acc.norm();
+        let tau = self
+            .params
+            .acc_lowpass_time
+            .min(self.params.acc_lowpass_fraction * (self.coef.acc_dir_psd / self.state.gyr_psd).sqrt());
+        // the low-pass output is used once it has seen a time constant of samples, and not at rest
+        let lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
+        let z = if tau > T::zero() {
+            let w = r_bw * acc;
+            let st = &mut self.state;
+            if st.acc_lp_coef[0] != tau || st.acc_lp_coef[1] != dt {
+                st.acc_lp_coef = butterworth2(tau, dt);
+            }
+            let [_, _, b0, a1, a2] = st.acc_lp_coef;
+            st.acc_lp_age += dt;
+            if st.acc_lp_primed {
+                let y = w * b0 + st.acc_lp_s[0];
+                st.acc_lp_s[0] = w * (b0 + b0) - y * a1 + st.acc_lp_s[1];
+                st.acc_lp_s[1] = w * b0 - y * a2;
+                st.acc_lp = y;
+            } else {
+                st.acc_lp = w;
+                st.acc_lp_s = [w * (T::one() - b0), w * (b0 - a2)];
+                st.acc_lp_primed = true;
+            }
+            if !lowpassed {
+                // at rest there is no linear acceleration to average out: the raw sample, without lag
+                acc * (T::one() / nrm)
+            } else {
+                let lp = r_bw.transpose() * st.acc_lp;
+                lp * (T::one() / lp.norm())
+            }
+        } else {
+            acc * (T::one() / nrm)
+        };
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
             return false;
         }
-        let z = acc * (T::one() / nrm);
         // −R̂ᵀ e_D: minus the third row of R̂ (specific_force_direction)
         let h = -r_bw.row(2).transpose();
         let (e1, e2) = tangent_basis(&h);
@@ -602,12 +672,16 @@ impl<T: Float> Mekf<T> {
         let (pe1, pe2) = (pe(&e1), pe(&e2));
         let (c00, c01, c11) = (e2.dot(&pe2), -e2.dot(&pe1), e1.dot(&pe1));
         // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I
-        let mahalanobis2 = |r: T| -> T {
+        let mahalanobis2 = |y: &Vector2<T>, r: T| -> T {
             let (s00, s11) = (c00 + r, c11 + r);
             (s11 * y.x * y.x - (c01 + c01) * y.x * y.y + s00 * y.y * y.y) / (s00 * s11 - c01 * c01)
         };
         // innovation consistency with the white-noise model → noise inflation λ
-        let nis = (mahalanobis2(r0) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
+        // of the low-passed innovation: white noise of variance r₀ comes out of the
+        // low-pass with variance r₀·dt/(2τ) but correlated over τ; its consistency is
+        // judged against the geometric mean of the two, r₀·√(dt/(2τ))
+        let kappa = if lowpassed { (dt / (tau + tau)).sqrt() } else { T::one() };
+        let nis = (mahalanobis2(&y, r0 * kappa) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
         if self.state.flags.at_rest {
             // at rest there is no linear acceleration: an inconsistent innovation is the
             // filter's own error, which the accelerometer must correct at full gain
@@ -621,7 +695,7 @@ impl<T: Float> Mekf<T> {
         self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && excess <= T::one();
         let r = r0 * lambda;
         // written so that a NaN distance fails the gate
-        let passes = mahalanobis2(r) <= self.coef.acc_gate2 || self.state.flags.at_rest;
+        let passes = mahalanobis2(&y, r) <= self.coef.acc_gate2 || self.state.flags.at_rest;
         if !passes {
             self.state.health.gated_acc += 1;
             return false;
@@ -632,7 +706,7 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The 3-axis magnetometer update (module docs); returns whether it was fused.
-    fn fuse_mag3(&mut self, m: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+    fn fuse_mag3(&mut self, m: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, mag: &mut Rows<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
         let w = r_bw * m;
@@ -674,10 +748,11 @@ impl<T: Float> Mekf<T> {
         // y = α_ref − α(w), wrapped: the signed angle from w's horizontal direction to the reference's
         let (rc, rs) = (st.mag.heading_cos, st.mag.heading_sin);
         let y = atan2_near_zero(w.x * rs - w.y * rc, w.x * rc + w.y * rs);
-        // heading-only: H_θ = (R̂ᵀ e_D)ᵀ (module docs)
-        let down_body = r_bw.row(2).transpose();
+        // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
+        let g_world = Vector3::new(-w.z * w.x / n, -w.z * w.y / n, T::one());
+        let h = r_bw.transpose() * g_world;
         let r = self.coef.mag_psd / dt * w2 / n;
-        rows.push(down_body, y, r);
+        mag.push(h, y, r);
         true
     }
 
@@ -714,6 +789,12 @@ impl<T: Float> Mekf<T> {
     fn apply_correction(&mut self, dx: &Vector6<T>) {
         let st = &mut self.state;
         let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
+        // the low-pass state lives in the estimated world frame: it turns with the correction
+        let phi = st.q * dtheta;
+        st.acc_lp += phi.cross(&st.acc_lp);
+        for v in st.acc_lp_s.iter_mut() {
+            *v += phi.cross(v);
+        }
         let q = st.q.into_inner() * exp_rotation(&dtheta).into_inner();
         // renormalize (one division, not four)
         st.q = UnitQuaternion::new_unchecked(q * (T::one() / q.norm()));
@@ -805,13 +886,25 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
         flags.acc_rejected = !acc_fused;
 
+        let mut mag_rows = Rows::new();
         let mag_fused = match (sample.mag, mag_valid) {
-            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &r_bw, dt, &mut rows),
+            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &r_bw, dt, &mut mag_rows),
             (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, dt, &mut rows),
             _ => false,
         };
         // accelerometer and magnetometer rows in one Joseph update
         fuse_rows::<T, ATT>(&mut self.state.p, &mut dx, &rows);
+        if mag_rows.n == 1 {
+            let down_body = r_bw.row(2).transpose();
+            fuse_heading(
+                &mut self.state.p,
+                &mut dx,
+                &mag_rows.h[0],
+                mag_rows.y[0],
+                mag_rows.r[0],
+                &down_body,
+            );
+        }
         flags.mag_rejected = !mag_fused;
         if mag_fused {
             self.state.mag.ever_fused = true;
@@ -828,6 +921,10 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
                 .rest
                 .update(p, k, dt, &sample.gyr_body, &sample.acc_body, &bias);
             if flags.at_rest {
+                if self.params.gyr_noise_from_rest {
+                    let measured = self.state.rest.gyr_var * dt / c::<T>(3.0);
+                    self.state.gyr_psd = measured.min(self.state.gyr_psd);
+                }
                 self.fuse_zero_rate(&sample.gyr_body, dt, &mut dx);
             }
         }
@@ -853,6 +950,20 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
     fn health(&self) -> Health {
         self.state.health
     }
+}
+
+/// Coefficients `(τ, dt, b₀, a₁, a₂)` of the second-order Butterworth low-pass filter of
+/// time constant `τ` at step `dt` (bilinear transform, cut-off `√2/(2π τ)`, as VQF's);
+/// `b₁ = 2 b₀`, `b₂ = b₀`.
+fn butterworth2<T: Float>(tau: T, dt: T) -> [T; 5] {
+    let sqrt2 = c::<T>(core::f64::consts::SQRT_2);
+    let fc = sqrt2 / (c::<T>(2.0) * T::pi() * tau);
+    let cc = (T::pi() * fc * dt).tan();
+    let d = cc * cc + sqrt2 * cc + T::one();
+    let b0 = cc * cc / d;
+    let a1 = c::<T>(2.0) * (cc * cc - T::one()) / d;
+    let a2 = (T::one() - sqrt2 * cc + cc * cc) / d;
+    [tau, dt, b0, a1, a2]
 }
 
 /// A gyro sample is usable when finite (zero is a valid rate).
@@ -1195,6 +1306,53 @@ fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
         }
     }
     true
+}
+
+/// A scalar heading update `y = hᵀ δθ + v`, `v ~ N(0, r)`, whose full Jacobian `h` (tilt
+/// part included, so the innovation variance `s = hᵀ P h + r` knows how much of `y` the
+/// tilt uncertainty explains) is used for the gain, but whose attitude correction is
+/// projected on the rotation about world down `u` (body frame): `K_θ ← u uᵀ K_θ`. The
+/// Joseph form holds for any gain: `P ← P − K Uᵀ − U Kᵀ + s K Kᵀ` with `U = P h`.
+// index loops read like the formulas above
+#[allow(clippy::needless_range_loop)]
+#[inline]
+fn fuse_heading<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, h: &Vector3<T>, y: T, r: T, u: &Vector3<T>) {
+    let mut uu = [T::zero(); 6];
+    for (i, ui) in uu.iter_mut().enumerate() {
+        *ui = p[(i, ATT)] * h.x + p[(i, ATT + 1)] * h.y + p[(i, ATT + 2)] * h.z;
+    }
+    let s = h.x * uu[ATT] + h.y * uu[ATT + 1] + h.z * uu[ATT + 2] + r;
+    // written so that a NaN fails too
+    let positive = s > T::zero();
+    if !positive {
+        return;
+    }
+    let inv = T::one() / s;
+    let mut k = [T::zero(); 6];
+    for i in 0..6 {
+        k[i] = uu[i] * inv;
+    }
+    let kt = Vector3::new(k[ATT], k[ATT + 1], k[ATT + 2]);
+    let kp = u * u.dot(&kt);
+    k[ATT] = kp.x;
+    k[ATT + 1] = kp.y;
+    k[ATT + 2] = kp.z;
+    let kb = Vector3::new(k[BIAS], k[BIAS + 1], k[BIAS + 2]);
+    let kbp = u * u.dot(&kb);
+    k[BIAS] = kbp.x;
+    k[BIAS + 1] = kbp.y;
+    k[BIAS + 2] = kbp.z;
+    let nu = y - (h.x * dx[ATT] + h.y * dx[ATT + 1] + h.z * dx[ATT + 2]);
+    for i in 0..6 {
+        dx[i] += k[i] * nu;
+    }
+    for i in 0..6 {
+        for j in i..6 {
+            let v = p[(i, j)] - k[i] * uu[j] - uu[i] * k[j] + s * k[i] * k[j];
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
 }
 
 /// Re-symmetrize `P` and keep its variances in `[min, max]`: a variance above its
