@@ -65,6 +65,25 @@
 //!   the innovation gate once the rest detector says the vehicle is still (`ν̄` is
 //!   reset to 1 there: at rest an inconsistent accelerometer means a wrong tilt,
 //!   not linear acceleration).
+//!
+//!   *Low-pass in the quasi-inertial frame* (as VQF): every sample's specific force
+//!   is rotated into the estimated world frame, `R̂ a`, and low-passed there by a
+//!   second-order Butterworth filter of time constant
+//!   `τ = min(`[`Params::acc_lowpass_time`]`, `[`Params::acc_lowpass_fraction`]` · (σ_a/g)/σ_g)`
+//!   (a fraction of the filter's own tilt time constant: short for a noisy gyro,
+//!   long for a good one). The filter's states turn with every correction (`v ← v + φ × v`,
+//!   `φ = R̂ δθ`), so they hold the past specific force as seen in the current
+//!   estimate: linear accelerations average out and only the gyro drift within `τ`
+//!   lags. The measurement `z` above is then the low-passed direction `R̂ᵀ lp/|lp|` —
+//!   except at rest (no linear acceleration to average) and during the first `τ`
+//!   after start-up, when it is the raw sample. The consistency `ν̄` is then judged
+//!   against `r₀ √(dt/(2τ))` instead of `r₀`: the geometric mean of the white noise's
+//!   variance `r₀` and its variance after the low-pass, `r₀ dt/(2τ)` (the low-passed
+//!   noise is smaller but correlated over `τ`). The norm gate stays on the raw sample.
+//! * **Gyro noise learned at rest** — with [`Params::gyr_noise_from_rest`], the gyro's
+//!   per-sample variance measured by the rest detector gives its white-noise density,
+//!   `σ_g² = var · dt / 3`; the smallest value seen is used, never above
+//!   [`Params::gyr_noise_density`] (which is the prior for a sensor never seen at rest).
 //! * **3-axis magnetometer** — heading only (it must never tilt the estimate:
 //!   magnetic disturbances are common, gravity is not). The reference field
 //!   (norm, dip, and horizontal direction in the world frame) is learned over
@@ -73,8 +92,13 @@
 //!   `w = R̂ m` the horizontal angle `α(w) = atan2(w_y, w_x)` and
 //!   `y = wrap(α_ref − α(w))`; with `φ = R̂ δθ` (world) and `dw = φ × w`,
 //!   `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²`
-//!   ([`mag_heading_jacobian`]). Only its component along world down is fused:
-//!   `H_θ = (∂α/∂φ · e_D) (R̂ᵀ e_D)ᵀ = (R̂ᵀ e_D)ᵀ`. Noise `r = σ_m²/(dt · n/|w|²)`.
+//!   ([`mag_heading_jacobian`]): `H_θ = (∂α/∂φ) R̂`, tilt part included, so the
+//!   innovation variance `s = H P Hᵀ + r` knows how much of `y` the tilt uncertainty
+//!   explains (`|w_z|/√n = tan(dip)`: 2.6 at a dip of 69°), and the gain uses the
+//!   tilt–heading covariance. The correction is heading only: the gain's attitude and
+//!   bias parts are projected on the rotation about world down, `K ← u uᵀ K` with
+//!   `u = R̂ᵀ e_D` (`fuse_heading`; the Joseph form holds for any gain).
+//!   Noise `r = σ_m²/(dt · n/|w|²)`.
 //!   Gated when the norm departs from the reference by more than
 //!   [`Params::mag_norm_gate`] (relative) or the dip by more than
 //!   [`Params::mag_dip_gate`]; after [`Params::mag_max_rejection_time`] of
@@ -189,7 +213,7 @@ pub struct Params<T> {
     /// Longest time constant of the low-pass filter applied to the specific force in
     /// the (quasi-inertial) estimated world frame before it is fused (s); 0 fuses each raw
     /// sample. The time constant in use is `min(acc_lowpass_time, acc_lowpass_fraction · τ)`
-    /// with `τ = (σ_a/g)/σ_g` the filter's own tilt time constant. Default 2.0.
+    /// with `τ = (σ_a/g)/σ_g` the filter's own tilt time constant (module docs). Default 1.5.
     pub acc_lowpass_time: T,
     /// See [`Params::acc_lowpass_time`]. Default 0.5.
     pub acc_lowpass_fraction: T,
@@ -197,7 +221,8 @@ pub struct Params<T> {
     /// [`Params::gyr_noise_density`] (the smallest seen so far). Default true.
     pub gyr_noise_from_rest: bool,
     /// Magnetometer white-noise density σ_m, relative to the field's norm (1/√Hz).
-    /// Default 0.002 (2 % of the field per sample at 100 Hz).
+    /// It covers calibration residuals and timing as well as white noise. Default 0.007
+    /// (7 % of the field per sample at 100 Hz).
     pub mag_noise_density: T,
     /// The reference field (norm, dip, horizontal direction) is learned over this
     /// time after initialization or re-adoption (s). Default 1.0.
@@ -240,10 +265,10 @@ impl<T: Float> Default for Params<T> {
             acc_norm_gate: c(2.0),
             acc_innovation_gate: c(4.0),
             acc_adapt_time: c(1.0),
-            acc_lowpass_time: c(2.0),
+            acc_lowpass_time: c(1.5),
             acc_lowpass_fraction: c(0.5),
             gyr_noise_from_rest: true,
-            mag_noise_density: c(0.005),
+            mag_noise_density: c(0.007),
             mag_ref_learn_time: c(1.0),
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
@@ -1308,7 +1333,7 @@ fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
     true
 }
 
-/// A scalar heading update `y = hᵀ δθ + v`, `v ~ N(0, r)`, whose full Jacobian `h` (tilt
+/// A scalar heading update (the magnetometer's) `y = hᵀ δθ + v`, `v ~ N(0, r)`, whose full Jacobian `h` (tilt
 /// part included, so the innovation variance `s = hᵀ P h + r` knows how much of `y` the
 /// tilt uncertainty explains) is used for the gain, but whose attitude correction is
 /// projected on the rotation about world down `u` (body frame): `K_θ ← u uᵀ K_θ`. The
