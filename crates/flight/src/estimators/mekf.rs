@@ -98,7 +98,8 @@
 //!   tilt–heading covariance. The correction is heading only: the gain's attitude and
 //!   bias parts are projected on the rotation about world down, `K ← u uᵀ K` with
 //!   `u = R̂ᵀ e_D` (`fuse_heading`; the Joseph form holds for any gain).
-//!   Noise `r = σ_m²/(dt · n/|w|²)`.
+//!   Noise `r = (σ_m²/dt + σ_t² |ω|²)/(n/|w|²)`: white noise plus the turn of the field
+//!   during the magnetometer's timing uncertainty `σ_t` ([`Params::mag_timing_std`]).
 //!   Gated when the norm departs from the reference by more than
 //!   [`Params::mag_norm_gate`] (relative) or the dip by more than
 //!   [`Params::mag_dip_gate`]; after [`Params::mag_max_rejection_time`] of
@@ -224,6 +225,11 @@ pub struct Params<T> {
     /// It covers calibration residuals and timing as well as white noise. Default 0.007
     /// (7 % of the field per sample at 100 Hz).
     pub mag_noise_density: T,
+    /// Uncertainty of the magnetometer's sampling instant relative to the gyro's (s):
+    /// the field turns by `|ω| · δt` in that time, which adds `(σ_t |ω|)²` to the
+    /// field direction's variance. Default 0.01 (one period of a 100 Hz magnetometer
+    /// sampled apart from the gyro).
+    pub mag_timing_std: T,
     /// The reference field (norm, dip, horizontal direction) is learned over this
     /// time after initialization or re-adoption (s). Default 1.0.
     pub mag_ref_learn_time: T,
@@ -269,6 +275,7 @@ impl<T: Float> Default for Params<T> {
             acc_lowpass_fraction: c(0.5),
             gyr_noise_from_rest: true,
             mag_noise_density: c(0.007),
+            mag_timing_std: c(0.01),
             mag_ref_learn_time: c(1.0),
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
@@ -731,7 +738,7 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The 3-axis magnetometer update (module docs); returns whether it was fused.
-    fn fuse_mag3(&mut self, m: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, mag: &mut Rows<T>) -> bool {
+    fn fuse_mag3(&mut self, m: &Vector3<T>, omega: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, mag: &mut Rows<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
         let w = r_bw * m;
@@ -776,7 +783,8 @@ impl<T: Float> Mekf<T> {
         // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
         let g_world = Vector3::new(-w.z * w.x / n, -w.z * w.y / n, T::one());
         let h = r_bw.transpose() * g_world;
-        let r = self.coef.mag_psd / dt * w2 / n;
+        let ts = self.params.mag_timing_std;
+        let r = (self.coef.mag_psd / dt + ts * ts * omega.norm_squared()) * w2 / n;
         mag.push(h, y, r);
         true
     }
@@ -913,7 +921,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
 
         let mut mag_rows = Rows::new();
         let mag_fused = match (sample.mag, mag_valid) {
-            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &r_bw, dt, &mut mag_rows),
+            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &omega, &r_bw, dt, &mut mag_rows),
             (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, dt, &mut rows),
             _ => false,
         };
