@@ -203,7 +203,9 @@ pub struct Params<T> {
     pub acc_noise_density: T,
     /// Gravity g (m/s²). Default 9.81.
     pub gravity: T,
-    /// The accelerometer is not fused when `| |a| − g |` exceeds this (m/s²). Default 2.0.
+    /// The accelerometer is not fused when `| |a| − g |` exceeds this (m/s²). Default 5.0:
+    /// the low-pass in the world frame averages linear accelerations out, the gate only
+    /// keeps shocks (a 2 g push reads `| |a| − g | ≈ 12`) away from it.
     pub acc_norm_gate: T,
     /// The accelerometer is not fused when its innovation's Mahalanobis distance
     /// exceeds this (standard deviations, 2 degrees of freedom). Default 4.0.
@@ -227,7 +229,7 @@ pub struct Params<T> {
     pub mag_noise_density: T,
     /// Uncertainty of the magnetometer's sampling instant relative to the gyro's (s):
     /// the field turns by `|ω| · δt` in that time, which adds `(σ_t |ω|)²` to the
-    /// field direction's variance. Default 0.01 (one period of a 100 Hz magnetometer
+    /// field direction's variance. Default 0.02 (one period of a 50 Hz magnetometer
     /// sampled apart from the gyro).
     pub mag_timing_std: T,
     /// The reference field (norm, dip, horizontal direction) is learned over this
@@ -268,14 +270,14 @@ impl<T: Float> Default for Params<T> {
             attitude_init_std: c(5f64.to_radians()),
             acc_noise_density: c(0.03),
             gravity: c(9.81),
-            acc_norm_gate: c(2.0),
+            acc_norm_gate: c(5.0),
             acc_innovation_gate: c(4.0),
             acc_adapt_time: c(1.0),
             acc_lowpass_time: c(1.5),
             acc_lowpass_fraction: c(0.5),
             gyr_noise_from_rest: true,
             mag_noise_density: c(0.007),
-            mag_timing_std: c(0.01),
+            mag_timing_std: c(0.02),
             mag_ref_learn_time: c(1.0),
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
