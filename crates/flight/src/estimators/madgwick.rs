@@ -44,10 +44,10 @@
 //! ```
 
 use super::AttitudeEstimator;
-use super::mahony::{compass_north_body, mag_valid};
+use super::mahony::{Screened, compass_north_body, screen};
 use super::mekf::euler_zyx;
 use crate::calibration::attitude_from_acc_mag;
-use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
+use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c};
 use nalgebra::{Matrix3x4, Quaternion, UnitQuaternion, Vector3, Vector4};
 
 /// The tuning of [`Madgwick`].
@@ -172,17 +172,8 @@ impl<T: Float> AttitudeEstimator<T> for Madgwick<T> {
     fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
         let mut flags = EstimateFlags::default();
         let dt = sample.dt;
-        let gyr_ok = sample.gyr_body.iter().all(|x| x.is_finite()) && dt.is_finite() && dt > T::zero();
-        let acc_ok = usable_vector(&sample.acc_body);
-        let mag_ok = mag_valid(&sample.mag);
-        if !acc_ok {
-            self.state.health.skipped_acc += 1;
-        }
-        if mag_ok == Some(false) {
-            self.state.health.skipped_mag += 1;
-        }
+        let Screened { gyr_ok, acc_ok, mag_ok } = screen(sample, &mut self.state.health);
         if !gyr_ok {
-            self.state.health.skipped_gyr += 1;
             self.state.flags = EstimateFlags {
                 gyr_rejected: true,
                 acc_rejected: true,

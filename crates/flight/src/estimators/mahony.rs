@@ -102,6 +102,28 @@ pub fn mag_valid<T: Float>(mag: &MagReading<T>) -> Option<bool> {
     }
 }
 
+/// Which readings of a sample the baselines can use.
+pub(crate) struct Screened {
+    /// gyro and dt finite (else the state is held)
+    pub gyr_ok: bool,
+    /// accelerometer finite and not zero
+    pub acc_ok: bool,
+    /// magnetic reading usable (`None`: the sample has none)
+    pub mag_ok: Option<bool>,
+}
+
+/// Screen a sample by the crate's robustness rules, counting every unusable reading in `health`.
+pub(crate) fn screen<T: Float>(sample: &ImuSample<T>, health: &mut Health) -> Screened {
+    let dt = sample.dt;
+    let gyr_ok = sample.gyr_body.iter().all(|x| x.is_finite()) && dt.is_finite() && dt > T::zero();
+    let acc_ok = usable_vector(&sample.acc_body);
+    let mag_ok = mag_valid(&sample.mag);
+    health.skipped_acc += u32::from(!acc_ok);
+    health.skipped_mag += u32::from(mag_ok == Some(false));
+    health.skipped_gyr += u32::from(!gyr_ok);
+    Screened { gyr_ok, acc_ok, mag_ok }
+}
+
 /// A 2-axis compass reading `(x, y)` as a unit body-frame north direction, at the
 /// tilt of `q`: the horizontal-field model of [`horizontal_north_body`] (paper
 /// eq. 10 when level). `None` when the tilt is too large for a 2-axis compass.
@@ -157,17 +179,8 @@ impl<T: Float> AttitudeEstimator<T> for Mahony<T> {
     fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
         let mut flags = EstimateFlags::default();
         let dt = sample.dt;
-        let gyr_ok = sample.gyr_body.iter().all(|x| x.is_finite()) && dt.is_finite() && dt > T::zero();
-        let acc_ok = usable_vector(&sample.acc_body);
-        let mag_ok = mag_valid(&sample.mag);
-        if !acc_ok {
-            self.state.health.skipped_acc += 1;
-        }
-        if mag_ok == Some(false) {
-            self.state.health.skipped_mag += 1;
-        }
+        let Screened { gyr_ok, acc_ok, mag_ok } = screen(sample, &mut self.state.health);
         if !gyr_ok {
-            self.state.health.skipped_gyr += 1;
             self.state.flags = EstimateFlags {
                 gyr_rejected: true,
                 acc_rejected: true,
