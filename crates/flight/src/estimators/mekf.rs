@@ -783,10 +783,11 @@ impl<T: Float> Mekf<T> {
         let (rc, rs) = (st.mag.heading_cos, st.mag.heading_sin);
         let y = atan2_near_zero(w.x * rs - w.y * rc, w.x * rc + w.y * rs);
         // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
-        let g_world = Vector3::new(-w.z * w.x / n, -w.z * w.y / n, T::one());
+        let inv_n = T::one() / n;
+        let g_world = Vector3::new(-w.z * w.x * inv_n, -w.z * w.y * inv_n, T::one());
         let h = r_bw.transpose() * g_world;
         let ts = self.params.mag_timing_std;
-        let r = (self.coef.mag_psd / dt + ts * ts * omega.norm_squared()) * w2 / n;
+        let r = (self.coef.mag_psd / dt + ts * ts * omega.norm_squared()) * w2 * inv_n;
         mag.push(h, y, r);
         true
     }
@@ -821,11 +822,12 @@ impl<T: Float> Mekf<T> {
     }
 
     /// Fold the error estimate into `q`, `b`; re-symmetrize and clamp `P`.
-    fn apply_correction(&mut self, dx: &Vector6<T>) {
+    /// `r_bw` is `R(q)` of the attitude before the correction.
+    fn apply_correction(&mut self, dx: &Vector6<T>, r_bw: &Matrix3<T>) {
         let st = &mut self.state;
         let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
         // the low-pass state lives in the estimated world frame: it turns with the correction
-        let phi = st.q * dtheta;
+        let phi = mul3v(r_bw, &dtheta);
         st.acc_lp += phi.cross(&st.acc_lp);
         for v in st.acc_lp_s.iter_mut() {
             *v += phi.cross(v);
@@ -963,7 +965,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
                 self.fuse_zero_rate(&sample.gyr_body, dt, &mut dx);
             }
         }
-        self.apply_correction(&dx);
+        self.apply_correction(&dx, &r_bw);
         self.state.flags = flags;
         self.output()
     }
@@ -1011,17 +1013,18 @@ fn usable_or_zero<T: Float>(v: &Vector3<T>) -> bool {
 pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Matrix3<T>, UnitQuaternion<T>) {
     let phi = omega * dt;
     let angle2 = phi.norm_squared();
-    let angle = angle2.sqrt();
     let dq = exp_rotation(&phi);
     let a = dq.to_rotation_matrix().into_inner().transpose();
     // J_r(φ) = I − c1 [φ]× + c2 [φ]×²
-    let (c1, c2) = if angle < c::<T>(SERIES_ANGLE) {
+    let series: T = c(SERIES_ANGLE);
+    let (c1, c2) = if angle2 < series * series {
         let a4 = angle2 * angle2;
         (
             c::<T>(0.5) - angle2 / c::<T>(24.0) + a4 / c::<T>(720.0),
             c::<T>(1.0 / 6.0) - angle2 / c::<T>(120.0) + a4 / c::<T>(5040.0),
         )
     } else {
+        let angle = angle2.sqrt();
         let (s, co) = angle.sin_cos();
         ((T::one() - co) / angle2, (angle - s) / (angle2 * angle))
     };
@@ -1037,16 +1040,34 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
 /// `cos θ` and the four divisions by it that nalgebra's `euler_angles` spends
 /// (`atan2` needs no common positive factor). At `|r₂₀| ≥ 1` (θ = ∓90°) it takes
 /// nalgebra's branches: yaw 0 and the roll that keeps `R`.
+#[inline]
 pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
-    let r = q.to_rotation_matrix().into_inner();
-    let r20 = r[(2, 0)];
+    // the five entries of R the angles need, as nalgebra's `to_rotation_matrix` computes them
+    let (w, i, j, k) = (q.w, q.i, q.j, q.k);
+    let two: T = c(2.0);
+    let (ww, ii, jj, kk) = (w * w, i * i, j * j, k * k);
+    let r20 = i * k * two - w * j * two;
     if r20.abs() < T::one() {
+        let r21 = w * i * two + j * k * two;
+        let r22 = ww - ii - jj + kk;
+        let r10 = w * k * two + i * j * two;
+        let r00 = ww + ii - jj - kk;
         Euler {
-            roll: r[(2, 1)].atan2(r[(2, 2)]),
+            roll: r21.atan2(r22),
             pitch: -r20.asin(),
-            yaw: r[(1, 0)].atan2(r[(0, 0)]),
+            yaw: r10.atan2(r00),
         }
-    } else if r20 <= -T::one() {
+    } else {
+        euler_zyx_gimbal(q, r20)
+    }
+}
+
+/// [`euler_zyx`] at `|r₂₀| ≥ 1` (θ = ∓90°), off the hot path.
+#[cold]
+#[inline(never)]
+fn euler_zyx_gimbal<T: Float>(q: &UnitQuaternion<T>, r20: T) -> Euler<T> {
+    let r = q.to_rotation_matrix().into_inner();
+    if r20 <= -T::one() {
         Euler {
             roll: r[(0, 1)].atan2(r[(0, 2)]),
             pitch: T::frac_pi_2(),
@@ -1065,6 +1086,16 @@ pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
 #[inline(always)]
 fn mul3<T: Float>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
     Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+}
+
+/// `a v` for a 3×3 matrix and a vector, written out.
+#[inline(always)]
+fn mul3v<T: Float>(a: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        a[(0, 0)] * v.x + a[(0, 1)] * v.y + a[(0, 2)] * v.z,
+        a[(1, 0)] * v.x + a[(1, 1)] * v.y + a[(1, 2)] * v.z,
+        a[(2, 0)] * v.x + a[(2, 1)] * v.y + a[(2, 2)] * v.z,
+    )
 }
 
 /// `a bᵀ` for 3×3 matrices, written out.
@@ -1229,8 +1260,8 @@ fn fuse_rows<T: Float, const BLOCK: usize>(p: &mut Matrix6<T>, dx: &mut Vector6<
 /// U = P Hᵀ                 (6×N)
 /// S = H U + R = L Lᵀ       (N×N, Cholesky)
 /// K = U S⁻¹                (6×N, two triangular solves per row)
-/// M = (I − K H) P = P − K Uᵀ      (HP = Uᵀ, P symmetric)
-/// P = M (I − K H)ᵀ + K R Kᵀ = M − (M Hᵀ) Kᵀ + K R Kᵀ
+/// P = (I − K H) P (I − K H)ᵀ + K R Kᵀ = P − K Uᵀ − U Kᵀ + K S Kᵀ      (HP = Uᵀ, P symmetric)
+///   = P − K Uᵀ + D Kᵀ,  D = K S − U      (6×N; the identity holds for any K)
 /// ```
 ///
 /// The upper triangle of the last line is computed and mirrored, so `P` comes out
@@ -1263,6 +1294,14 @@ fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
             l[a][b] = h[a].x * u[b0][b] + h[a].y * u[b1][b] + h[a].z * u[b2][b];
         }
         l[a][a] += r[a];
+    }
+    // S in full (symmetric), kept for the covariance update
+    let mut s = [[T::zero(); N]; N];
+    for a in 0..N {
+        for b in 0..=a {
+            s[a][b] = l[a][b];
+            s[b][a] = l[a][b];
+        }
     }
     let mut inv_diag = [T::zero(); N];
     for j in 0..N {
@@ -1313,28 +1352,23 @@ fn fuse_batch<T: Float, const BLOCK: usize, const N: usize>(
             dx[i] += ki[a] * nu[a];
         }
     }
-    // M = P − K Uᵀ
-    let mut m = [[T::zero(); 6]; 6];
-    for (i, mi) in m.iter_mut().enumerate() {
-        for (j, mij) in mi.iter_mut().enumerate() {
-            let mut v = p[(i, j)];
-            for a in 0..N {
-                v -= k[i][a] * u[j][a];
+    // Joseph, expanded: P − K Uᵀ − U Kᵀ + K S Kᵀ = P − K Uᵀ + D Kᵀ with D = K S − U
+    // (identical to (I − K H) P (I − K H)ᵀ + K R Kᵀ for any K), upper triangle, mirrored
+    let mut d = [[T::zero(); N]; 6];
+    for i in 0..6 {
+        for a in 0..N {
+            let mut v = -u[i][a];
+            for b in 0..N {
+                v += k[i][b] * s[b][a];
             }
-            *mij = v;
+            d[i][a] = v;
         }
     }
-    // P = M − (M Hᵀ) Kᵀ + K R Kᵀ, upper triangle, mirrored
     for i in 0..6 {
-        let mut c = [T::zero(); N];
-        for a in 0..N {
-            let mh = m[i][b0] * h[a].x + m[i][b1] * h[a].y + m[i][b2] * h[a].z;
-            c[a] = r[a] * k[i][a] - mh;
-        }
         for j in i..6 {
-            let mut v = m[i][j];
+            let mut v = p[(i, j)];
             for a in 0..N {
-                v += c[a] * k[j][a];
+                v += d[i][a] * k[j][a] - k[i][a] * u[j][a];
             }
             p[(i, j)] = v;
             p[(j, i)] = v;
@@ -1381,9 +1415,14 @@ fn fuse_heading<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, h: &Vector3<T
     for i in 0..6 {
         dx[i] += k[i] * nu;
     }
+    // P − k uuᵀ − uu kᵀ + s k kᵀ = P − k uuᵀ + d kᵀ with d = s k − uu
+    let mut d = [T::zero(); 6];
+    for i in 0..6 {
+        d[i] = s * k[i] - uu[i];
+    }
     for i in 0..6 {
         for j in i..6 {
-            let v = p[(i, j)] - k[i] * uu[j] - uu[i] * k[j] + s * k[i] * k[j];
+            let v = p[(i, j)] + d[i] * k[j] - k[i] * uu[j];
             p[(i, j)] = v;
             p[(j, i)] = v;
         }
@@ -1393,15 +1432,10 @@ fn fuse_heading<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, h: &Vector3<T
 /// Re-symmetrize `P` and keep its variances in `[min, max]`: a variance above its
 /// maximum scales its row and column (`P ← D P D`, which keeps `P` positive
 /// semi-definite); one below its minimum is raised.
+#[inline]
 fn condition_covariance<T: Float>(p: &mut Matrix6<T>) {
-    let half: T = c(0.5);
-    for i in 0..6 {
-        for j in (i + 1)..6 {
-            let v = (p[(i, j)] + p[(j, i)]) * half;
-            p[(i, j)] = v;
-            p[(j, i)] = v;
-        }
-    }
+    // every step writes `P` exactly symmetric (upper triangles mirrored, `Pbθ = Pθbᵀ`), so
+    // the re-symmetrization `(P + Pᵀ)/2` would change nothing: only the clamps are applied
     for i in 0..6 {
         let (lo, hi) = if i < BIAS {
             (c::<T>(ATT_VAR_MIN), c::<T>(ATT_VAR_MAX))
