@@ -533,8 +533,14 @@ struct State<T: Float> {
     acc_lp_primed: bool,
     /// the low-pass coefficients `(τ, dt, b₀, a₁, a₂)` they were computed for
     acc_lp_coef: [T; 5],
+    /// `√(dt/(2τ))` for the `(τ, dt)` of `acc_lp_coef`
+    acc_lp_kappa: T,
     /// time since the low-pass filter was started (s)
     acc_lp_age: T,
+    /// the gyro PSD `acc_tau` was computed for (−1: none yet)
+    acc_tau_psd: T,
+    /// the low-pass time constant in use for `acc_tau_psd` (s)
+    acc_tau: T,
     /// gyro white-noise PSD in use: the parameter's, or less as measured at rest ((rad/s)²/Hz)
     gyr_psd: T,
     mag: MagReference<T>,
@@ -599,7 +605,10 @@ impl<T: Float> Mekf<T> {
             acc_lp_s: [Vector3::zeros(); 2],
             acc_lp_primed: false,
             acc_lp_coef: [T::zero(); 5],
+            acc_lp_kappa: T::zero(),
             acc_lp_age: T::zero(),
+            acc_tau_psd: -T::one(),
+            acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
             mag: MagReference::new(),
             rest: RestDetector::new(),
@@ -654,10 +663,15 @@ impl<T: Float> Mekf<T> {
     fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         self.state.tilt_consistent = false;
         let nrm = acc.norm();
-        let tau = self
-            .params
-            .acc_lowpass_time
-            .min(self.params.acc_lowpass_fraction * (self.coef.acc_dir_psd / self.state.gyr_psd).sqrt());
+        // τ changes only with the gyro PSD (learned at rest): computed again only then
+        if self.state.acc_tau_psd != self.state.gyr_psd {
+            self.state.acc_tau_psd = self.state.gyr_psd;
+            self.state.acc_tau = self
+                .params
+                .acc_lowpass_time
+                .min(self.params.acc_lowpass_fraction * (self.coef.acc_dir_psd / self.state.gyr_psd).sqrt());
+        }
+        let tau = self.state.acc_tau;
         // the low-pass output is used once it has seen a time constant of samples, and not at rest
         let lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
         let z = if tau > T::zero() {
@@ -665,6 +679,7 @@ impl<T: Float> Mekf<T> {
             let st = &mut self.state;
             if st.acc_lp_coef[0] != tau || st.acc_lp_coef[1] != dt {
                 st.acc_lp_coef = butterworth2(tau, dt);
+                st.acc_lp_kappa = (dt / (tau + tau)).sqrt();
             }
             let [_, _, b0, a1, a2] = st.acc_lp_coef;
             st.acc_lp_age += dt;
@@ -714,7 +729,7 @@ impl<T: Float> Mekf<T> {
         // of the low-passed innovation: white noise of variance r₀ comes out of the
         // low-pass with variance r₀·dt/(2τ) but correlated over τ; its consistency is
         // judged against the geometric mean of the two, r₀·√(dt/(2τ))
-        let kappa = if lowpassed { (dt / (tau + tau)).sqrt() } else { T::one() };
+        let kappa = if lowpassed { self.state.acc_lp_kappa } else { T::one() };
         let nis = (mahalanobis2(&y, r0 * kappa) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
         if self.state.flags.at_rest {
             // at rest there is no linear acceleration: an inconsistent innovation is the
