@@ -7,47 +7,10 @@ use hoverlab_flight::types::Float;
 use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-/// One row of `tests/data/synthetic_imu_100hz*.csv`.
-#[derive(Clone, Copy, Debug)]
-pub struct Row {
-    pub t: f64,
-    pub gyr: Vector3<f64>,
-    pub acc: Vector3<f64>,
-    pub mag: Vector3<f64>,
-    pub q_true: UnitQuaternion<f64>,
-}
-
-pub const DT: f64 = 0.01;
-
-/// Read a fixture (header + rows of 14 numbers).
-pub fn load(name: &str) -> Vec<Row> {
-    let path = format!("{}/tests/data/{}", env!("CARGO_MANIFEST_DIR"), name);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let mut lines = text.lines();
-    let header = lines.next().expect("header");
-    assert!(header.starts_with("t_s,gyr_x"), "unexpected header {header}");
-    lines
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().expect("number")).collect();
-            assert_eq!(v.len(), 14, "row {l}");
-            Row {
-                t: v[0],
-                gyr: Vector3::new(v[1], v[2], v[3]),
-                acc: Vector3::new(v[4], v[5], v[6]),
-                mag: Vector3::new(v[7], v[8], v[9]),
-                q_true: UnitQuaternion::from_quaternion(Quaternion::new(v[10], v[11], v[12], v[13])),
-            }
-        })
-        .collect()
-}
-
-pub fn clean() -> Vec<Row> {
-    load("synthetic_imu_100hz_clean.csv")
-}
-pub fn noisy() -> Vec<Row> {
-    load("synthetic_imu_100hz.csv")
-}
+// The fixture reader is the one the other fixture tests use.
+#[path = "../common/mod.rs"]
+mod common;
+pub use common::{DT, Row, clean, noisy};
 
 /// How the magnetometer columns are given to the filter.
 #[derive(Clone, Copy, Debug, PartialEq)]
