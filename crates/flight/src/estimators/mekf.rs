@@ -85,10 +85,14 @@
 //!   `σ_g² = var · dt / 3`; the smallest value seen is used, never above
 //!   [`Params::gyr_noise_density`] (which is the prior for a sensor never seen at rest).
 //! * **3-axis magnetometer** — heading only (it must never tilt the estimate:
-//!   magnetic disturbances are common, gravity is not). The reference field
-//!   (norm, dip, and horizontal direction in the world frame) is learned over
-//!   the first [`Params::mag_ref_learn_time`] after initialization, from samples
-//!   whose accelerometer agrees with the tilt ([`MAG_LEARN_NIS_MAX`]). With
+//!   magnetic disturbances are common, gravity is not). The reference field's
+//!   norm and dip are learned over the first [`Params::mag_ref_learn_time`] after
+//!   initialization, from samples whose accelerometer agrees with the tilt
+//!   ([`MAG_LEARN_NIS_MAX`]); its horizontal direction in the world frame is
+//!   [`Params::mag_declination`] (world x = magnetic north by default), and is learned
+//!   from the estimate only after a re-adoption or when the filter started without a
+//!   magnetic reading. (Learning it after every start would lock the start's heading
+//!   error in for good: on BROAD that was a 1–4° heading offset.) With
 //!   `w = R̂ m` the horizontal angle `α(w) = atan2(w_y, w_x)` and
 //!   `y = wrap(α_ref − α(w))`; with `φ = R̂ δθ` (world) and `dw = φ × w`,
 //!   `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²`
@@ -243,6 +247,13 @@ pub struct Params<T> {
     /// After this long with the magnetometer rejected (s), the current field is
     /// re-learned as the new reference. Default 60 (as VQF).
     pub mag_max_rejection_time: T,
+    /// Magnetic declination: the heading of the horizontal field in the world frame (rad,
+    /// from world x towards world y; east of north in NED). The world frame's x is
+    /// `mag_declination` west of the field's horizontal direction, from the start and after
+    /// [`AttitudeEstimator::initialize`]; only after a re-adoption (the field changed for good)
+    /// is the new field's heading learned from the estimate. Default 0 (world x = magnetic
+    /// north, the paper's `N^I`).
+    pub mag_declination: T,
     /// 2-axis compass heading white-noise density (rad/√Hz). Default 0.00617
     /// (the paper's 0.125 deg²/Hz).
     pub compass_noise_density: T,
@@ -282,6 +293,7 @@ impl<T: Float> Default for Params<T> {
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
             mag_max_rejection_time: c(60.0),
+            mag_declination: T::zero(),
             compass_noise_density: c::<T>(0.125).sqrt() * c::<T>(1f64.to_radians()),
             rest_window: c(0.5),
             rest_min_time: c(1.5),
@@ -455,13 +467,14 @@ struct MagReference<T: Float> {
     since_fused: T,
     /// a magnetic reading was fused since the reset
     ever_fused: bool,
-    /// the reference heading is learned too (after `initialize` or a re-adoption); after TRIAD
-    /// it is 0 by definition (TRIAD's north is the field's horizontal direction)
+    /// the reference heading is learned too (after a re-adoption, or when the filter started
+    /// without a magnetic reading); otherwise it is [`Params::mag_declination`]
     learn_heading: bool,
 }
 
 impl<T: Float> MagReference<T> {
-    fn new() -> Self {
+    fn new(declination: T) -> Self {
+        let (heading_sin, heading_cos) = declination.sin_cos();
         Self {
             dir_sum_world: Vector3::zeros(),
             norm_sum: T::zero(),
@@ -470,12 +483,12 @@ impl<T: Float> MagReference<T> {
             norm: T::zero(),
             sin_dip: T::zero(),
             cos_dip: T::one(),
-            heading_cos: T::one(),
-            heading_sin: T::zero(),
+            heading_cos,
+            heading_sin,
             rejected_time: T::zero(),
             since_fused: T::zero(),
             ever_fused: false,
-            learn_heading: true,
+            learn_heading: false,
         }
     }
 
@@ -610,7 +623,7 @@ impl<T: Float> Mekf<T> {
             acc_tau_psd: -T::one(),
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
-            mag: MagReference::new(),
+            mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
             health: Health::default(),
@@ -861,10 +874,16 @@ impl<T: Float> Mekf<T> {
         let Some((q, heading_from_mag)) = attitude_from_acc_mag(&sample.acc_body, &sample.mag) else {
             return false;
         };
+        // TRIAD's x is the field's horizontal direction; the world's x is `mag_declination` west of it
+        let q = if heading_from_mag {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.params.mag_declination) * q
+        } else {
+            q
+        };
         let health = self.state.health;
         self.state = Self::initial_state(&self.params, q, Vector3::zeros(), true);
         self.state.health = health;
-        // TRIAD's north is the field's horizontal direction: the reference heading is 0
+        // without a magnetic reading the heading is arbitrary: the first field seen defines it
         self.state.mag.learn_heading = !heading_from_mag;
         true
     }
