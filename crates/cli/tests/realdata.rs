@@ -70,10 +70,10 @@ fn broad_07_and_16_score_every_filter_over_the_movement_phase() {
 
 #[test]
 #[ignore = "needs ../shared/data (run by .ci/real-data)"]
-fn mekf_holds_its_measured_broad_level() {
-    // Issue 6's targets are VQF's figures on these trials: ≤ 1.75° (07) and ≤ 0.74° (16).
-    // mekf does not reach them yet (2.06° and 1.33° measured when this bound was set);
-    // this test holds that level so a regression shows, and prints the gap.
+fn mekf_beats_vqf_on_broad_07_and_16() {
+    // Issue 6's targets are VQF's figures on these trials (online, default parameters,
+    // 9D, BROAD's metric): 1.755° (07) and 0.742° (16), measured with the PyPI package
+    // vqf 2.1.2 on this machine's copies of the trials.
     let j = evaluate(&[
         "broad/07_undisturbed_fast_rotation_B_std.csv",
         "broad/16_undisturbed_fast_translation_B_std.csv",
@@ -81,11 +81,8 @@ fn mekf_holds_its_measured_broad_level() {
     let recs = j["recordings"].as_array().unwrap();
     let t07 = rmse(filter(&recs[0], "mekf"), "total");
     let t16 = rmse(filter(&recs[1], "mekf"), "total");
-    println!("mekf total RMSE: trial 07 {t07:.2}° (target ≤ 1.75°), trial 16 {t16:.2}° (target ≤ 0.74°)");
-    assert!(
-        t07 <= 2.3 && t16 <= 1.5,
-        "07: {t07:.2}°, 16: {t16:.2}° (measured level 2.06°, 1.33°)"
-    );
+    println!("mekf total RMSE: trial 07 {t07:.2}° (VQF 1.755°), trial 16 {t16:.2}° (VQF 0.742°)");
+    assert!(t07 < 1.75 && t16 < 0.74, "07: {t07:.3}°, 16: {t16:.3}°");
 }
 
 #[test]

@@ -367,3 +367,72 @@ fn a_filter_started_40_deg_off_in_roll_converges() {
     );
     assert!(worst_total_after < 4.0, "total error after 5 s {worst_total_after:.3}°");
 }
+
+/// Heading error (deg, signed) of `q_est` against `q_true`: the rotation about world down of `q_est ⊗ q_true⁻¹`.
+fn heading_error_deg(q_est: &UnitQuaternion<f64>, q_true: &UnitQuaternion<f64>) -> f64 {
+    let d = q_est * q_true.inverse();
+    2.0 * (d.k / d.w).atan() / DEG
+}
+
+/// Swing in yaw (±170 °/s at 0.5 Hz) with some roll and pitch, at a dip of 60°, with
+/// the magnetometer `delay_steps` samples (10 ms each) behind the gyro; returns the
+/// filter and its heading RMSE (deg) over the last 30 of 60 s.
+fn swing_with_delayed_magnetometer(delay_steps: usize, params: Params<f64>) -> (Mekf<f64>, f64) {
+    let mut sim = Sim::new(11, Noise::FIXTURE, MagMode::Mag3);
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    sim.mag_delay_steps = delay_steps;
+    let mut f = Mekf::new(params);
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    let swing = |t: f64| {
+        let w = 2.0 * std::f64::consts::PI;
+        Vector3::new(
+            0.6 * (w * 0.3 * t).sin(),
+            0.5 * (w * 0.23 * t).cos(),
+            3.0 * (w * 0.5 * t).sin(),
+        )
+    };
+    drive(&mut f, &mut sim, 30.0, 0.0, swing);
+    let (mut sum, mut n) = (0.0, 0);
+    for _ in 0..3000 {
+        let w = swing(sim.t);
+        let est = f.update(&sim.step(w));
+        sum += heading_error_deg(&est.q_body_to_world, &sim.q).powi(2);
+        n += 1;
+    }
+    (f, (sum / n as f64).sqrt())
+}
+
+#[test]
+fn a_magnetometer_50_ms_behind_the_gyro_is_learned_and_compensated() {
+    // GIVEN a vehicle swinging in yaw whose magnetometer reads the field of 50 ms ago
+    // WHEN the MEKF runs with its delay estimate, and once with it off
+    let (f, rmse) = swing_with_delayed_magnetometer(5, Params::default());
+    let off = Params {
+        mag_delay_std: 0.0,
+        ..Params::default()
+    };
+    let (_, rmse_off) = swing_with_delayed_magnetometer(5, off);
+    let (delay, std) = f.mag_delay();
+    println!(
+        "delay {:.2} ± {:.2} ms (true 50); heading RMSE {rmse:.3}° with the estimate, {rmse_off:.3}° without",
+        delay * 1e3,
+        std * 1e3
+    );
+    // THEN the delay is found within 2 ms, and the heading is better for it
+    assert!((delay - 0.05).abs() < 0.002, "delay {delay:.4} s");
+    assert!(
+        rmse < 0.75 * rmse_off,
+        "heading RMSE {rmse:.3}° vs {rmse_off:.3}° without"
+    );
+}
+
+#[test]
+fn a_magnetometer_on_time_gets_no_delay() {
+    // GIVEN the same swing with a magnetometer sampled with the gyro
+    let (f, _) = swing_with_delayed_magnetometer(0, Params::default());
+    let (delay, _) = f.mag_delay();
+    println!("delay {:.2} ms (true 0)", delay * 1e3);
+    // THEN the estimate stays within 2 ms of zero
+    assert!(delay.abs() < 0.002, "delay {delay:.4} s");
+}

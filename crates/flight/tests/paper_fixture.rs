@@ -73,13 +73,24 @@ fn every_paper_filter_but_the_linear_kf_follows_the_clean_truth_within_0_3_deg()
 #[test]
 fn ekf_bias_stays_within_1_deg_on_the_noisy_fixture_after_5_s() {
     let rows = paper_common::noisy();
-    let rmse = rmse_deg(
-        &run::<f64, _>(&mut EkfBias::new(sensor_tuning()), &rows, Mag::Mag3),
-        &rows,
-        5.0,
-    );
-    println!("noisy, skip 5 s: ekf-bias (sensor-noise tuning) total RMSE {rmse:.4}°");
-    assert!(rmse <= 1.0, "ekf-bias total RMSE {rmse:.4}° > 1.0°");
+    for (label, params) in [
+        ("default tuning", ekf::Params::<f64>::paper()),
+        ("sensor-noise tuning", sensor_tuning()),
+    ] {
+        let rmse = rmse_deg(&run::<f64, _>(&mut EkfBias::new(params), &rows, Mag::Mag3), &rows, 5.0);
+        println!("noisy, skip 5 s: ekf-bias ({label}) total RMSE {rmse:.4}°");
+        assert!(rmse <= 1.0, "ekf-bias ({label}) total RMSE {rmse:.4}° > 1.0°");
+    }
+}
+
+#[test]
+fn ekf_bias_default_angle_noise_is_the_prototype_gyro_psd_over_one_step() {
+    // S · dt with S = 0.245, 0.301, 0.196 (°/s)²/Hz (paper section II-C), dt = 0.01 s:
+    // 0.245 · (π/180)² · 0.01 = 7.4631e-7 rad², and so on (worked by hand)
+    let q = ekf::Params::<f64>::paper().bias_filter_q_k;
+    for (got, want) in q.iter().zip([7.4631e-7, 9.1689e-7, 5.9705e-7]) {
+        assert!((got - want).abs() < 1e-10, "{got:e} vs {want:e}");
+    }
 }
 
 #[test]

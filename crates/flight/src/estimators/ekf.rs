@@ -107,6 +107,11 @@ pub mod idx {
     pub const BIAS_Z: usize = 5;
 }
 
+/// The prototype's gyro white-noise PSD per axis, motors on ((°/s)²/Hz; paper section II-C).
+pub const PROTOTYPE_GYRO_PSD_DEG2_S2_HZ: [f64; 3] = [0.245, 0.301, 0.196];
+/// (π/180)²: deg² → rad².
+const DEG2_TO_RAD2: f64 = (core::f64::consts::PI / 180.0) * (core::f64::consts::PI / 180.0);
+
 /// Index of each entry of the paper's six-entry R_k (eq. 21, 23).
 pub mod r_idx {
     /// ā_x variance ((m/s²)²) — used
@@ -123,16 +128,24 @@ pub mod r_idx {
     pub const COMPASS: usize = 5;
 }
 
-/// User tuning of [`Ekf`] and [`EkfBias`]. `Default` = the paper's eq. (23) (the bias fields
-/// are used by [`EkfBias`] only).
+/// User tuning of [`Ekf`] and [`EkfBias`]. `Default` = the paper's eq. (23); the bias fields
+/// and [`Params::bias_filter_q_k`] are used by [`EkfBias`] only (the paper gives no tuning for
+/// it: its angle Q follows from the prototype's gyro noise, its R and P0 are eq. (23)'s).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[cfg_attr(feature = "serde", serde(bound(deserialize = "T: Float + serde::Deserialize<'de>")))]
 pub struct Params<T> {
-    /// Q_k of eq. (23): per-step process variance of φ, θ, ψ at `reference_dt` (rad²).
+    /// Q_k of eq. (23): per-step process variance of φ, θ, ψ at `reference_dt` (rad²), `ekf`.
     /// Default `[0.02, 0.02, 2]`.
     pub q_k: [T; 3],
+    /// Per-step process variance of φ, θ, ψ at `reference_dt` (rad²) in `ekf-bias`. The paper
+    /// tunes only the 3-state EKF (eq. 23); for the EKF with bias estimation it gives none, so
+    /// the default follows from the prototype's gyro noise as the paper does for eq. (21)
+    /// ("taken using the noise characteristics of the sensors"): the angle random walk of a
+    /// white rate noise of PSD S over one step, `S · reference_dt`, with section II-C's
+    /// S = 0.245, 0.301, 0.196 (°/s)²/Hz. Default `[7.46e-7, 9.17e-7, 5.97e-7]`.
+    pub bias_filter_q_k: [T; 3],
     /// Per-step random-walk variance of each gyro bias at `reference_dt` ((rad/s)²), `ekf-bias`
     /// only (the paper gives none). Default 1e-8 (1e-4 rad/s per step).
     pub bias_q_k: T,
@@ -156,6 +169,7 @@ impl<T: Float> Default for Params<T> {
     fn default() -> Self {
         Self {
             q_k: [c(0.02), c(0.02), c(2.0)],
+            bias_filter_q_k: PROTOTYPE_GYRO_PSD_DEG2_S2_HZ.map(|s| c(s * DEG2_TO_RAD2 * 0.01)),
             bias_q_k: c(1e-8),
             r_k: [c(0.09325), c(0.08853), c(0.245), c(0.3012), c(0.1961), c(0.295)],
             acc_z_var: c(0.0302),
@@ -173,10 +187,11 @@ impl<T: Float> Params<T> {
         Self::default()
     }
     /// The paper's re-tuning for estimation feedback, eq. (26):
-    /// `Q_k = diag(.05, .05, .1)`, `R_k = diag(.2, .2, .05, .05, .1, .01)`.
+    /// `Q_k = diag(.05, .05, .1)`, `R_k = diag(.2, .2, .05, .05, .1, .01)` (for both filters).
     pub fn paper_feedback() -> Self {
         Self {
             q_k: [c(0.05), c(0.05), c(0.1)],
+            bias_filter_q_k: [c(0.05), c(0.05), c(0.1)],
             r_k: [c(0.2), c(0.2), c(0.05), c(0.05), c(0.1), c(0.01)],
             ..Self::default()
         }
@@ -198,6 +213,7 @@ impl<T: Float> Params<T> {
         let d = Self::default();
         Self {
             q_k: [qa; 3],
+            bias_filter_q_k: [qa; 3],
             bias_q_k: bias_walk_std * bias_walk_std,
             r_k: [
                 ra,
@@ -315,7 +331,8 @@ impl<T: Float> Coefficients<T> {
         } else {
             (T::zero(), T::zero())
         };
-        let q_rate = Vector6::new(p.q_k[0] * inv, p.q_k[1] * inv, p.q_k[2] * inv, qb, qb, qb);
+        let q = if bias { p.bias_filter_q_k } else { p.q_k };
+        let q_rate = Vector6::new(q[0] * inv, q[1] * inv, q[2] * inv, qb, qb, qb);
         let p0 = Matrix6::from_diagonal(&Vector6::new(p.p0[0], p.p0[1], p.p0[2], pb, pb, pb));
         Self {
             q_rate,

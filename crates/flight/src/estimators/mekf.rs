@@ -108,6 +108,19 @@
 //!   [`Params::mag_norm_gate`] (relative) or the dip by more than
 //!   [`Params::mag_dip_gate`]; after [`Params::mag_max_rejection_time`] of
 //!   continuous rejection the current field is re-learned as the new reference.
+//! * **Magnetometer delay** — a magnetometer is often a separate chip, sampled and
+//!   filtered apart from the gyro, so its reading lags: on BROAD's IMU by 13 ms, which at
+//!   600 °/s is a 8° heading error. The filter estimates the delay `δ` online and reads the
+//!   field of now from the delayed sample, `m(t) ≈ m(t − δ̂) − δ̂ ω × m` (the body-frame field
+//!   turns by `−ω × m`). The heading innovation `y` then depends on the delay's error as
+//!   `y ≈ s (δ − δ̂)` with `s = ∂α/∂δ̂ = (w_y d_x − w_x d_y)/n`, `d = R̂ (ω × m)`: a scalar
+//!   Kalman filter with prior std [`Params::mag_delay_std`] updates `δ̂` from each fused
+//!   reading (noise `r` as above), clamped to ±[`MAG_DELAY_MAX`], its variance kept above
+//!   [`MAG_DELAY_VAR_MIN`]. Both `y` and `s` are high-passed first (time constant
+//!   [`MAG_DELAY_HIGHPASS_TIME`]): a slow heading error during a steady turn (constant `s`)
+//!   looks like a delay, and only the rate's changes tell them apart. [`Mekf::mag_delay`]
+//!   reports the estimate. The attitude's own update does not know the delay's error
+//!   (the two are fused apart, the heading innovation feeds both).
 //! * **2-axis compass** (paper eq. 10: a body-fixed sensor reading the body
 //!   x, y components of a horizontal north `N^I = e_N`). Predicted reading
 //!   `n̂ = R̂ᵀ e_N` ([`compass_angle`]), measured `z = atan2(y, x)`,
@@ -181,6 +194,13 @@ pub const SERIES_ANGLE: f64 = 0.1;
 /// A compass (2 axes) is rejected when the horizontal field fraction it sees,
 /// `n_x² + n_y²`, is below this (tilt beyond 60°).
 pub const COMPASS_HORIZONTAL_MIN: f64 = 0.25;
+/// Largest magnetometer delay the filter estimates (s), either sign.
+pub const MAG_DELAY_MAX: f64 = 0.1;
+/// Time constant of the high-pass applied to the heading innovation and its delay
+/// sensitivity before they update the delay (s).
+pub const MAG_DELAY_HIGHPASS_TIME: f64 = 1.0;
+/// Smallest variance of the delay estimate (s²): (0.1 ms)², so it keeps following slowly.
+pub const MAG_DELAY_VAR_MIN: f64 = 1e-8;
 /// A magnetometer is rejected when the horizontal fraction of the field, `n/|w|²`,
 /// is below this (field within ~6° of vertical: no heading).
 pub const MAG_HORIZONTAL_MIN: f64 = 0.01;
@@ -236,6 +256,10 @@ pub struct Params<T> {
     /// field direction's variance. Default 0.02 (one period of a 50 Hz magnetometer
     /// sampled apart from the gyro).
     pub mag_timing_std: T,
+    /// Prior std of the magnetometer's delay behind the gyro (s), estimated online
+    /// (module docs, "Magnetometer delay"); 0 turns the estimate off (no compensation).
+    /// Default 0.02 (a 50 Hz magnetometer's period).
+    pub mag_delay_std: T,
     /// The reference field (norm, dip, horizontal direction) is learned over this
     /// time after initialization or re-adoption (s). Default 1.0.
     pub mag_ref_learn_time: T,
@@ -289,6 +313,7 @@ impl<T: Float> Default for Params<T> {
             gyr_noise_from_rest: true,
             mag_noise_density: c(0.007),
             mag_timing_std: c(0.02),
+            mag_delay_std: c(0.02),
             mag_ref_learn_time: c(1.0),
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
@@ -556,6 +581,12 @@ struct State<T: Float> {
     acc_tau: T,
     /// gyro white-noise PSD in use: the parameter's, or less as measured at rest ((rad/s)²/Hz)
     gyr_psd: T,
+    /// estimated delay of the magnetometer behind the gyro (s)
+    mag_delay: T,
+    /// its variance (s²)
+    mag_delay_var: T,
+    /// low-pass means of the heading innovation and of its delay sensitivity
+    mag_delay_means: [T; 2],
     mag: MagReference<T>,
     rest: RestDetector<T>,
     flags: EstimateFlags,
@@ -594,6 +625,12 @@ impl<T: Float> Mekf<T> {
         self.state.gyr_psd.sqrt()
     }
 
+    /// The estimated delay of the magnetometer behind the gyro (s) and its std (module docs,
+    /// "Magnetometer delay").
+    pub fn mag_delay(&self) -> (T, T) {
+        (self.state.mag_delay, self.state.mag_delay_var.sqrt())
+    }
+
     /// Whether the filter has an attitude yet (from TRIAD or [`AttitudeEstimator::initialize`]).
     pub fn is_initialized(&self) -> bool {
         self.state.initialized
@@ -623,6 +660,9 @@ impl<T: Float> Mekf<T> {
             acc_tau_psd: -T::one(),
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
+            mag_delay: T::zero(),
+            mag_delay_var: p.mag_delay_std * p.mag_delay_std,
+            mag_delay_means: [T::zero(); 2],
             mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
@@ -771,7 +811,9 @@ impl<T: Float> Mekf<T> {
     fn fuse_mag3(&mut self, m: &Vector3<T>, omega: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, mag: &mut Rows<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
-        let w = r_bw * m;
+        // the field now, from the delayed reading: m(t) ≈ m(t − δ) − δ ω × m (module docs)
+        let wxm = omega.cross(m);
+        let w = r_bw * (m - wxm * st.mag_delay);
         let w2 = w.norm_squared();
         let n = w.x * w.x + w.y * w.y;
         if st.mag.learning(p) {
@@ -817,6 +859,19 @@ impl<T: Float> Mekf<T> {
         let ts = self.params.mag_timing_std;
         let r = (self.coef.mag_psd / dt + ts * ts * omega.norm_squared()) * w2 * inv_n;
         mag.push(h, y, r);
+        // the delay's scalar Kalman update: y ≈ s (δ − δ̂), s = ∂α/∂δ̂, on the high-passed
+        // y and s, so that a slow heading error is not taken for a delay (module docs)
+        let d = mul3v(r_bw, &wxm);
+        let sens = (w.y * d.x - w.x * d.y) * inv_n;
+        let alpha = dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt);
+        st.mag_delay_means[0] += (y - st.mag_delay_means[0]) * alpha;
+        st.mag_delay_means[1] += (sens - st.mag_delay_means[1]) * alpha;
+        let (yh, sh) = (y - st.mag_delay_means[0], sens - st.mag_delay_means[1]);
+        let v = st.mag_delay_var;
+        let gain = v * sh / (sh * sh * v + r);
+        let limit: T = c(MAG_DELAY_MAX);
+        st.mag_delay = (st.mag_delay + gain * yh).max(-limit).min(limit);
+        st.mag_delay_var = (v - gain * sh * v).max(c(MAG_DELAY_VAR_MIN));
         true
     }
 

@@ -207,6 +207,10 @@ pub struct Sim {
     pub field_ned: Vector3<f64>,
     pub mag_mode: MagMode,
     pub rng: Gauss,
+    /// the magnetometer reads the field of this many steps ago (0: of now)
+    pub mag_delay_steps: usize,
+    /// the last `mag_delay_steps` field readings, oldest first
+    mag_history: std::collections::VecDeque<Vector3<f64>>,
 }
 
 impl Sim {
@@ -221,6 +225,8 @@ impl Sim {
             field_ned: Vector3::new(1.0, 0.0, 0.0),
             mag_mode,
             rng: Gauss::new(seed),
+            mag_delay_steps: 0,
+            mag_history: std::collections::VecDeque::new(),
         }
     }
 
@@ -232,7 +238,14 @@ impl Sim {
         let gyr = omega + self.bias + self.rng.vec(self.noise.gyr);
         let f_ned = acc_ned - Vector3::new(0.0, 0.0, G);
         let acc = self.q.inverse_transform_vector(&f_ned) + self.rng.vec(self.noise.acc);
-        let m = self.q.inverse_transform_vector(&self.field_ned) + self.rng.vec(self.noise.mag * self.field_ned.norm());
+        let m_now =
+            self.q.inverse_transform_vector(&self.field_ned) + self.rng.vec(self.noise.mag * self.field_ned.norm());
+        self.mag_history.push_back(m_now);
+        let m = if self.mag_history.len() > self.mag_delay_steps {
+            self.mag_history.pop_front().expect("not empty")
+        } else {
+            *self.mag_history.front().expect("not empty")
+        };
         let s = ImuSample::new(self.dt, gyr, acc);
         match self.mag_mode {
             MagMode::Mag3 => s.with_mag(MagReading::Mag3(m)),
