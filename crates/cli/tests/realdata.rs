@@ -85,6 +85,63 @@ fn mekf_beats_vqf_on_broad_07_and_16() {
     assert!(t07 < 1.75 && t16 < 0.74, "07: {t07:.3}°, 16: {t16:.3}°");
 }
 
+/// The magnetometer's lag behind the gyro (s) by a second method, from the sensors alone:
+/// the body-frame field obeys `ṁ = −ω × m`, so the lag is the shift `k` (in samples, refined
+/// by a parabola through the three best) that makes the field's finite difference agree best
+/// with `−ω(t − k) × m` over the moving samples.
+fn lag_by_kinematics(path: &std::path::Path) -> f64 {
+    let text = std::fs::read_to_string(path).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect())
+        .collect();
+    let dt = rows[1][0] - rows[0][0];
+    let v = |r: &Vec<f64>, i: usize| nalgebra::Vector3::new(r[i], r[i + 1], r[i + 2]);
+    let cost = |k: usize| -> f64 {
+        let mut sum = 0.0;
+        for i in 20..rows.len() - 1 {
+            if rows[i][14] != 1.0 {
+                continue;
+            }
+            let (m0, m1) = (v(&rows[i], 7), v(&rows[i + 1], 7));
+            let m = (m0 + m1) * 0.5;
+            // the gyro at i (rate over the step into i) is centred half a step before i, as is
+            // the mid-point field difference between i and i + 1 half a step after: shift by one
+            let w = (v(&rows[i - k], 1) + v(&rows[i + 1 - k], 1)) * 0.5;
+            sum += ((m1 - m0) / dt + w.cross(&m)).norm_squared();
+        }
+        sum
+    };
+    let c: Vec<f64> = (0..12).map(cost).collect();
+    let k = (1..11).min_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap();
+    let shift = 0.5 * (c[k - 1] - c[k + 1]) / (c[k - 1] - 2.0 * c[k] + c[k + 1]);
+    (k as f64 + shift) * dt
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn mekf_finds_the_magnetometer_delay_that_the_kinematics_show() {
+    let trials = [
+        "broad/07_undisturbed_fast_rotation_B_std.csv",
+        "broad/16_undisturbed_fast_translation_B_std.csv",
+    ];
+    let j = evaluate(&trials);
+    for (rec, trial) in j["recordings"].as_array().unwrap().iter().zip(trials) {
+        let d = &filter(rec, "mekf")["mag_delay"];
+        let (ms, std_ms) = (d["ms"].as_f64().unwrap(), d["std_ms"].as_f64().unwrap());
+        // BROAD's gyro samples are instantaneous; the filters take each as the rate over the
+        // step into it (the fixtures' convention), so their attitude runs half a step (1.75 ms)
+        // ahead of the gyro's instants, and the delay they see is that much longer
+        let lag_ms = lag_by_kinematics(&shared_data().join(trial)) * 1e3;
+        let expected_ms = lag_ms + 0.5 * 3.5;
+        println!(
+            "{trial}: mekf {ms:.2} ± {std_ms:.2} ms; kinematics {lag_ms:.2} ms + half a step = {expected_ms:.2} ms"
+        );
+        assert!((ms - expected_ms).abs() < 1.0, "mekf {ms:.2} ms vs {expected_ms:.2} ms");
+    }
+}
+
 #[test]
 #[ignore = "needs ../shared/data (run by .ci/real-data)"]
 fn repoimu_is_aligned_and_every_filter_tracks_the_inclination() {

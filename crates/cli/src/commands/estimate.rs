@@ -189,6 +189,17 @@ pub struct FilterRun {
     pub ns_per_sample: f64,
     /// what the estimator skipped
     pub health: Health,
+    /// `mekf` only: its final estimate of the magnetometer's delay behind the gyro
+    pub mag_delay: Option<MagDelay>,
+}
+
+/// An estimated magnetometer delay (`mekf`, [`hoverlab_flight::estimators::mekf::Mekf::mag_delay`]).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct MagDelay {
+    /// the estimate (ms; positive: the magnetometer lags the gyro)
+    pub ms: f64,
+    /// its standard deviation (ms)
+    pub std_ms: f64,
 }
 
 /// The start attitude of [`Init::Sensors`]: TRIAD of the first sample with a usable accelerometer.
@@ -218,11 +229,22 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
         estimates.push(est.update(s).q_body_to_world);
     }
     let elapsed = start.elapsed();
+    let mag_delay = match &est {
+        AnyEstimator::Mekf(m) if rec.has_mag => {
+            let (d, sd) = m.mag_delay();
+            Some(MagDelay {
+                ms: d * 1e3,
+                std_ms: sd * 1e3,
+            })
+        }
+        _ => None,
+    };
     Ok(FilterRun {
         kind,
         estimates,
         ns_per_sample: elapsed.as_nanos() as f64 / rec.len().max(1) as f64,
         health: est.health(),
+        mag_delay,
     })
 }
 
@@ -243,6 +265,9 @@ pub struct FilterReport {
     pub scored_samples: usize,
     /// sensor readings the estimator itself skipped as invalid (NaN/inf/zero), summed over sensors
     pub sensor_skips: u32,
+    /// `mekf` with a magnetometer: the magnetometer delay it estimated (absent otherwise)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mag_delay: Option<MagDelay>,
 }
 
 /// Score a run.
@@ -256,6 +281,7 @@ pub fn report_run(rec: &Recording, run: &FilterRun, window: &[bool]) -> FilterRe
         skipped_samples: s.skipped_samples,
         scored_samples: s.scored_samples,
         sensor_skips: run.health.skipped_total(),
+        mag_delay: run.mag_delay,
     }
 }
 
@@ -397,6 +423,15 @@ pub fn table(report: &RecordingReport) -> String {
             f.ns_per_sample,
             f.skipped_samples
         );
+    }
+    for f in &report.filters {
+        if let Some(d) = f.mag_delay {
+            let _ = writeln!(
+                s,
+                "  {}: magnetometer {:.1} ± {:.1} ms behind the gyro (estimated, compensated)",
+                f.name, d.ms, d.std_ms
+            );
+        }
     }
     s
 }
