@@ -5,7 +5,8 @@
 //! floating-point parameters (all of them, or those named by `--param`), so every parameter
 //! stays positive and moves by factors. The parameters are found generically through serde:
 //! the filter's section of [`FilterParams`] is turned into a JSON value and its positive float
-//! leaves are the search variables. It is deterministic (a fixed start simplex, sequential
+//! leaves are the search variables, except the physical constants and units of
+//! [`NOT_TUNED_BY_DEFAULT`] (tuned only when named by `--param`). It is deterministic (a fixed start simplex, sequential
 //! reductions) and bounded by `--max-evals`.
 
 use super::estimate::{Init, Start, run_filter, start_for};
@@ -192,6 +193,10 @@ fn path_name(path: &[Step]) -> String {
     s
 }
 
+/// Parameters that are physical constants or units, not tuning: left out of the default search
+/// (gravity; the sample time `ekf`'s per-step `q_k` refer to, which only rescales them).
+pub const NOT_TUNED_BY_DEFAULT: [&str; 2] = ["gravity", "reference_dt"];
+
 /// Every positive float leaf of `v`.
 fn positive_leaves(v: &Value, path: &mut Vec<Step>, out: &mut Vec<(Vec<Step>, f64)>) {
     match v {
@@ -260,6 +265,8 @@ impl Space {
                 }
             }
             leaves.retain(|(p, _)| only.iter().any(|n| param_matches(p, n)));
+        } else {
+            leaves.retain(|(p, _)| !NOT_TUNED_BY_DEFAULT.iter().any(|n| param_matches(p, n)));
         }
         if leaves.is_empty() {
             bail!("[{}] has no positive float parameter to tune", kind.name());
@@ -455,6 +462,20 @@ mod tests {
             0.0,
         );
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn physical_constants_are_tuned_only_when_named() {
+        let params = FilterParams::<f64>::default();
+        let all = Space::new(FilterKind::Mekf, &params, &[]).unwrap().names();
+        assert!(all.contains(&"acc_noise_density".to_string()), "{all:?}");
+        assert!(!all.iter().any(|n| n == "gravity"), "{all:?}");
+        let ekf = Space::new(FilterKind::Ekf, &params, &[]).unwrap().names();
+        assert!(!ekf.iter().any(|n| n == "gravity" || n == "reference_dt"), "{ekf:?}");
+        let named = Space::new(FilterKind::Mekf, &params, &["gravity".to_string()])
+            .unwrap()
+            .names();
+        assert_eq!(named, vec!["gravity".to_string()]);
     }
 
     #[test]
