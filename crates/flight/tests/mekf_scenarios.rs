@@ -436,3 +436,23 @@ fn a_magnetometer_on_time_gets_no_delay() {
     // THEN the estimate stays within 2 ms of zero
     assert!(delay.abs() < 0.002, "delay {delay:.4} s");
 }
+
+#[test]
+fn zero_magnetometer_noise_parameters_at_rest_keep_the_state_finite() {
+    // GIVEN a filter told its magnetometer is perfect and perfectly timed, at rest with
+    // noiseless sensors (so the delay's sensitivity is zero and its innovation variance 0/0)
+    let mut sim = Sim::new(12, Noise::NONE, MagMode::Mag3);
+    let mut f = Mekf::new(Params {
+        mag_noise_density: 0.0,
+        mag_timing_std: 0.0,
+        ..Params::default()
+    });
+    start(&mut f, &mut sim);
+    // WHEN 5 s pass
+    let (est, _) = drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    // THEN everything stays finite, and the delay, which nothing showed, stays at its prior 0
+    let (delay, std) = f.mag_delay();
+    assert!(delay.is_finite() && std.is_finite(), "delay {delay} ± {std}");
+    assert!(delay.abs() < 1e-6, "delay {delay}");
+    assert!(est.q_body_to_world.coords.iter().all(|x| x.is_finite()), "{est:?}");
+}

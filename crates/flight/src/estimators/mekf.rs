@@ -868,10 +868,14 @@ impl<T: Float> Mekf<T> {
         st.mag_delay_means[1] += (sens - st.mag_delay_means[1]) * alpha;
         let (yh, sh) = (y - st.mag_delay_means[0], sens - st.mag_delay_means[1]);
         let v = st.mag_delay_var;
-        let gain = v * sh / (sh * sh * v + r);
-        let limit: T = c(MAG_DELAY_MAX);
-        st.mag_delay = (st.mag_delay + gain * yh).max(-limit).min(limit);
-        st.mag_delay_var = (v - gain * sh * v).max(c(MAG_DELAY_VAR_MIN));
+        let den = sh * sh * v + r;
+        // written so that a zero or NaN innovation variance leaves the delay as it is
+        if den > T::zero() {
+            let gain = v * sh / den;
+            let limit: T = c(MAG_DELAY_MAX);
+            st.mag_delay = (st.mag_delay + gain * yh).max(-limit).min(limit);
+            st.mag_delay_var = (v - gain * sh * v).max(c(MAG_DELAY_VAR_MIN));
+        }
         true
     }
 
