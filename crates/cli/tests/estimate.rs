@@ -111,34 +111,13 @@ fn a_malformed_csv_names_line_and_column_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.csv");
     std::fs::write(&path, lines.join("\n")).unwrap();
-    let out = dir.path().join("out");
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
-    assert_eq!(r.code, Some(1), "{}", r.stderr);
-    assert!(r.stderr.contains("line 500, column 5 (acc_x)"), "{}", r.stderr);
-    assert!(r.stdout.is_empty());
-    assert!(!out.exists(), "output written despite the error");
+    assert_estimate_rejects(&path, &["line 500, column 5 (acc_x)"]);
 
     // A short row.
     let mut lines = broad_lines();
     lines[1000] = lines[1000].rsplit_once(',').unwrap().0.to_string();
     std::fs::write(&path, lines.join("\n")).unwrap();
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        path.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(r.code, Some(1));
-    assert!(r.stderr.contains("line 1001, column 15 (movement)"), "{}", r.stderr);
-    assert!(!out.exists());
+    assert_estimate_rejects(&path, &["line 1001, column 15 (movement)"]);
 }
 
 #[test]

@@ -70,6 +70,63 @@ fn broad_07_and_16_score_every_filter_over_the_movement_phase() {
 
 #[test]
 #[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn broad_hdf5_originals_score_as_their_std_csv() {
+    // The HDF5 originals hold the full doubles, the _std.csv 7 significant digits of them; a
+    // _std.csv written at full precision from the HDF5 file is the same recording to the bit.
+    let dir = tempfile::tempdir().unwrap();
+    let mut paths = Vec::new();
+    for trial in ["07_undisturbed_fast_rotation_B", "16_undisturbed_fast_translation_B"] {
+        let full = dir.path().join(format!("{trial}_full_std.csv"));
+        Broad::read(&shared_data().join(format!("broad/{trial}.hdf5"))).write_std_csv(&full);
+        paths.push(format!("broad/{trial}.hdf5"));
+        paths.push(format!("broad/{trial}_std.csv"));
+        paths.push(full.to_str().unwrap().to_string());
+    }
+    let j = evaluate(&paths.iter().map(String::as_str).collect::<Vec<_>>());
+    let recs = j["recordings"].as_array().unwrap();
+    for (three, (n, nan)) in recs.chunks(3).zip([(52518, 1594), (53392, 3268)]) {
+        let [h5, csv, full] = three else { unreachable!() };
+        assert_eq!(h5["format"], "hdf5");
+        for rec in three {
+            assert_eq!(
+                (rec["samples"].as_u64(), rec["reference_nan_samples"].as_u64()),
+                (Some(n), Some(nan)),
+                "{}",
+                rec["input"]
+            );
+            assert_eq!(rec["notes"], h5["notes"]);
+        }
+        let mut worst: f64 = 0.0;
+        let filters = |r: &Value| r["filters"].as_array().unwrap().clone();
+        for ((a, b), c) in filters(h5).iter().zip(&filters(csv)).zip(&filters(full)) {
+            let name = a["name"].as_str().unwrap();
+            assert_eq!((&b["name"], &c["name"]), (&a["name"], &a["name"]));
+            for other in [b, c] {
+                assert_eq!(a["scored_samples"], other["scored_samples"], "{name}");
+                assert_eq!(a["skipped_samples"], other["skipped_samples"], "{name}");
+            }
+            assert_eq!(a["rmse_deg"], c["rmse_deg"], "{name}: HDF5 vs the full-precision CSV");
+            // ekf and ekf-bias lose track on these trials (57-109 deg RMSE) and turn the
+            // 7-digit rounding (5e-7 relative) into 2e-3 deg (ekf) .. 9 deg (ekf-bias, trial 16);
+            // the full-precision CSV above checks the reader for them.
+            if name == "ekf" || name == "ekf-bias" {
+                continue;
+            }
+            for key in ["total", "inclination", "heading"] {
+                let d = (rmse(a, key) - rmse(b, key)).abs();
+                assert!(d < 1e-3, "{name} {key}: {} vs {}", rmse(a, key), rmse(b, key));
+                worst = worst.max(d);
+            }
+        }
+        println!(
+            "{}: same RMSEs as the full-precision CSV; vs _std.csv largest difference {worst:.1e} deg (without ekf, ekf-bias)",
+            h5["input"].as_str().unwrap()
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
 fn mekf_beats_vqf_on_broad_07_and_16() {
     // Issue 6's targets are VQF's figures on these trials (online, default parameters,
     // 9D, BROAD's metric): 1.755° (07) and 0.742° (16), measured with the PyPI package

@@ -322,6 +322,7 @@ pub fn format_name(f: Format) -> &'static str {
         Format::Csv => "csv",
         Format::Repoimu => "repoimu",
         Format::Ulog => "ulog",
+        Format::Hdf5 => "hdf5",
     }
 }
 
@@ -465,10 +466,10 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
 /// Arguments of `hoverlab estimate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV or PX4 ULog (`.ulg`).
+    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`) or BROAD's HDF5 (`.hdf5`, `.h5`).
     #[arg(long, value_name = "FILE")]
     pub input: PathBuf,
-    /// Frames of a CSV input (default: ENU for BROAD files, else NED).
+    /// Frames of a CSV or HDF5 input (default: ENU for BROAD files and HDF5, else NED).
     #[arg(long, value_enum)]
     pub frame: Option<Frame>,
     /// Format of the input (default: from the extension and header).

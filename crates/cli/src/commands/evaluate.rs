@@ -3,7 +3,8 @@
 //! paper: the mean of the per-trial RMSEs).
 //!
 //! Directories are expanded to the recordings in them ([`crate::io::expand_inputs`]): `*_std.csv`,
-//! `TStick_*.csv` and `*.ulg`. A BROAD `_std.csv` is read as ENU ([`crate::io::detect_frame`]).
+//! `TStick_*.csv` and `*.ulg`; HDF5 files only when named, so that a BROAD folder holding both
+//! forms of a trial counts it once. A BROAD `_std.csv` is read as ENU ([`crate::io::detect_frame`]).
 
 use super::estimate::{self, FilterArgs, RecordingReport};
 use crate::io::{self, LoadOptions, Recording};
@@ -17,7 +18,9 @@ use std::path::PathBuf;
 /// Arguments of `hoverlab evaluate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Recordings, or directories holding them (`*_std.csv`, `TStick_*.csv`, `*.ulg`).
+    /// Recordings (any format `estimate` reads), or directories holding them: a directory contributes its
+    /// `*_std.csv`, `TStick_*.csv` and `*.ulg`; BROAD's `.hdf5`/`.h5` files are read only when named (a BROAD
+    /// folder holds each trial as both `X.hdf5` and `X_std.csv`, which would count it twice).
     #[arg(required = true, value_name = "FILES_OR_DIRS")]
     pub inputs: Vec<PathBuf>,
     #[command(flatten)]

@@ -9,10 +9,9 @@
 //! Columns may come in any order; unknown columns are ignored. In [`Frame::Enu`] the vectors and
 //! the reference are converted as in [`super::frames`].
 
-use super::frames::{enu_sensor_to_ned_body, sensor_to_body};
+use super::frames::{RawSample, to_project_convention};
 use super::{Format, Frame, Recording, ReferenceKind, reference_quaternion, steps_from_times};
 use anyhow::{Context, Result, bail};
-use hoverlab_flight::{ImuSample, MagReading};
 use nalgebra::Vector3;
 use std::path::Path;
 
@@ -126,7 +125,12 @@ pub fn parse(text: &str, frame: Frame, path: &Path) -> Result<Recording> {
         let p = pwm
             .map(|idx| -> Result<[f64; 4]> { Ok([num(idx[0])?, num(idx[1])?, num(idx[2])?, num(idx[3])?]) })
             .transpose()?;
-        raw.push((gyr, acc, m, p));
+        raw.push(RawSample {
+            gyr,
+            acc,
+            mag: m,
+            pwm: p,
+        });
         if let Some(q) = quat {
             reference.push(reference_quaternion(num(q[0])?, num(q[1])?, num(q[2])?, num(q[3])?));
         } else {
@@ -140,32 +144,8 @@ pub fn parse(text: &str, frame: Frame, path: &Path) -> Result<Recording> {
         bail!("line 2: no data rows after the header");
     }
     let dt = steps_from_times(&t_s);
-    let convert = |v: Vector3<f64>| if frame == Frame::Enu { sensor_to_body(v) } else { v };
-    let samples = raw
-        .iter()
-        .zip(&dt)
-        .map(|(&(gyr, acc, m, p), &dt)| {
-            let mut s = ImuSample::new(dt, convert(gyr), convert(acc));
-            if let Some(m) = m {
-                s = s.with_mag(MagReading::Mag3(convert(m)));
-            }
-            if let Some(p) = p {
-                s = s.with_pwm_us(p);
-            }
-            s
-        })
-        .collect();
-    if frame == Frame::Enu {
-        for q in reference.iter_mut().flatten() {
-            *q = enu_sensor_to_ned_body(q);
-        }
-    }
-    let mut notes = Vec::new();
-    if frame == Frame::Enu {
-        notes.push(
-            "converted from ENU / z-up sensor frame to NED / FRD (v_B = (x, -y, -z), q_NB = q_NE q_ES q_SB)".into(),
-        );
-    }
+    let (samples, note) = to_project_convention(frame, &raw, &dt, &mut reference);
+    let notes = note.into_iter().collect();
     let beside_ulog = path
         .with_extension("")
         .to_str()
@@ -197,6 +177,7 @@ pub fn parse(text: &str, frame: Frame, path: &Path) -> Result<Recording> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use hoverlab_flight::MagReading;
 
     fn parse_str(s: &str) -> Result<Recording> {
         parse(s, Frame::Ned, Path::new("test.csv"))

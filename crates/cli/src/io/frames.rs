@@ -10,7 +10,60 @@
 //!                               q_SB = (0, 1, 0, 0)        (180° about x)
 //! ```
 
+use super::Frame;
+use hoverlab_flight::{ImuSample, MagReading};
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+
+/// The note of a recording converted from ENU.
+const ENU_NOTE: &str = "converted from ENU / z-up sensor frame to NED / FRD (v_B = (x, -y, -z), q_NB = q_NE q_ES q_SB)";
+
+/// One IMU sample as a file writes it, before any frame conversion.
+#[derive(Clone, Copy, Debug)]
+pub struct RawSample {
+    /// gyro (rad/s)
+    pub gyr: Vector3<f64>,
+    /// accelerometer, specific force (m/s²)
+    pub acc: Vector3<f64>,
+    /// magnetometer (any unit), when the file has one
+    pub mag: Option<Vector3<f64>>,
+    /// the four PWM commands (µs), when the file has them
+    pub pwm: Option<[f64; 4]>,
+}
+
+/// The samples of a recording written in `frame`, in the project's convention, each with its
+/// step from `dt`; the reference (sensor-to-world of the file) is converted in place. In
+/// [`Frame::Enu`] every vector goes through [`sensor_to_body`] and every attitude through
+/// [`enu_sensor_to_ned_body`]; the note saying so is returned (none for [`Frame::Ned`]).
+pub fn to_project_convention(
+    frame: Frame,
+    raw: &[RawSample],
+    dt: &[f64],
+    reference: &mut [Option<UnitQuaternion<f64>>],
+) -> (Vec<ImuSample<f64>>, Option<String>) {
+    let enu = frame == Frame::Enu;
+    let convert = |v: Vector3<f64>| if enu { sensor_to_body(v) } else { v };
+    let samples = raw
+        .iter()
+        .zip(dt)
+        .map(|(r, &dt)| {
+            let mut s = ImuSample::new(dt, convert(r.gyr), convert(r.acc));
+            if let Some(m) = r.mag {
+                s = s.with_mag(MagReading::Mag3(convert(m)));
+            }
+            if let Some(p) = r.pwm {
+                s = s.with_pwm_us(p);
+            }
+            s
+        })
+        .collect();
+    if !enu {
+        return (samples, None);
+    }
+    for q in reference.iter_mut().flatten() {
+        *q = enu_sensor_to_ned_body(q);
+    }
+    (samples, Some(ENU_NOTE.to_string()))
+}
 
 /// A z-up sensor-frame vector as a z-down body-frame vector: `(x, −y, −z)`.
 pub fn sensor_to_body(v: Vector3<f64>) -> Vector3<f64> {

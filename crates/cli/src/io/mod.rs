@@ -7,13 +7,16 @@
 //! | hoverlab / `_std.csv` layout | extension `.csv` and a header with `t_s` | [`csv_std`] |
 //! | RepoIMU original (`;`, two header lines) | first line starts with `Time (s);` | [`repoimu`] |
 //! | PX4 ULog | extension `.ulg` or the `ULog` magic bytes | [`ulog`] |
+//! | BROAD's original HDF5 | extension `.hdf5`/`.h5` or the HDF5 magic bytes | [`hdf5`] |
 //!
 //! The frame of a `_std.csv` file (`--frame`) defaults to NED, except for BROAD
 //! files, which are ENU: a file named like a BROAD trial (`NN_undisturbed_…_std.csv`,
 //! `NN_disturbed_…_std.csv`) or lying beside BROAD's `trials.json` ([`detect_frame`]).
+//! An HDF5 file is BROAD's, so ENU unless `--frame` says otherwise.
 
 pub mod csv_std;
 pub mod frames;
+pub mod hdf5;
 pub mod repoimu;
 pub mod ulog;
 
@@ -40,6 +43,8 @@ pub enum Format {
     Repoimu,
     /// PX4 ULog
     Ulog,
+    /// BROAD's original HDF5 (imu_gyr, imu_acc, imu_mag, opt_quat, movement, attribute sampling_rate), ENU
+    Hdf5,
 }
 
 /// What the reference attitude of a recording is.
@@ -94,7 +99,7 @@ impl Recording {
 pub struct LoadOptions {
     /// `--format`; detected when `None`
     pub format: Option<Format>,
-    /// `--frame` (CSV only); detected when `None`
+    /// `--frame` (CSV and HDF5); detected when `None` (HDF5: ENU)
     pub frame: Option<Frame>,
 }
 
@@ -116,6 +121,9 @@ pub fn detect_format(path: &Path) -> Result<Format> {
     if head.starts_with(b"ULog\x01\x12\x35") || ext == "ulg" {
         return Ok(Format::Ulog);
     }
+    if head.starts_with(b"\x89HDF\r\n\x1a\n") || ext == "hdf5" || ext == "h5" {
+        return Ok(Format::Hdf5);
+    }
     if head.starts_with(b"Time (s);") {
         return Ok(Format::Repoimu);
     }
@@ -123,7 +131,7 @@ pub fn detect_format(path: &Path) -> Result<Format> {
         return Ok(Format::Csv);
     }
     bail!(
-        "cannot tell the format of {} (not .csv/.ulg, no known header); give --format",
+        "cannot tell the format of {} (not .csv/.ulg/.hdf5/.h5, no known header); give --format",
         path.display()
     )
 }
@@ -159,6 +167,7 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
         }
         Format::Repoimu => repoimu::read(path),
         Format::Ulog => ulog::read(path),
+        Format::Hdf5 => hdf5::read(path, opts.frame.unwrap_or(Frame::Enu)),
     }
     .with_context(|| format!("in {}", path.display()))?;
     if rec.samples.len() < 2 {
@@ -169,7 +178,9 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
 
 /// The recordings named on the command line: files as given, directories expanded to the files
 /// in them that a reader recognises (`*_std.csv`, `TStick_*.csv`, `*.ulg`, sorted by name). In a
-/// directory, `X_std.csv` is left out when `X.ulg` is beside it (it is the same data).
+/// directory, `X_std.csv` is left out when `X.ulg` is beside it (it is the same data). HDF5 files
+/// are read only when named: a BROAD folder holds each trial as `X.hdf5` and `X_std.csv`, which
+/// must not count twice.
 pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for input in inputs {
@@ -198,7 +209,7 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
             });
             if found.is_empty() {
                 bail!(
-                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg) in {}",
+                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg) in {} (HDF5 files are read only when named)",
                     input.display()
                 );
             }

@@ -40,6 +40,8 @@ pub fn data(rel: &str) -> PathBuf {
 }
 
 pub const BROAD_EXCERPT: &str = "broad/07_undisturbed_fast_rotation_B_excerpt_std.csv";
+/// The same samples of BROAD trial 07 in BROAD's original HDF5 layout.
+pub const BROAD_HDF5_EXCERPT: &str = "broad/07_undisturbed_fast_rotation_B_excerpt.hdf5";
 pub const ULOG_EXCERPT: &str = "px4/sample_excerpt.ulg";
 
 /// The developer data set (full recordings): `$HOVERLAB_DATA`, else `../shared/data` beside the checkout.
@@ -48,6 +50,100 @@ pub fn shared_data() -> PathBuf {
         Some(p) => PathBuf::from(p),
         None => Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
     }
+}
+
+/// A BROAD HDF5 file's arrays as stored, to compare with or to write again with changes.
+pub struct Broad {
+    /// the floating-point datasets: name, shape, values row by row
+    pub floats: Vec<(String, Vec<u64>, Vec<f64>)>,
+    /// `movement` as 0/1, `None` to leave it out
+    pub movement: Option<Vec<u8>>,
+    /// the `sampling_rate` attribute, `None` to leave it out
+    pub rate: Option<f64>,
+}
+
+impl Broad {
+    pub fn read(path: &Path) -> Self {
+        let f = hdf5_reader::Hdf5File::open(path).unwrap();
+        let floats = ["imu_gyr", "imu_acc", "imu_mag", "opt_quat", "opt_pos"]
+            .iter()
+            .map(|&n| {
+                let ds = f.dataset(n).unwrap();
+                let v: Vec<f64> = ds.read_array::<f64>().unwrap().iter().copied().collect();
+                (n.to_string(), ds.shape().to_vec(), v)
+            })
+            .collect();
+        let movement = f.dataset("movement").unwrap().read_raw_bytes().unwrap();
+        let rate = f
+            .root_group()
+            .unwrap()
+            .attribute("sampling_rate")
+            .unwrap()
+            .read_as_f64()
+            .unwrap();
+        Broad {
+            floats,
+            movement: Some(movement),
+            rate: Some(rate),
+        }
+    }
+
+    /// The floating-point dataset `name`.
+    pub fn float(&mut self, name: &str) -> &mut (String, Vec<u64>, Vec<f64>) {
+        self.floats.iter_mut().find(|d| d.0 == name).unwrap()
+    }
+
+    /// Write as a `_std.csv` at full precision (every double as Rust prints it, which parses back
+    /// to the same double; `t_s = i / sampling_rate` as the HDF5 reader computes it), so that both
+    /// readers give the same recording to the last bit.
+    pub fn write_std_csv(&mut self, csv: &Path) {
+        use std::fmt::Write as _;
+        let rate = self.rate.unwrap();
+        let movement = self.movement.clone().unwrap();
+        let cols: Vec<(Vec<f64>, usize)> = ["imu_gyr", "imu_acc", "imu_mag", "opt_quat"]
+            .iter()
+            .map(|&n| {
+                let d = self.float(n);
+                (d.2.clone(), d.1[1] as usize)
+            })
+            .collect();
+        let mut s = String::from(
+            "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,quat_w,quat_x,quat_y,quat_z,movement\n",
+        );
+        let num = |x: f64| if x.is_nan() { "nan".to_string() } else { x.to_string() };
+        for (i, m) in movement.iter().enumerate() {
+            let _ = write!(s, "{}", num(i as f64 / rate));
+            for (v, w) in &cols {
+                for &x in &v[w * i..w * (i + 1)] {
+                    let _ = write!(s, ",{}", num(x));
+                }
+            }
+            let _ = writeln!(s, ",{m}");
+        }
+        std::fs::write(csv, s).unwrap();
+    }
+}
+
+/// `hoverlab estimate --out` on a bad input: exit 1 with a message holding the file's path and
+/// every piece of `wanted`, no panic, nothing on stdout and nothing written. Returns the message.
+pub fn assert_estimate_rejects(path: &Path, wanted: &[&str]) -> String {
+    let out = path.with_extension("out");
+    let r = hoverlab(&[
+        "estimate",
+        "--input",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(r.code, Some(1), "{}: {}", path.display(), r.stderr);
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    assert!(r.stderr.contains(path.to_str().unwrap()), "{}", r.stderr);
+    for w in wanted {
+        assert!(r.stderr.contains(w), "{w:?} not in: {}", r.stderr);
+    }
+    assert!(r.stdout.is_empty(), "{}", r.stdout);
+    assert!(!out.exists(), "output written despite the error");
+    r.stderr
 }
 
 /// The filter entry `name` of a report's `filters`.
