@@ -51,3 +51,97 @@ pub fn wrap_pi<T: Float>(a: T) -> T {
     }
     x
 }
+
+/// π/4 to 24 bits (exact in f32 and f64): `PIO4_HI + PIO4_LO` is π/4 to about 2⁻⁷⁷ in
+/// f64 and 2⁻⁴⁸ in f32, which keeps the sums `base + atan(t)` of [`atan2_fast`] within an
+/// ulp in either type (fdlibm splits at 53 bits, which is no use in f32).
+const PIO4_HI: f64 = 7.853_981_256_484_985e-1;
+/// π/4 − [`PIO4_HI`].
+const PIO4_LO: f64 = 3.774_894_977_445_941e-8;
+/// π/2 to 24 bits.
+const PIO2_HI: f64 = 1.570_796_251_296_997;
+/// π/2 − [`PIO2_HI`].
+const PIO2_LO: f64 = 7.549_789_954_891_882e-8;
+/// π to 24 bits.
+const PI_HI: f64 = 3.141_592_502_593_994;
+/// π − [`PI_HI`].
+const PI_LO: f64 = 1.509_957_990_978_376_5e-7;
+/// `tan(π/8) = √2 − 1`: the octant reduction of [`atan2_fast`] leaves `|t| ≤ tan(π/8)`.
+const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+/// fdlibm's (`s_atan.c`) minimax coefficients: `atan t = t − t (a₀ z + a₁ z² + … + a₁₀ z¹¹)`,
+/// `z = t²`, within 2⁻⁵⁸ relative on `|t| ≤ 7/16`.
+const ATAN_COEF: [f64; 11] = [
+    0.3333333333333293,
+    -0.19999999999876483,
+    0.14285714272503466,
+    -0.11111110405462356,
+    0.09090887133436507,
+    -0.0769187620504483,
+    0.06661073137387531,
+    -0.058335701337905735,
+    0.049768779946159324,
+    -0.036531572744216916,
+    0.016285820115365782,
+];
+
+/// `atan2(y, x)` in (−π, π] (as libm's, signed zeros included), without libm: one
+/// division and a polynomial, about a third of the time of glibc's `atan2`.
+///
+/// With `(a, b) = (|x|, |y|)` the angle `atan(b/a)` ∈ [0, π/2] is `base + atan(t)` with
+/// `|t| ≤ tan(π/8)`:
+///
+/// ```text
+/// b ≤ a tan(π/8):   base = 0,    t = b/a
+/// a ≤ b tan(π/8):   base = π/2,  t = −a/b
+/// otherwise:        base = π/4,  t = (b − a)/(b + a)      (atan t = atan(b/a) − π/4)
+/// ```
+///
+/// and `atan(t)` is fdlibm's minimax polynomial (`ATAN_COEF`); `x < 0` maps the angle
+/// to `π − angle`, `y < 0` to its negative. In f64 the result is within 1 ulp of glibc's
+/// (correctly rounded) `atan2`, so within 4.5e-16 rad; in f32 within 2 ulp of f32
+/// (`tests/fast_trig.rs` asserts 2 ulp in both). Both zero, or an infinite or NaN input,
+/// is handed to libm.
+#[inline]
+pub fn atan2_fast<T: Float>(y: T, x: T) -> T {
+    let (a, b) = (x.abs(), y.abs());
+    let m = a + b;
+    if !(m > T::zero() && m.is_finite()) {
+        return atan2_libm(y, x);
+    }
+    let k: T = c(TAN_PI_8);
+    let (t, hi, lo) = if b <= k * a {
+        (b / a, T::zero(), T::zero())
+    } else if a <= k * b {
+        (-a / b, c::<T>(PIO2_HI), c::<T>(PIO2_LO))
+    } else {
+        ((b - a) / (b + a), c::<T>(PIO4_HI), c::<T>(PIO4_LO))
+    };
+    let z = t * t;
+    let w = z * z;
+    let ac = |i: usize| c::<T>(ATAN_COEF[i]);
+    // odd and even coefficients as two polynomials in w = t⁴ (fdlibm's split)
+    let s1 = z * (ac(0) + w * (ac(2) + w * (ac(4) + w * (ac(6) + w * (ac(8) + w * ac(10))))));
+    let s2 = w * (ac(1) + w * (ac(3) + w * (ac(5) + w * (ac(7) + w * ac(9)))));
+    // base + atan t = hi − ((t (s1 + s2) − lo) − t)
+    let mut angle = hi - ((t * (s1 + s2) - lo) - t);
+    if x.is_sign_negative() {
+        angle = c::<T>(PI_HI) - (angle - c::<T>(PI_LO));
+    }
+    if y.is_sign_negative() { -angle } else { angle }
+}
+
+/// libm's `atan2`, for the inputs [`atan2_fast`] does not take (off the hot path).
+#[cold]
+#[inline(never)]
+fn atan2_libm<T: Float>(y: T, x: T) -> T {
+    y.atan2(x)
+}
+
+/// `asin(s)` in [−π/2, π/2] as [`atan2_fast`]`(s, √((1 − s)(1 + s)))`: `1 − s` is exact
+/// for `s ≥ ½`, so the cosine keeps its relative accuracy up to `|s| = 1`, and the result
+/// is within 2 ulp of libm's `asin` in f64 (3 in f32; `tests/fast_trig.rs`); NaN for
+/// `|s| > 1`, as libm's.
+#[inline]
+pub fn asin_fast<T: Float>(s: T) -> T {
+    atan2_fast(s, ((T::one() - s) * (T::one() + s)).sqrt())
+}

@@ -147,6 +147,7 @@
 //! ```
 
 use super::AttitudeEstimator;
+use crate::attitude::{asin_fast, atan2_fast};
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector};
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
@@ -1072,8 +1073,10 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
 /// [`crate::attitude::euler_from_quaternion`] (to rounding), from
 /// `φ = atan2(r₂₁, r₂₂)`, `θ = −asin(r₂₀)`, `ψ = atan2(r₁₀, r₀₀)` without the
 /// `cos θ` and the four divisions by it that nalgebra's `euler_angles` spends
-/// (`atan2` needs no common positive factor). At `|r₂₀| ≥ 1` (θ = ∓90°) it takes
-/// nalgebra's branches: yaw 0 and the roll that keeps `R`.
+/// (`atan2` needs no common positive factor), and with the libm-free
+/// [`atan2_fast`]/[`asin_fast`] (within 2 ulp of libm's: 4.5e-16 rad for `atan2`, and
+/// `asin` near ±90° only as ill-conditioned as libm's own). At `|r₂₀| ≥ 1` (θ = ∓90°) it
+/// takes nalgebra's branches: yaw 0 and the roll that keeps `R`.
 #[inline]
 pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
     // the five entries of R the angles need, as nalgebra's `to_rotation_matrix` computes them
@@ -1087,9 +1090,9 @@ pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
         let r10 = w * k * two + i * j * two;
         let r00 = ww + ii - jj - kk;
         Euler {
-            roll: r21.atan2(r22),
-            pitch: -r20.asin(),
-            yaw: r10.atan2(r00),
+            roll: atan2_fast(r21, r22),
+            pitch: -asin_fast(r20),
+            yaw: atan2_fast(r10, r00),
         }
     } else {
         euler_zyx_gimbal(q, r20)
