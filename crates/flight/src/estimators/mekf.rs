@@ -357,6 +357,75 @@ impl<T: Float> Coefficients<T> {
     }
 }
 
+/// The per-sample quantities that depend on `dt` only (and on [`Params`]): computed again
+/// only when `dt` changes ([`DtCache::get`]), so a constant sample rate pays no division
+/// for them. Each is the very expression it replaces: bit-identical results.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DtCache<T> {
+    /// the `dt` the others were computed for (s; 0: none yet — a usable `dt` is positive)
+    dt: T,
+    /// σ_b² dt³/3: the bias random walk's part of `Q_θθ`
+    q_tt_bias: T,
+    /// −σ_b² dt²/2: `Q_θb`
+    q_tb: T,
+    /// σ_b² dt: `Q_bb`
+    q_bb: T,
+    /// accelerometer direction noise variance `r₀ = σ_a²/(g² dt)`
+    acc_r0: T,
+    /// the innovation-consistency mean's smoothing factor `dt/(acc_adapt_time + dt)`
+    acc_nis_alpha: T,
+    /// compass heading noise variance `compass_psd/dt`
+    compass_r: T,
+    /// the zero-rate pseudo-measurement's noise variance `σ_g²/dt + rest_rate_std²`
+    zero_rate_r: T,
+    /// the rest detector's smoothing factor `min(1, dt/(rest_window + dt))`
+    rest_alpha: T,
+    /// the rest detector's gyro variance threshold `rest_gyr_std² + 6 σ_g²/dt`
+    rest_gyr_th: T,
+    /// the rest detector's accelerometer variance threshold `rest_acc_std² + 6 σ_a²/dt`
+    rest_acc_th: T,
+}
+
+impl<T: Float> DtCache<T> {
+    /// An empty cache (filled by the first [`DtCache::get`]).
+    fn new() -> Self {
+        Self {
+            dt: T::zero(),
+            q_tt_bias: T::zero(),
+            q_tb: T::zero(),
+            q_bb: T::zero(),
+            acc_r0: T::zero(),
+            acc_nis_alpha: T::zero(),
+            compass_r: T::zero(),
+            zero_rate_r: T::zero(),
+            rest_alpha: T::zero(),
+            rest_gyr_th: T::zero(),
+            rest_acc_th: T::zero(),
+        }
+    }
+
+    /// The quantities for `dt`, computed again only when `dt` differs from the last call's.
+    #[inline]
+    fn get(&mut self, p: &Params<T>, k: &Coefficients<T>, dt: T) -> Self {
+        if self.dt != dt {
+            *self = Self {
+                dt,
+                q_tt_bias: k.bias_psd * dt * dt * dt / c::<T>(3.0),
+                q_tb: -k.bias_psd * dt * dt / c::<T>(2.0),
+                q_bb: k.bias_psd * dt,
+                acc_r0: k.acc_dir_psd / dt,
+                acc_nis_alpha: dt / (p.acc_adapt_time + dt),
+                compass_r: k.compass_psd / dt,
+                zero_rate_r: k.gyr_psd / dt + k.rest_rate_var,
+                rest_alpha: (dt / (p.rest_window + dt)).min(T::one()),
+                rest_gyr_th: k.rest_gyr_var + k.rest_gyr_noise / dt,
+                rest_acc_th: k.rest_acc_var + k.rest_acc_noise / dt,
+            };
+        }
+        *self
+    }
+}
+
 /// Rest detector: first-order low-pass mean and variance (time constant
 /// `rest_window`) of the gyro and the accelerometer; at rest when, for
 /// `rest_min_time`, the gyro variance is below `rest_gyr_std² + 2·3 σ_g²/dt`,
@@ -394,23 +463,25 @@ impl<T: Float> RestDetector<T> {
     }
 
     /// Feed one sample (valid gyro and accelerometer); returns whether at rest.
+    /// `dtc` holds the smoothing factor and the thresholds for this `dt`.
     #[allow(clippy::too_many_arguments)]
     fn update(
         &mut self,
         p: &Params<T>,
         k: &Coefficients<T>,
-        dt: T,
+        dtc: &DtCache<T>,
         gyr: &Vector3<T>,
         acc: &Vector3<T>,
         bias: &Vector3<T>,
     ) -> bool {
+        let dt = dtc.dt;
         if self.primed == 0 {
             self.gyr_mean = *gyr;
             self.acc_mean = *acc;
             self.primed = 1;
             return false;
         }
-        let alpha = (dt / (p.rest_window + dt)).min(T::one());
+        let alpha = dtc.rest_alpha;
         self.gyr_mean += (*gyr - self.gyr_mean) * alpha;
         self.acc_mean += (*acc - self.acc_mean) * alpha;
         let dg = (*gyr - self.gyr_mean).norm_squared();
@@ -423,8 +494,7 @@ impl<T: Float> RestDetector<T> {
             self.gyr_var += (dg - self.gyr_var) * alpha;
             self.acc_var += (da - self.acc_var) * alpha;
         }
-        let gyr_th = k.rest_gyr_var + k.rest_gyr_noise / dt;
-        let acc_th = k.rest_acc_var + k.rest_acc_noise / dt;
+        let (gyr_th, acc_th) = (dtc.rest_gyr_th, dtc.rest_acc_th);
         let still =
             self.gyr_var < gyr_th && self.acc_var < acc_th && (self.gyr_mean - bias).norm_squared() < k.rest_rate_max2;
         if still {
@@ -557,6 +627,8 @@ struct State<T: Float> {
     acc_tau: T,
     /// gyro white-noise PSD in use: the parameter's, or less as measured at rest ((rad/s)²/Hz)
     gyr_psd: T,
+    /// the quantities that depend on `dt` only, for the last `dt`
+    dtc: DtCache<T>,
     mag: MagReference<T>,
     rest: RestDetector<T>,
     flags: EstimateFlags,
@@ -624,6 +696,7 @@ impl<T: Float> Mekf<T> {
             acc_tau_psd: -T::one(),
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
+            dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
@@ -657,10 +730,9 @@ impl<T: Float> Mekf<T> {
         }
         let mut ptb_new = x;
         let mut pbb_new = pbb;
-        let k = &self.coef;
-        let q_tt = self.state.gyr_psd * dt + k.bias_psd * dt * dt * dt / c::<T>(3.0);
-        let q_tb = -k.bias_psd * dt * dt / c::<T>(2.0);
-        let q_bb = k.bias_psd * dt;
+        let dtc = &self.state.dtc;
+        let q_tt = self.state.gyr_psd * dt + dtc.q_tt_bias;
+        let (q_tb, q_bb) = (dtc.q_tb, dtc.q_bb);
         for i in 0..3 {
             ptt_new[(i, i)] += q_tt;
             ptb_new[(i, i)] += q_tb;
@@ -726,7 +798,7 @@ impl<T: Float> Mekf<T> {
         let (e1, e2) = tangent_basis(&h);
         // H_θ = [−e₂ᵀ; e₁ᵀ] (acc_jacobian)
         let y = Vector2::new(e1.dot(&z), e2.dot(&z));
-        let r0 = self.coef.acc_dir_psd / dt;
+        let r0 = self.state.dtc.acc_r0;
         // H Pθθ Hᵀ (2×2)
         let p = &self.state.p;
         let pe = |e: &Vector3<T>| -> Vector3<T> {
@@ -750,7 +822,7 @@ impl<T: Float> Mekf<T> {
             // filter's own error, which the accelerometer must correct at full gain
             self.state.acc_nis = T::one();
         } else if nis.is_finite() {
-            let alpha = dt / (self.params.acc_adapt_time + dt);
+            let alpha = self.state.dtc.acc_nis_alpha;
             self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
         }
         let excess = (self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL)).max(T::one());
@@ -822,7 +894,7 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The 2-axis compass update (module docs); returns whether it was fused.
-    fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+    fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, rows: &mut Rows<T>) -> bool {
         let st = &mut self.state;
         let nb = r_bw.row(0).transpose();
         let n2 = nb.x * nb.x + nb.y * nb.y;
@@ -837,14 +909,14 @@ impl<T: Float> Mekf<T> {
         // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
         let u = r_bw.row(2).transpose();
         let h = u * hj.dot(&u);
-        let r = self.coef.compass_psd / dt;
+        let r = st.dtc.compass_r;
         rows.push(h, innovation, r);
         true
     }
 
     /// Zero-rate pseudo-measurement at rest: `ω_m = b + n` (`H = [0, I]`).
-    fn fuse_zero_rate(&mut self, gyr: &Vector3<T>, dt: T, dx: &mut Vector6<T>) {
-        let r = self.coef.gyr_psd / dt + self.coef.rest_rate_var;
+    fn fuse_zero_rate(&mut self, gyr: &Vector3<T>, dx: &mut Vector6<T>) {
+        let r = self.state.dtc.zero_rate_r;
         let y = gyr - self.state.bias;
         let h = [Vector3::x(), Vector3::y(), Vector3::z()];
         fuse_batch::<T, BIAS, 3>(&mut self.state.p, dx, &h, &[y.x, y.y, y.z], &[r, r, r]);
@@ -949,6 +1021,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
             return self.output();
         }
 
+        self.state.dtc.get(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
         self.propagate(&omega, dt);
 
@@ -961,7 +1034,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         let mut mag_rows = Rows::new();
         let mag_fused = match (sample.mag, mag_valid) {
             (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &omega, &r_bw, dt, &mut mag_rows),
-            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, dt, &mut rows),
+            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, &mut rows),
             _ => false,
         };
         // accelerometer and magnetometer rows in one Joseph update
@@ -987,17 +1060,17 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
 
         if acc_ok {
             let bias = self.state.bias;
-            let (p, k) = (&self.params, &self.coef);
+            let (p, k, dtc) = (&self.params, &self.coef, &self.state.dtc);
             flags.at_rest = self
                 .state
                 .rest
-                .update(p, k, dt, &sample.gyr_body, &sample.acc_body, &bias);
+                .update(p, k, dtc, &sample.gyr_body, &sample.acc_body, &bias);
             if flags.at_rest {
                 if self.params.gyr_noise_from_rest {
                     let measured = self.state.rest.gyr_var * dt / c::<T>(3.0);
                     self.state.gyr_psd = measured.min(self.state.gyr_psd);
                 }
-                self.fuse_zero_rate(&sample.gyr_body, dt, &mut dx);
+                self.fuse_zero_rate(&sample.gyr_body, &mut dx);
             }
         }
         self.apply_correction(&dx, &r_bw);
