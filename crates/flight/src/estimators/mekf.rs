@@ -48,10 +48,14 @@
 //! * **Accelerometer** — the direction of gravity. Predicted unit specific force
 //!   `ĥ = −R̂ᵀ e_D` ([`specific_force_direction`]); with `R = R̂ Exp(δθ)`,
 //!   `h(δθ) = Exp(−[δθ]×) ĥ ≈ ĥ + ĥ × δθ`. Projected on an orthonormal basis
-//!   `(e₁, e₂)` of the plane normal to `ĥ` ([`tangent_basis`], `e₂ = ĥ × e₁`), the
+//!   `(e₁, e₂)` of the plane normal to `ĥ` (`e₂ = ĥ × e₁`), the
 //!   measurement `z = a/|a|` gives `y = (e₁·z, e₂·z)` and
 //!   `H_θ = [−e₂ᵀ; e₁ᵀ]` (because `e₁ × ĥ = −e₂`, `e₂ × ĥ = e₁`),
-//!   ([`acc_jacobian`]); noise `r = λ σ_a²/(dt g²)` per axis. Linear
+//!   ([`acc_jacobian`]). The filter takes the world's horizontal axes seen in the body,
+//!   `e₁ = R̂ᵀ e_N` and `e₂ = −R̂ᵀ e_E` (the first two rows of `R̂`: orthonormal at every
+//!   attitude and free to compute), so `y = ((R̂ z)_N, −(R̂ z)_E)`; the noise being
+//!   isotropic, any other basis ([`tangent_basis`] builds one from body axes) rotates `y`
+//!   and `H_θ` alike and gives the same update. Noise `r = λ σ_a²/(dt g²)` per axis. Linear
 //!   acceleration is not white noise, so `λ ≥ 1` adapts it:
 //!   `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)²` with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
 //!   normalized innovation squared per degree of freedom `d²/2` computed with
@@ -760,8 +764,11 @@ impl<T: Float> Mekf<T> {
         let tau = self.state.acc_tau;
         // the low-pass output is used once it has seen a time constant of samples, and not at rest
         let lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
-        let z = if tau > T::zero() {
-            let w = r_bw * acc;
+        // the specific force in the estimated world frame, R̂ a
+        let w = mul3v(r_bw, acc);
+        // y = (e₁·z, e₂·z) with e₁ = R̂ᵀ e_N, e₂ = −R̂ᵀ e_E (module docs): the north and
+        // minus the east component of the measured direction in the world frame, R̂ z
+        let y = if tau > T::zero() {
             let st = &mut self.state;
             if st.acc_lp_coef[0] != tau || st.acc_lp_coef[1] != dt {
                 st.acc_lp_coef = butterworth2(tau, dt);
@@ -770,10 +777,10 @@ impl<T: Float> Mekf<T> {
             let [_, _, b0, a1, a2] = st.acc_lp_coef;
             st.acc_lp_age += dt;
             if st.acc_lp_primed {
-                let y = w * b0 + st.acc_lp_s[0];
-                st.acc_lp_s[0] = w * (b0 + b0) - y * a1 + st.acc_lp_s[1];
-                st.acc_lp_s[1] = w * b0 - y * a2;
-                st.acc_lp = y;
+                let out = w * b0 + st.acc_lp_s[0];
+                st.acc_lp_s[0] = w * (b0 + b0) - out * a1 + st.acc_lp_s[1];
+                st.acc_lp_s[1] = w * b0 - out * a2;
+                st.acc_lp = out;
             } else {
                 st.acc_lp = w;
                 st.acc_lp_s = [w * (T::one() - b0), w * (b0 - a2)];
@@ -781,23 +788,22 @@ impl<T: Float> Mekf<T> {
             }
             if !lowpassed {
                 // at rest there is no linear acceleration to average out: the raw sample, without lag
-                acc * (T::one() / nrm)
+                Vector2::new(w.x, -w.y) * (T::one() / nrm)
             } else {
-                let lp = r_bw.transpose() * st.acc_lp;
-                lp * (T::one() / lp.norm())
+                let lp = st.acc_lp;
+                Vector2::new(lp.x, -lp.y) * (T::one() / lp.norm())
             }
         } else {
-            acc * (T::one() / nrm)
+            Vector2::new(w.x, -w.y) * (T::one() / nrm)
         };
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
             return false;
         }
-        // −R̂ᵀ e_D: minus the third row of R̂ (specific_force_direction)
-        let h = -r_bw.row(2).transpose();
-        let (e1, e2) = tangent_basis(&h);
-        // H_θ = [−e₂ᵀ; e₁ᵀ] (acc_jacobian)
-        let y = Vector2::new(e1.dot(&z), e2.dot(&z));
+        // the tangent basis of ĥ = −R̂ᵀ e_D in the world's horizontal axes: e₁ = R̂ᵀ e_N and
+        // −e₂ = R̂ᵀ e_E are the first two rows of R̂ (orthonormal at every attitude); H_θ = [−e₂ᵀ; e₁ᵀ]
+        let e1 = r_bw.row(0).transpose();
+        let e2 = -r_bw.row(1).transpose();
         let r0 = self.state.dtc.acc_r0;
         // H Pθθ Hᵀ (2×2)
         let p = &self.state.p;
@@ -806,17 +812,21 @@ impl<T: Float> Mekf<T> {
         };
         let (pe1, pe2) = (pe(&e1), pe(&e2));
         let (c00, c01, c11) = (e2.dot(&pe2), -e2.dot(&pe1), e1.dot(&pe1));
-        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I
-        let mahalanobis2 = |y: &Vector2<T>, r: T| -> T {
+        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I, as the numerator yᵀ adj(S) y and the denominator det S
+        let mahalanobis2 = |y: &Vector2<T>, r: T| -> (T, T) {
             let (s00, s11) = (c00 + r, c11 + r);
-            (s11 * y.x * y.x - (c01 + c01) * y.x * y.y + s00 * y.y * y.y) / (s00 * s11 - c01 * c01)
+            (
+                s11 * y.x * y.x - (c01 + c01) * y.x * y.y + s00 * y.y * y.y,
+                s00 * s11 - c01 * c01,
+            )
         };
         // innovation consistency with the white-noise model → noise inflation λ
         // of the low-passed innovation: white noise of variance r₀ comes out of the
         // low-pass with variance r₀·dt/(2τ) but correlated over τ; its consistency is
         // judged against the geometric mean of the two, r₀·√(dt/(2τ))
         let kappa = if lowpassed { self.state.acc_lp_kappa } else { T::one() };
-        let nis = (mahalanobis2(&y, r0 * kappa) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
+        let (num, det) = mahalanobis2(&y, r0 * kappa);
+        let nis = (num / det * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
         if self.state.flags.at_rest {
             // at rest there is no linear acceleration: an inconsistent innovation is the
             // filter's own error, which the accelerometer must correct at full gain
@@ -825,12 +835,20 @@ impl<T: Float> Mekf<T> {
             let alpha = self.state.dtc.acc_nis_alpha;
             self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
         }
-        let excess = (self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL)).max(T::one());
-        let lambda = excess * excess;
-        self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && excess <= T::one();
+        // λ = max(1, ν̄/ACC_NIS_NOMINAL)², by a branch: the usual λ = 1 then waits for no division
+        let inflated = self.state.acc_nis > c::<T>(ACC_NIS_NOMINAL);
+        let lambda = if inflated {
+            let excess = self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL);
+            excess * excess
+        } else {
+            T::one()
+        };
+        self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && lambda <= T::one();
         let r = r0 * lambda;
-        // written so that a NaN distance fails the gate
-        let passes = mahalanobis2(&y, r) <= self.coef.acc_gate2 || self.state.flags.at_rest;
+        // d² ≤ gate² as num ≤ gate² det (det S > 0), without a division; written so that a
+        // NaN (or a det S ≤ 0, impossible for r > 0) fails the gate
+        let (num, det) = mahalanobis2(&y, r);
+        let passes = (num <= self.coef.acc_gate2 * det && det > T::zero()) || self.state.flags.at_rest;
         if !passes {
             self.state.health.gated_acc += 1;
             return false;
