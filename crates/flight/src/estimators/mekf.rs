@@ -952,8 +952,7 @@ impl<T: Float> Mekf<T> {
             *v += phi.cross(v);
         }
         let q = st.q.into_inner() * exp_rotation(&dtheta).into_inner();
-        // renormalize (one division, not four)
-        st.q = UnitQuaternion::new_unchecked(q * (T::one() / q.norm()));
+        st.q = UnitQuaternion::new_unchecked(q * inv_norm_near_one(q.norm_squared()));
         st.bias += dx.fixed_rows::<3>(BIAS);
         condition_covariance(&mut st.p);
     }
@@ -1115,6 +1114,20 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
     }
 }
 
+/// `1/√n` for the squared norm `n` of a quaternion that is unit but for rounding (a
+/// product of unit quaternions: `n = 1 + ε`, `|ε|` a few ulps). There it is one Newton
+/// step from 1, `(3 − n)/2 = 1/√n − 3ε²/8 + O(ε³)`, exact to rounding for
+/// `|ε| ≤ √ε_mach` and without the square root and division of `1/√n`, which sit on the
+/// filter's loop-carried chain; otherwise `1/√n` itself.
+#[inline]
+fn inv_norm_near_one<T: Float>(n: T) -> T {
+    if (n - T::one()).abs() <= T::default_epsilon().sqrt() {
+        (c::<T>(3.0) - n) * c::<T>(0.5)
+    } else {
+        T::one() / n.sqrt()
+    }
+}
+
 /// Coefficients `(τ, dt, b₀, a₁, a₂)` of the second-order Butterworth low-pass filter of
 /// time constant `τ` at step `dt` (bilinear transform, cut-off `√2/(2π τ)`, as VQF's);
 /// `b₁ = 2 b₀`, `b₂ = b₀`.
@@ -1146,8 +1159,8 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
     let (c1, c2) = if angle2 < series * series {
         let a4 = angle2 * angle2;
         (
-            c::<T>(0.5) - angle2 / c::<T>(24.0) + a4 / c::<T>(720.0),
-            c::<T>(1.0 / 6.0) - angle2 / c::<T>(120.0) + a4 / c::<T>(5040.0),
+            c::<T>(0.5) - angle2 * c::<T>(1.0 / 24.0) + a4 * c::<T>(1.0 / 720.0),
+            c::<T>(1.0 / 6.0) - angle2 * c::<T>(1.0 / 120.0) + a4 * c::<T>(1.0 / 5040.0),
         )
     } else {
         let angle = angle2.sqrt();
