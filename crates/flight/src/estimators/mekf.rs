@@ -752,7 +752,8 @@ impl<T: Float> Mekf<T> {
     /// The accelerometer update (module docs); returns whether it was fused.
     fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         self.state.tilt_consistent = false;
-        let nrm = acc.norm();
+        let nrm2 = acc.norm_squared();
+        let nrm = nrm2.sqrt();
         // τ changes only with the gyro PSD (learned at rest): computed again only then
         if self.state.acc_tau_psd != self.state.gyr_psd {
             self.state.acc_tau_psd = self.state.gyr_psd;
@@ -766,9 +767,11 @@ impl<T: Float> Mekf<T> {
         let lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
         // the specific force in the estimated world frame, R̂ a
         let w = mul3v(r_bw, acc);
-        // y = (e₁·z, e₂·z) with e₁ = R̂ᵀ e_N, e₂ = −R̂ᵀ e_E (module docs): the north and
-        // minus the east component of the measured direction in the world frame, R̂ z
-        let y = if tau > T::zero() {
+        // the measured direction in the world frame is R̂ z = v/|v|, v = R̂ a or its low-pass;
+        // y = (e₁·z, e₂·z) with e₁ = R̂ᵀ e_N, e₂ = −R̂ᵀ e_E (module docs) is the north and minus
+        // the east component of v/|v|. Kept as v_h = (v_N, −v_E) and 1/|v|² (y = v_h/|v|):
+        // the innovation consistency below needs no square root
+        let (v_h, inv_v2) = if tau > T::zero() {
             let st = &mut self.state;
             if st.acc_lp_coef[0] != tau || st.acc_lp_coef[1] != dt {
                 st.acc_lp_coef = butterworth2(tau, dt);
@@ -788,13 +791,13 @@ impl<T: Float> Mekf<T> {
             }
             if !lowpassed {
                 // at rest there is no linear acceleration to average out: the raw sample, without lag
-                Vector2::new(w.x, -w.y) * (T::one() / nrm)
+                (Vector2::new(w.x, -w.y), T::one() / nrm2)
             } else {
                 let lp = st.acc_lp;
-                Vector2::new(lp.x, -lp.y) * (T::one() / lp.norm())
+                (Vector2::new(lp.x, -lp.y), T::one() / lp.norm_squared())
             }
         } else {
-            Vector2::new(w.x, -w.y) * (T::one() / nrm)
+            (Vector2::new(w.x, -w.y), T::one() / nrm2)
         };
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
@@ -812,11 +815,12 @@ impl<T: Float> Mekf<T> {
         };
         let (pe1, pe2) = (pe(&e1), pe(&e2));
         let (c00, c01, c11) = (e2.dot(&pe2), -e2.dot(&pe1), e1.dot(&pe1));
-        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I, as the numerator yᵀ adj(S) y and the denominator det S
-        let mahalanobis2 = |y: &Vector2<T>, r: T| -> (T, T) {
+        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I, as the numerator v_hᵀ adj(S) v_h (y = v_h/|v|) and
+        // the denominator det S
+        let mahalanobis2 = |r: T| -> (T, T) {
             let (s00, s11) = (c00 + r, c11 + r);
             (
-                s11 * y.x * y.x - (c01 + c01) * y.x * y.y + s00 * y.y * y.y,
+                s11 * v_h.x * v_h.x - (c01 + c01) * v_h.x * v_h.y + s00 * v_h.y * v_h.y,
                 s00 * s11 - c01 * c01,
             )
         };
@@ -825,8 +829,8 @@ impl<T: Float> Mekf<T> {
         // low-pass with variance r₀·dt/(2τ) but correlated over τ; its consistency is
         // judged against the geometric mean of the two, r₀·√(dt/(2τ))
         let kappa = if lowpassed { self.state.acc_lp_kappa } else { T::one() };
-        let (num, det) = mahalanobis2(&y, r0 * kappa);
-        let nis = (num / det * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
+        let (num, det) = mahalanobis2(r0 * kappa);
+        let nis = (num * inv_v2 * (c::<T>(0.5) / det)).min(c(ACC_NIS_SAMPLE_MAX));
         if self.state.flags.at_rest {
             // at rest there is no linear acceleration: an inconsistent innovation is the
             // filter's own error, which the accelerometer must correct at full gain
@@ -835,24 +839,25 @@ impl<T: Float> Mekf<T> {
             let alpha = self.state.dtc.acc_nis_alpha;
             self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
         }
-        // λ = max(1, ν̄/ACC_NIS_NOMINAL)², by a branch: the usual λ = 1 then waits for no division
+        // λ = max(1, ν̄/ACC_NIS_NOMINAL)², by a branch: the usual λ = 1 then waits for nothing
         let inflated = self.state.acc_nis > c::<T>(ACC_NIS_NOMINAL);
         let lambda = if inflated {
-            let excess = self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL);
+            let excess = (self.state.acc_nis * c::<T>(1.0 / ACC_NIS_NOMINAL)).max(T::one());
             excess * excess
         } else {
             T::one()
         };
         self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && lambda <= T::one();
         let r = r0 * lambda;
-        // d² ≤ gate² as num ≤ gate² det (det S > 0), without a division; written so that a
-        // NaN (or a det S ≤ 0, impossible for r > 0) fails the gate
-        let (num, det) = mahalanobis2(&y, r);
-        let passes = (num <= self.coef.acc_gate2 * det && det > T::zero()) || self.state.flags.at_rest;
+        // d² ≤ gate² as num/|v|² ≤ gate² det (det S > 0), without a division; written so that
+        // a NaN (or a det S ≤ 0, impossible for r > 0) fails the gate
+        let (num, det) = mahalanobis2(r);
+        let passes = (num * inv_v2 <= self.coef.acc_gate2 * det && det > T::zero()) || self.state.flags.at_rest;
         if !passes {
             self.state.health.gated_acc += 1;
             return false;
         }
+        let y = v_h * inv_v2.sqrt();
         rows.push(-e2, y.x, r);
         rows.push(e1, y.y, r);
         true
