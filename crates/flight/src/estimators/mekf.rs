@@ -1542,21 +1542,15 @@ fn fuse_heading<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, h: &Vector3<T
     if !positive {
         return;
     }
+    // K = u uᵀ (U/s) per block, projected before the division (which then runs alongside)
     let inv = T::one() / s;
+    let ut = u * u.dot(&Vector3::new(uu[ATT], uu[ATT + 1], uu[ATT + 2]));
+    let ub = u * u.dot(&Vector3::new(uu[BIAS], uu[BIAS + 1], uu[BIAS + 2]));
     let mut k = [T::zero(); 6];
-    for i in 0..6 {
-        k[i] = uu[i] * inv;
+    for i in 0..3 {
+        k[ATT + i] = ut[i] * inv;
+        k[BIAS + i] = ub[i] * inv;
     }
-    let kt = Vector3::new(k[ATT], k[ATT + 1], k[ATT + 2]);
-    let kp = u * u.dot(&kt);
-    k[ATT] = kp.x;
-    k[ATT + 1] = kp.y;
-    k[ATT + 2] = kp.z;
-    let kb = Vector3::new(k[BIAS], k[BIAS + 1], k[BIAS + 2]);
-    let kbp = u * u.dot(&kb);
-    k[BIAS] = kbp.x;
-    k[BIAS + 1] = kbp.y;
-    k[BIAS + 2] = kbp.z;
     let nu = y - (h.x * dx[ATT] + h.y * dx[ATT + 1] + h.z * dx[ATT + 2]);
     for i in 0..6 {
         dx[i] += k[i] * nu;
