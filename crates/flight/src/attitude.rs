@@ -119,9 +119,11 @@ pub fn atan2_fast<T: Float>(y: T, x: T) -> T {
     let z = t * t;
     let w = z * z;
     let ac = |i: usize| c::<T>(ATAN_COEF[i]);
-    // odd and even coefficients as two polynomials in w = t⁴ (fdlibm's split)
-    let s1 = z * (ac(0) + w * (ac(2) + w * (ac(4) + w * (ac(6) + w * (ac(8) + w * ac(10))))));
-    let s2 = w * (ac(1) + w * (ac(3) + w * (ac(5) + w * (ac(7) + w * ac(9)))));
+    // odd and even coefficients as two polynomials in w = t⁴ (fdlibm's split), each by
+    // Estrin's scheme in w, w² and w⁴ (three levels of products where Horner has five)
+    let (w2, w4) = (w * w, w * w * (w * w));
+    let s1 = z * ((ac(0) + w * ac(2)) + w2 * (ac(4) + w * ac(6)) + w4 * (ac(8) + w * ac(10)));
+    let s2 = w * ((ac(1) + w * ac(3)) + w2 * (ac(5) + w * ac(7)) + w4 * ac(9));
     // base + atan t = hi − ((t (s1 + s2) − lo) − t)
     let mut angle = hi - ((t * (s1 + s2) - lo) - t);
     if x.is_sign_negative() {
