@@ -613,11 +613,11 @@ struct State<T: Float> {
     acc_nis: T,
     /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
     tilt_consistent: bool,
-    /// low-pass filtered specific force in the estimated world frame (m/s²)
-    acc_lp: Vector3<T>,
-    /// the low-pass filter's two state vectors (transposed direct form II)
+    /// the two state vectors (transposed direct form II) of the low-pass filter of the
+    /// specific force in the estimated world frame (m/s²); its output is computed, and
+    /// used, in the same step
     acc_lp_s: [Vector3<T>; 2],
-    /// `acc_lp` holds a value
+    /// the low-pass filter has been started
     acc_lp_primed: bool,
     /// the low-pass coefficients `(τ, dt, b₀, a₁, a₂)` they were computed for
     acc_lp_coef: [T; 5],
@@ -691,7 +691,6 @@ impl<T: Float> Mekf<T> {
             initialized,
             acc_nis: T::one(),
             tilt_consistent: false,
-            acc_lp: Vector3::zeros(),
             acc_lp_s: [Vector3::zeros(); 2],
             acc_lp_primed: false,
             acc_lp_coef: [T::zero(); 5],
@@ -779,21 +778,20 @@ impl<T: Float> Mekf<T> {
             }
             let [_, _, b0, a1, a2] = st.acc_lp_coef;
             st.acc_lp_age += dt;
-            if st.acc_lp_primed {
+            let lp = if st.acc_lp_primed {
                 let out = w * b0 + st.acc_lp_s[0];
                 st.acc_lp_s[0] = w * (b0 + b0) - out * a1 + st.acc_lp_s[1];
                 st.acc_lp_s[1] = w * b0 - out * a2;
-                st.acc_lp = out;
+                out
             } else {
-                st.acc_lp = w;
                 st.acc_lp_s = [w * (T::one() - b0), w * (b0 - a2)];
                 st.acc_lp_primed = true;
-            }
+                w
+            };
             if !lowpassed {
                 // at rest there is no linear acceleration to average out: the raw sample, without lag
                 (Vector2::new(w.x, -w.y), T::one() / nrm2)
             } else {
-                let lp = st.acc_lp;
                 (Vector2::new(lp.x, -lp.y), T::one() / lp.norm_squared())
             }
         } else {
@@ -952,7 +950,6 @@ impl<T: Float> Mekf<T> {
         let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
         // the low-pass state lives in the estimated world frame: it turns with the correction
         let phi = mul3v(r_bw, &dtheta);
-        st.acc_lp += phi.cross(&st.acc_lp);
         for v in st.acc_lp_s.iter_mut() {
             *v += phi.cross(v);
         }
