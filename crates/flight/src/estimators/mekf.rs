@@ -362,7 +362,7 @@ impl<T: Float> Coefficients<T> {
 }
 
 /// The per-sample quantities that depend on `dt` only (and on [`Params`]): computed again
-/// only when `dt` changes ([`DtCache::get`]), so a constant sample rate pays no division
+/// only when `dt` changes ([`DtCache::refresh`]), so a constant sample rate pays no division
 /// for them. Each is the very expression it replaces: bit-identical results.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct DtCache<T> {
@@ -391,7 +391,7 @@ struct DtCache<T> {
 }
 
 impl<T: Float> DtCache<T> {
-    /// An empty cache (filled by the first [`DtCache::get`]).
+    /// An empty cache (filled by the first [`DtCache::refresh`]).
     fn new() -> Self {
         Self {
             dt: T::zero(),
@@ -408,9 +408,10 @@ impl<T: Float> DtCache<T> {
         }
     }
 
-    /// The quantities for `dt`, computed again only when `dt` differs from the last call's.
+    /// Make the cache hold the quantities for `dt`: computed again only when `dt` differs
+    /// from the last call's.
     #[inline]
-    fn get(&mut self, p: &Params<T>, k: &Coefficients<T>, dt: T) -> Self {
+    fn refresh(&mut self, p: &Params<T>, k: &Coefficients<T>, dt: T) {
         if self.dt != dt {
             *self = Self {
                 dt,
@@ -426,7 +427,6 @@ impl<T: Float> DtCache<T> {
                 rest_acc_th: k.rest_acc_var + k.rest_acc_noise / dt,
             };
         }
-        *self
     }
 }
 
@@ -1040,7 +1040,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
             return self.output();
         }
 
-        self.state.dtc.get(&self.params, &self.coef, dt);
+        self.state.dtc.refresh(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
         self.propagate(&omega, dt);
 
