@@ -48,10 +48,14 @@
 //! * **Accelerometer** — the direction of gravity. Predicted unit specific force
 //!   `ĥ = −R̂ᵀ e_D` ([`specific_force_direction`]); with `R = R̂ Exp(δθ)`,
 //!   `h(δθ) = Exp(−[δθ]×) ĥ ≈ ĥ + ĥ × δθ`. Projected on an orthonormal basis
-//!   `(e₁, e₂)` of the plane normal to `ĥ` ([`tangent_basis`], `e₂ = ĥ × e₁`), the
+//!   `(e₁, e₂)` of the plane normal to `ĥ` (`e₂ = ĥ × e₁`), the
 //!   measurement `z = a/|a|` gives `y = (e₁·z, e₂·z)` and
 //!   `H_θ = [−e₂ᵀ; e₁ᵀ]` (because `e₁ × ĥ = −e₂`, `e₂ × ĥ = e₁`),
-//!   ([`acc_jacobian`]); noise `r = λ σ_a²/(dt g²)` per axis. Linear
+//!   ([`acc_jacobian`]). The filter takes the world's horizontal axes seen in the body,
+//!   `e₁ = R̂ᵀ e_N` and `e₂ = −R̂ᵀ e_E` (the first two rows of `R̂`: orthonormal at every
+//!   attitude and free to compute), so `y = ((R̂ z)_N, −(R̂ z)_E)`; the noise being
+//!   isotropic, any other basis ([`tangent_basis`] builds one from body axes) rotates `y`
+//!   and `H_θ` alike and gives the same update. Noise `r = λ σ_a²/(dt g²)` per axis. Linear
 //!   acceleration is not white noise, so `λ ≥ 1` adapts it:
 //!   `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)²` with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
 //!   normalized innovation squared per degree of freedom `d²/2` computed with
@@ -160,6 +164,7 @@
 //! ```
 
 use super::AttitudeEstimator;
+use crate::attitude::{asin_fast, atan2_fast};
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector};
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
@@ -381,6 +386,83 @@ impl<T: Float> Coefficients<T> {
     }
 }
 
+/// The per-sample quantities that depend on `dt` only (and on [`Params`]): computed again
+/// only when `dt` changes ([`DtCache::refresh`]), so a constant sample rate pays no division
+/// for them. Each is the very expression it replaces: bit-identical results.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DtCache<T> {
+    /// the `dt` the others were computed for (s; 0: none yet — a usable `dt` is positive)
+    dt: T,
+    /// σ_b² dt³/3: the bias random walk's part of `Q_θθ`
+    q_tt_bias: T,
+    /// −σ_b² dt²/2: `Q_θb`
+    q_tb: T,
+    /// σ_b² dt: `Q_bb`
+    q_bb: T,
+    /// accelerometer direction noise variance `r₀ = σ_a²/(g² dt)`
+    acc_r0: T,
+    /// the innovation-consistency mean's smoothing factor `dt/(acc_adapt_time + dt)`
+    acc_nis_alpha: T,
+    /// compass heading noise variance `compass_psd/dt`
+    compass_r: T,
+    /// magnetometer direction white-noise variance `σ_m²/dt`
+    mag_r: T,
+    /// the delay estimate's high-pass smoothing factor `dt/(MAG_DELAY_HIGHPASS_TIME + dt)`
+    mag_delay_alpha: T,
+    /// the zero-rate pseudo-measurement's noise variance `σ_g²/dt + rest_rate_std²`
+    zero_rate_r: T,
+    /// the rest detector's smoothing factor `min(1, dt/(rest_window + dt))`
+    rest_alpha: T,
+    /// the rest detector's gyro variance threshold `rest_gyr_std² + 6 σ_g²/dt`
+    rest_gyr_th: T,
+    /// the rest detector's accelerometer variance threshold `rest_acc_std² + 6 σ_a²/dt`
+    rest_acc_th: T,
+}
+
+impl<T: Float> DtCache<T> {
+    /// An empty cache (filled by the first [`DtCache::refresh`]).
+    fn new() -> Self {
+        Self {
+            dt: T::zero(),
+            q_tt_bias: T::zero(),
+            q_tb: T::zero(),
+            q_bb: T::zero(),
+            acc_r0: T::zero(),
+            acc_nis_alpha: T::zero(),
+            compass_r: T::zero(),
+            mag_r: T::zero(),
+            mag_delay_alpha: T::zero(),
+            zero_rate_r: T::zero(),
+            rest_alpha: T::zero(),
+            rest_gyr_th: T::zero(),
+            rest_acc_th: T::zero(),
+        }
+    }
+
+    /// Make the cache hold the quantities for `dt`: computed again only when `dt` differs
+    /// from the last call's.
+    #[inline]
+    fn refresh(&mut self, p: &Params<T>, k: &Coefficients<T>, dt: T) {
+        if self.dt != dt {
+            *self = Self {
+                dt,
+                q_tt_bias: k.bias_psd * dt * dt * dt / c::<T>(3.0),
+                q_tb: -k.bias_psd * dt * dt / c::<T>(2.0),
+                q_bb: k.bias_psd * dt,
+                acc_r0: k.acc_dir_psd / dt,
+                acc_nis_alpha: dt / (p.acc_adapt_time + dt),
+                compass_r: k.compass_psd / dt,
+                mag_r: k.mag_psd / dt,
+                mag_delay_alpha: dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt),
+                zero_rate_r: k.gyr_psd / dt + k.rest_rate_var,
+                rest_alpha: (dt / (p.rest_window + dt)).min(T::one()),
+                rest_gyr_th: k.rest_gyr_var + k.rest_gyr_noise / dt,
+                rest_acc_th: k.rest_acc_var + k.rest_acc_noise / dt,
+            };
+        }
+    }
+}
+
 /// Rest detector: first-order low-pass mean and variance (time constant
 /// `rest_window`) of the gyro and the accelerometer; at rest when, for
 /// `rest_min_time`, the gyro variance is below `rest_gyr_std² + 2·3 σ_g²/dt`,
@@ -418,23 +500,25 @@ impl<T: Float> RestDetector<T> {
     }
 
     /// Feed one sample (valid gyro and accelerometer); returns whether at rest.
+    /// `dtc` holds the smoothing factor and the thresholds for this `dt`.
     #[allow(clippy::too_many_arguments)]
     fn update(
         &mut self,
         p: &Params<T>,
         k: &Coefficients<T>,
-        dt: T,
+        dtc: &DtCache<T>,
         gyr: &Vector3<T>,
         acc: &Vector3<T>,
         bias: &Vector3<T>,
     ) -> bool {
+        let dt = dtc.dt;
         if self.primed == 0 {
             self.gyr_mean = *gyr;
             self.acc_mean = *acc;
             self.primed = 1;
             return false;
         }
-        let alpha = (dt / (p.rest_window + dt)).min(T::one());
+        let alpha = dtc.rest_alpha;
         self.gyr_mean += (*gyr - self.gyr_mean) * alpha;
         self.acc_mean += (*acc - self.acc_mean) * alpha;
         let dg = (*gyr - self.gyr_mean).norm_squared();
@@ -447,8 +531,7 @@ impl<T: Float> RestDetector<T> {
             self.gyr_var += (dg - self.gyr_var) * alpha;
             self.acc_var += (da - self.acc_var) * alpha;
         }
-        let gyr_th = k.rest_gyr_var + k.rest_gyr_noise / dt;
-        let acc_th = k.rest_acc_var + k.rest_acc_noise / dt;
+        let (gyr_th, acc_th) = (dtc.rest_gyr_th, dtc.rest_acc_th);
         let still =
             self.gyr_var < gyr_th && self.acc_var < acc_th && (self.gyr_mean - bias).norm_squared() < k.rest_rate_max2;
         if still {
@@ -563,11 +646,11 @@ struct State<T: Float> {
     acc_nis: T,
     /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
     tilt_consistent: bool,
-    /// low-pass filtered specific force in the estimated world frame (m/s²)
-    acc_lp: Vector3<T>,
-    /// the low-pass filter's two state vectors (transposed direct form II)
+    /// the two state vectors (transposed direct form II) of the low-pass filter of the
+    /// specific force in the estimated world frame (m/s²); its output is computed, and
+    /// used, in the same step
     acc_lp_s: [Vector3<T>; 2],
-    /// `acc_lp` holds a value
+    /// the low-pass filter has been started
     acc_lp_primed: bool,
     /// the low-pass coefficients `(τ, dt, b₀, a₁, a₂)` they were computed for
     acc_lp_coef: [T; 5],
@@ -587,6 +670,8 @@ struct State<T: Float> {
     mag_delay_var: T,
     /// low-pass means of the heading innovation and of its delay sensitivity
     mag_delay_means: [T; 2],
+    /// the quantities that depend on `dt` only, for the last `dt`
+    dtc: DtCache<T>,
     mag: MagReference<T>,
     rest: RestDetector<T>,
     flags: EstimateFlags,
@@ -651,7 +736,6 @@ impl<T: Float> Mekf<T> {
             initialized,
             acc_nis: T::one(),
             tilt_consistent: false,
-            acc_lp: Vector3::zeros(),
             acc_lp_s: [Vector3::zeros(); 2],
             acc_lp_primed: false,
             acc_lp_coef: [T::zero(); 5],
@@ -663,6 +747,7 @@ impl<T: Float> Mekf<T> {
             mag_delay: T::zero(),
             mag_delay_var: p.mag_delay_std * p.mag_delay_std,
             mag_delay_means: [T::zero(); 2],
+            dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
             flags: EstimateFlags::default(),
@@ -696,10 +781,9 @@ impl<T: Float> Mekf<T> {
         }
         let mut ptb_new = x;
         let mut pbb_new = pbb;
-        let k = &self.coef;
-        let q_tt = self.state.gyr_psd * dt + k.bias_psd * dt * dt * dt / c::<T>(3.0);
-        let q_tb = -k.bias_psd * dt * dt / c::<T>(2.0);
-        let q_bb = k.bias_psd * dt;
+        let dtc = &self.state.dtc;
+        let q_tt = self.state.gyr_psd * dt + dtc.q_tt_bias;
+        let (q_tb, q_bb) = (dtc.q_tb, dtc.q_bb);
         for i in 0..3 {
             ptt_new[(i, i)] += q_tt;
             ptb_new[(i, i)] += q_tb;
@@ -715,7 +799,8 @@ impl<T: Float> Mekf<T> {
     /// The accelerometer update (module docs); returns whether it was fused.
     fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         self.state.tilt_consistent = false;
-        let nrm = acc.norm();
+        let nrm2 = acc.norm_squared();
+        let nrm = nrm2.sqrt();
         // τ changes only with the gyro PSD (learned at rest): computed again only then
         if self.state.acc_tau_psd != self.state.gyr_psd {
             self.state.acc_tau_psd = self.state.gyr_psd;
@@ -727,8 +812,13 @@ impl<T: Float> Mekf<T> {
         let tau = self.state.acc_tau;
         // the low-pass output is used once it has seen a time constant of samples, and not at rest
         let lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
-        let z = if tau > T::zero() {
-            let w = r_bw * acc;
+        // the specific force in the estimated world frame, R̂ a
+        let w = mul3v(r_bw, acc);
+        // the measured direction in the world frame is R̂ z = v/|v|, v = R̂ a or its low-pass;
+        // y = (e₁·z, e₂·z) with e₁ = R̂ᵀ e_N, e₂ = −R̂ᵀ e_E (module docs) is the north and minus
+        // the east component of v/|v|. Kept as v_h = (v_N, −v_E) and 1/|v|² (y = v_h/|v|):
+        // the innovation consistency below needs no square root
+        let (v_h, inv_v2) = if tau > T::zero() {
             let st = &mut self.state;
             if st.acc_lp_coef[0] != tau || st.acc_lp_coef[1] != dt {
                 st.acc_lp_coef = butterworth2(tau, dt);
@@ -736,36 +826,34 @@ impl<T: Float> Mekf<T> {
             }
             let [_, _, b0, a1, a2] = st.acc_lp_coef;
             st.acc_lp_age += dt;
-            if st.acc_lp_primed {
-                let y = w * b0 + st.acc_lp_s[0];
-                st.acc_lp_s[0] = w * (b0 + b0) - y * a1 + st.acc_lp_s[1];
-                st.acc_lp_s[1] = w * b0 - y * a2;
-                st.acc_lp = y;
+            let lp = if st.acc_lp_primed {
+                let out = w * b0 + st.acc_lp_s[0];
+                st.acc_lp_s[0] = w * (b0 + b0) - out * a1 + st.acc_lp_s[1];
+                st.acc_lp_s[1] = w * b0 - out * a2;
+                out
             } else {
-                st.acc_lp = w;
                 st.acc_lp_s = [w * (T::one() - b0), w * (b0 - a2)];
                 st.acc_lp_primed = true;
-            }
+                w
+            };
             if !lowpassed {
                 // at rest there is no linear acceleration to average out: the raw sample, without lag
-                acc * (T::one() / nrm)
+                (Vector2::new(w.x, -w.y), T::one() / nrm2)
             } else {
-                let lp = r_bw.transpose() * st.acc_lp;
-                lp * (T::one() / lp.norm())
+                (Vector2::new(lp.x, -lp.y), T::one() / lp.norm_squared())
             }
         } else {
-            acc * (T::one() / nrm)
+            (Vector2::new(w.x, -w.y), T::one() / nrm2)
         };
         if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
             self.state.health.gated_acc += 1;
             return false;
         }
-        // −R̂ᵀ e_D: minus the third row of R̂ (specific_force_direction)
-        let h = -r_bw.row(2).transpose();
-        let (e1, e2) = tangent_basis(&h);
-        // H_θ = [−e₂ᵀ; e₁ᵀ] (acc_jacobian)
-        let y = Vector2::new(e1.dot(&z), e2.dot(&z));
-        let r0 = self.coef.acc_dir_psd / dt;
+        // the tangent basis of ĥ = −R̂ᵀ e_D in the world's horizontal axes: e₁ = R̂ᵀ e_N and
+        // −e₂ = R̂ᵀ e_E are the first two rows of R̂ (orthonormal at every attitude); H_θ = [−e₂ᵀ; e₁ᵀ]
+        let e1 = r_bw.row(0).transpose();
+        let e2 = -r_bw.row(1).transpose();
+        let r0 = self.state.dtc.acc_r0;
         // H Pθθ Hᵀ (2×2)
         let p = &self.state.p;
         let pe = |e: &Vector3<T>| -> Vector3<T> {
@@ -773,35 +861,49 @@ impl<T: Float> Mekf<T> {
         };
         let (pe1, pe2) = (pe(&e1), pe(&e2));
         let (c00, c01, c11) = (e2.dot(&pe2), -e2.dot(&pe1), e1.dot(&pe1));
-        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I
-        let mahalanobis2 = |y: &Vector2<T>, r: T| -> T {
+        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I, as the numerator v_hᵀ adj(S) v_h (y = v_h/|v|) and
+        // the denominator det S
+        let mahalanobis2 = |r: T| -> (T, T) {
             let (s00, s11) = (c00 + r, c11 + r);
-            (s11 * y.x * y.x - (c01 + c01) * y.x * y.y + s00 * y.y * y.y) / (s00 * s11 - c01 * c01)
+            (
+                s11 * v_h.x * v_h.x - (c01 + c01) * v_h.x * v_h.y + s00 * v_h.y * v_h.y,
+                s00 * s11 - c01 * c01,
+            )
         };
         // innovation consistency with the white-noise model → noise inflation λ
         // of the low-passed innovation: white noise of variance r₀ comes out of the
         // low-pass with variance r₀·dt/(2τ) but correlated over τ; its consistency is
         // judged against the geometric mean of the two, r₀·√(dt/(2τ))
         let kappa = if lowpassed { self.state.acc_lp_kappa } else { T::one() };
-        let nis = (mahalanobis2(&y, r0 * kappa) * c::<T>(0.5)).min(c(ACC_NIS_SAMPLE_MAX));
+        let (num, det) = mahalanobis2(r0 * kappa);
+        let nis = (num * inv_v2 * (c::<T>(0.5) / det)).min(c(ACC_NIS_SAMPLE_MAX));
         if self.state.flags.at_rest {
             // at rest there is no linear acceleration: an inconsistent innovation is the
             // filter's own error, which the accelerometer must correct at full gain
             self.state.acc_nis = T::one();
         } else if nis.is_finite() {
-            let alpha = dt / (self.params.acc_adapt_time + dt);
+            let alpha = self.state.dtc.acc_nis_alpha;
             self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
         }
-        let excess = (self.state.acc_nis / c::<T>(ACC_NIS_NOMINAL)).max(T::one());
-        let lambda = excess * excess;
-        self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && excess <= T::one();
+        // λ = max(1, ν̄/ACC_NIS_NOMINAL)², by a branch: the usual λ = 1 then waits for nothing
+        let inflated = self.state.acc_nis > c::<T>(ACC_NIS_NOMINAL);
+        let lambda = if inflated {
+            let excess = (self.state.acc_nis * c::<T>(1.0 / ACC_NIS_NOMINAL)).max(T::one());
+            excess * excess
+        } else {
+            T::one()
+        };
+        self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && lambda <= T::one();
         let r = r0 * lambda;
-        // written so that a NaN distance fails the gate
-        let passes = mahalanobis2(&y, r) <= self.coef.acc_gate2 || self.state.flags.at_rest;
+        // d² ≤ gate² as num/|v|² ≤ gate² det (det S > 0), without a division; written so that
+        // a NaN (or a det S ≤ 0, impossible for r > 0) fails the gate
+        let (num, det) = mahalanobis2(r);
+        let passes = (num * inv_v2 <= self.coef.acc_gate2 * det && det > T::zero()) || self.state.flags.at_rest;
         if !passes {
             self.state.health.gated_acc += 1;
             return false;
         }
+        let y = v_h * inv_v2.sqrt();
         rows.push(-e2, y.x, r);
         rows.push(e1, y.y, r);
         true
@@ -857,13 +959,13 @@ impl<T: Float> Mekf<T> {
         let g_world = Vector3::new(-w.z * w.x * inv_n, -w.z * w.y * inv_n, T::one());
         let h = r_bw.transpose() * g_world;
         let ts = self.params.mag_timing_std;
-        let r = (self.coef.mag_psd / dt + ts * ts * omega.norm_squared()) * w2 * inv_n;
+        let r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
         mag.push(h, y, r);
         // the delay's scalar Kalman update: y ≈ s (δ − δ̂), s = ∂α/∂δ̂, on the high-passed
         // y and s, so that a slow heading error is not taken for a delay (module docs)
         let d = mul3v(r_bw, &wxm);
         let sens = (w.y * d.x - w.x * d.y) * inv_n;
-        let alpha = dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt);
+        let alpha = st.dtc.mag_delay_alpha;
         st.mag_delay_means[0] += (y - st.mag_delay_means[0]) * alpha;
         st.mag_delay_means[1] += (sens - st.mag_delay_means[1]) * alpha;
         let (yh, sh) = (y - st.mag_delay_means[0], sens - st.mag_delay_means[1]);
@@ -880,7 +982,7 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The 2-axis compass update (module docs); returns whether it was fused.
-    fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+    fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, rows: &mut Rows<T>) -> bool {
         let st = &mut self.state;
         let nb = r_bw.row(0).transpose();
         let n2 = nb.x * nb.x + nb.y * nb.y;
@@ -895,14 +997,14 @@ impl<T: Float> Mekf<T> {
         // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
         let u = r_bw.row(2).transpose();
         let h = u * hj.dot(&u);
-        let r = self.coef.compass_psd / dt;
+        let r = st.dtc.compass_r;
         rows.push(h, innovation, r);
         true
     }
 
     /// Zero-rate pseudo-measurement at rest: `ω_m = b + n` (`H = [0, I]`).
-    fn fuse_zero_rate(&mut self, gyr: &Vector3<T>, dt: T, dx: &mut Vector6<T>) {
-        let r = self.coef.gyr_psd / dt + self.coef.rest_rate_var;
+    fn fuse_zero_rate(&mut self, gyr: &Vector3<T>, dx: &mut Vector6<T>) {
+        let r = self.state.dtc.zero_rate_r;
         let y = gyr - self.state.bias;
         let h = [Vector3::x(), Vector3::y(), Vector3::z()];
         fuse_batch::<T, BIAS, 3>(&mut self.state.p, dx, &h, &[y.x, y.y, y.z], &[r, r, r]);
@@ -915,13 +1017,11 @@ impl<T: Float> Mekf<T> {
         let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
         // the low-pass state lives in the estimated world frame: it turns with the correction
         let phi = mul3v(r_bw, &dtheta);
-        st.acc_lp += phi.cross(&st.acc_lp);
         for v in st.acc_lp_s.iter_mut() {
             *v += phi.cross(v);
         }
         let q = st.q.into_inner() * exp_rotation(&dtheta).into_inner();
-        // renormalize (one division, not four)
-        st.q = UnitQuaternion::new_unchecked(q * (T::one() / q.norm()));
+        st.q = UnitQuaternion::new_unchecked(q * inv_norm_near_one(q.norm_squared()));
         st.bias += dx.fixed_rows::<3>(BIAS);
         condition_covariance(&mut st.p);
     }
@@ -1007,6 +1107,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
             return self.output();
         }
 
+        self.state.dtc.refresh(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
         self.propagate(&omega, dt);
 
@@ -1019,7 +1120,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         let mut mag_rows = Rows::new();
         let mag_fused = match (sample.mag, mag_valid) {
             (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &omega, &r_bw, dt, &mut mag_rows),
-            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, dt, &mut rows),
+            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, &mut rows),
             _ => false,
         };
         // accelerometer and magnetometer rows in one Joseph update
@@ -1045,17 +1146,17 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
 
         if acc_ok {
             let bias = self.state.bias;
-            let (p, k) = (&self.params, &self.coef);
+            let (p, k, dtc) = (&self.params, &self.coef, &self.state.dtc);
             flags.at_rest = self
                 .state
                 .rest
-                .update(p, k, dt, &sample.gyr_body, &sample.acc_body, &bias);
+                .update(p, k, dtc, &sample.gyr_body, &sample.acc_body, &bias);
             if flags.at_rest {
                 if self.params.gyr_noise_from_rest {
                     let measured = self.state.rest.gyr_var * dt / c::<T>(3.0);
                     self.state.gyr_psd = measured.min(self.state.gyr_psd);
                 }
-                self.fuse_zero_rate(&sample.gyr_body, dt, &mut dx);
+                self.fuse_zero_rate(&sample.gyr_body, &mut dx);
             }
         }
         self.apply_correction(&dx, &r_bw);
@@ -1079,6 +1180,20 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
 
     fn health(&self) -> Health {
         self.state.health
+    }
+}
+
+/// `1/√n` for the squared norm `n` of a quaternion that is unit but for rounding (a
+/// product of unit quaternions: `n = 1 + ε`, `|ε|` a few ulps). There it is one Newton
+/// step from 1, `(3 − n)/2 = 1/√n − 3ε²/8 + O(ε³)`, exact to rounding for
+/// `|ε| ≤ √ε_mach` and without the square root and division of `1/√n`, which sit on the
+/// filter's loop-carried chain; otherwise `1/√n` itself.
+#[inline]
+fn inv_norm_near_one<T: Float>(n: T) -> T {
+    if (n - T::one()).abs() <= T::default_epsilon().sqrt() {
+        (c::<T>(3.0) - n) * c::<T>(0.5)
+    } else {
+        T::one() / n.sqrt()
     }
 }
 
@@ -1113,8 +1228,8 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
     let (c1, c2) = if angle2 < series * series {
         let a4 = angle2 * angle2;
         (
-            c::<T>(0.5) - angle2 / c::<T>(24.0) + a4 / c::<T>(720.0),
-            c::<T>(1.0 / 6.0) - angle2 / c::<T>(120.0) + a4 / c::<T>(5040.0),
+            c::<T>(0.5) - angle2 * c::<T>(1.0 / 24.0) + a4 * c::<T>(1.0 / 720.0),
+            c::<T>(1.0 / 6.0) - angle2 * c::<T>(1.0 / 120.0) + a4 * c::<T>(1.0 / 5040.0),
         )
     } else {
         let angle = angle2.sqrt();
@@ -1131,8 +1246,10 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
 /// [`crate::attitude::euler_from_quaternion`] (to rounding), from
 /// `φ = atan2(r₂₁, r₂₂)`, `θ = −asin(r₂₀)`, `ψ = atan2(r₁₀, r₀₀)` without the
 /// `cos θ` and the four divisions by it that nalgebra's `euler_angles` spends
-/// (`atan2` needs no common positive factor). At `|r₂₀| ≥ 1` (θ = ∓90°) it takes
-/// nalgebra's branches: yaw 0 and the roll that keeps `R`.
+/// (`atan2` needs no common positive factor), and with the libm-free
+/// [`atan2_fast`]/[`asin_fast`] (within 2 ulp of libm's: 4.5e-16 rad for `atan2`, and
+/// `asin` near ±90° only as ill-conditioned as libm's own). At `|r₂₀| ≥ 1` (θ = ∓90°) it
+/// takes nalgebra's branches: yaw 0 and the roll that keeps `R`.
 #[inline]
 pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
     // the five entries of R the angles need, as nalgebra's `to_rotation_matrix` computes them
@@ -1146,9 +1263,9 @@ pub fn euler_zyx<T: Float>(q: &UnitQuaternion<T>) -> Euler<T> {
         let r10 = w * k * two + i * j * two;
         let r00 = ww + ii - jj - kk;
         Euler {
-            roll: r21.atan2(r22),
-            pitch: -r20.asin(),
-            yaw: r10.atan2(r00),
+            roll: atan2_fast(r21, r22),
+            pitch: -asin_fast(r20),
+            yaw: atan2_fast(r10, r00),
         }
     } else {
         euler_zyx_gimbal(q, r20)
@@ -1489,21 +1606,15 @@ fn fuse_heading<T: Float>(p: &mut Matrix6<T>, dx: &mut Vector6<T>, h: &Vector3<T
     if !positive {
         return;
     }
+    // K = u uᵀ (U/s) per block, projected before the division (which then runs alongside)
     let inv = T::one() / s;
+    let ut = u * u.dot(&Vector3::new(uu[ATT], uu[ATT + 1], uu[ATT + 2]));
+    let ub = u * u.dot(&Vector3::new(uu[BIAS], uu[BIAS + 1], uu[BIAS + 2]));
     let mut k = [T::zero(); 6];
-    for i in 0..6 {
-        k[i] = uu[i] * inv;
+    for i in 0..3 {
+        k[ATT + i] = ut[i] * inv;
+        k[BIAS + i] = ub[i] * inv;
     }
-    let kt = Vector3::new(k[ATT], k[ATT + 1], k[ATT + 2]);
-    let kp = u * u.dot(&kt);
-    k[ATT] = kp.x;
-    k[ATT + 1] = kp.y;
-    k[ATT + 2] = kp.z;
-    let kb = Vector3::new(k[BIAS], k[BIAS + 1], k[BIAS + 2]);
-    let kbp = u * u.dot(&kb);
-    k[BIAS] = kbp.x;
-    k[BIAS + 1] = kbp.y;
-    k[BIAS + 2] = kbp.z;
     let nu = y - (h.x * dx[ATT] + h.y * dx[ATT + 1] + h.z * dx[ATT + 2]);
     for i in 0..6 {
         dx[i] += k[i] * nu;
