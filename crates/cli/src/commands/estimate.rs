@@ -480,7 +480,7 @@ pub struct Args {
     /// Without a movement column, score the samples from this many seconds after the start.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub skip_s: f64,
-    /// Write each filter's estimates to DIR/<filter>.csv and the report to DIR/report.json.
+    /// Write each filter's estimates to DIR/FILTER.csv and the report to DIR/report.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print the report as JSON.

@@ -35,7 +35,7 @@
 //! `Q = [[σ_g² dt + σ_b² dt³/3, −σ_b² dt²/2], [−σ_b² dt²/2, σ_b² dt]] ⊗ I₃` (the
 //! `J_r` factor on the noise is dropped: it is a rotation to first order and
 //! `σ_g² I` is isotropic). `P⁺ = Φ P Φᵀ + Q` is computed by 3×3 blocks
-//! ([`Mekf::propagate`]).
+//! (`Mekf::propagate`).
 //!
 //! # Measurements
 //! The accelerometer's two rows and the magnetometer's (or compass's) row are
