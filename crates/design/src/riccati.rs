@@ -128,6 +128,52 @@ fn check_problem(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatr
 
 /// `B R⁻¹ Bᵀ`, symmetric positive semidefinite by construction (`R = L Lᵀ`,
 /// `G = (B L⁻ᵀ)(B L⁻ᵀ)ᵀ`).
+/// The input checks every solver makes (shapes, symmetry and definiteness, stabilizability of
+/// `(A, B)`, detectability of `(Q, A)` for `time`), then `G = B R⁻¹ Bᵀ`.
+fn checked_gain(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    time: Time,
+) -> Result<DMatrix<f64>> {
+    check_problem(a, b, q, r)?;
+    let eig_a = checks::eigenvalues(a)?;
+    checks::check_stabilizable_with(a, &eig_a, b, time)?;
+    checks::check_detectable_with(a, &eig_a, q, time)?;
+    gain_matrix(b, r)
+}
+
+/// Up to `steps` Newton refinements of a Riccati solution `x` with residual matrix `res`: each
+/// `step(x, res)` proposes a correction ΔX, `residual(x)` gives the residual matrix of a
+/// candidate (`None`: not defined there); a correction is kept only while it lowers `‖Res‖`.
+/// Returns the refined solution, its residual norm and the number of corrections kept.
+fn refine(
+    mut x: DMatrix<f64>,
+    mut res: DMatrix<f64>,
+    steps: usize,
+    step: impl Fn(&DMatrix<f64>, &DMatrix<f64>) -> Option<DMatrix<f64>>,
+    residual: impl Fn(&DMatrix<f64>) -> Option<DMatrix<f64>>,
+) -> (DMatrix<f64>, f64, usize) {
+    let mut norm = res.norm();
+    let mut kept = 0;
+    for _ in 0..steps {
+        let Some(dx) = step(&x, &res) else { break };
+        let x_new = &x + dx;
+        let Some(res_new) = residual(&x_new) else { break };
+        let n_new = res_new.norm();
+        if n_new < norm {
+            x = x_new;
+            res = res_new;
+            norm = n_new;
+            kept += 1;
+        } else {
+            break;
+        }
+    }
+    (x, norm, kept)
+}
+
 fn gain_matrix(b: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<DMatrix<f64>> {
     let l = r.clone().cholesky().ok_or(DesignError::NotPositiveDefinite {
         matrix: "R",
@@ -375,11 +421,7 @@ pub fn care(
     r: &DMatrix<f64>,
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
-    check_problem(a, b, q, r)?;
-    let eig_a = checks::eigenvalues(a)?;
-    checks::check_stabilizable_with(a, &eig_a, b, Time::Continuous)?;
-    checks::check_detectable_with(a, &eig_a, q, Time::Continuous)?;
-    let g = gain_matrix(b, r)?;
+    let g = checked_gain(a, b, q, r, Time::Continuous)?;
     care_with_gain(a, &g, q, opts)
 }
 
@@ -416,32 +458,19 @@ pub(crate) fn care_with_gain(
     let mut h0 = &w_inv * q * &a_gamma_inv * (2.0 * gamma);
     symmetrize(&mut g0);
     symmetrize(&mut h0);
-    let (mut x, iterations) = doubling(&a0, &g0, &h0, opts, "SDA (CARE)")?;
-    let mut res = care_residual_matrix(a, g, q, &x);
-    let mut residual = res.norm();
-    let mut refinements = 0;
-    for _ in 0..opts.refine_steps {
-        // Kleinman: (A − G X)ᵀ ΔX + ΔX (A − G X) = −Res(X). Cayley with γ:
-        // ΔX = Mᵀ ΔX M + 2γ Uᵀ Res U, M = (A_c − γI)⁻¹(A_c + γI), U = (A_c − γI)⁻¹.
-        let ac = a - g * &x;
-        let Some(u) = (&ac - &id * gamma).try_inverse() else {
-            break;
-        };
+    let (x, iterations) = doubling(&a0, &g0, &h0, opts, "SDA (CARE)")?;
+    let res = care_residual_matrix(a, g, q, &x);
+    // Kleinman: (A − G X)ᵀ ΔX + ΔX (A − G X) = −Res(X). Cayley with γ:
+    // ΔX = Mᵀ ΔX M + 2γ Uᵀ Res U, M = (A_c − γI)⁻¹(A_c + γI), U = (A_c − γI)⁻¹.
+    let kleinman = |x: &DMatrix<f64>, res: &DMatrix<f64>| {
+        let ac = a - g * x;
+        let u = (&ac - &id * gamma).try_inverse()?;
         let m = &u * (&ac + &id * gamma);
-        let rhs = u.transpose() * &res * &u * (2.0 * gamma);
-        let Some(dx) = stein(&m, &rhs, opts) else { break };
-        let x_new = &x + dx;
-        let res_new = care_residual_matrix(a, g, q, &x_new);
-        let r_new = res_new.norm();
-        if r_new < residual {
-            x = x_new;
-            res = res_new;
-            residual = r_new;
-            refinements += 1;
-        } else {
-            break;
-        }
-    }
+        stein(&m, &(u.transpose() * res * &u * (2.0 * gamma)), opts)
+    };
+    let (x, residual, refinements) = refine(x, res, opts.refine_steps, kleinman, |x| {
+        Some(care_residual_matrix(a, g, q, x))
+    });
     Ok(RiccatiSolution {
         x,
         residual,
@@ -471,11 +500,7 @@ pub fn dare(
     r: &DMatrix<f64>,
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
-    check_problem(a, b, q, r)?;
-    let eig_a = checks::eigenvalues(a)?;
-    checks::check_stabilizable_with(a, &eig_a, b, Time::Discrete)?;
-    checks::check_detectable_with(a, &eig_a, q, Time::Discrete)?;
-    let g = gain_matrix(b, r)?;
+    let g = checked_gain(a, b, q, r, Time::Discrete)?;
     dare_with_gain(a, b, r, &g, q, opts)
 }
 
@@ -488,33 +513,19 @@ pub(crate) fn dare_with_gain(
     q: &DMatrix<f64>,
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
-    let (mut x, iterations) = doubling(a, g, q, opts, "SDA (DARE)")?;
-    let mut res = dare_residual_matrix(a, b, q, r, &x).ok_or(DesignError::Singular {
+    let (x, iterations) = doubling(a, g, q, opts, "SDA (DARE)")?;
+    let res = dare_residual_matrix(a, b, q, r, &x).ok_or(DesignError::Singular {
         what: "R + Bᵀ X B at the DARE solution",
     })?;
-    let mut residual = res.norm();
-    let mut refinements = 0;
-    for _ in 0..opts.refine_steps {
-        // Hewer: ΔX = A_cᵀ ΔX A_c + Res(X), A_c = A − B (R + Bᵀ X B)⁻¹ Bᵀ X A.
-        let s = r + b.transpose() * &x * b;
-        let Some(chol) = s.cholesky() else { break };
-        let k = chol.solve(&(b.transpose() * &x * a));
-        let ac = a - b * k;
-        let Some(dx) = stein(&ac, &res, opts) else { break };
-        let x_new = &x + dx;
-        let Some(res_new) = dare_residual_matrix(a, b, q, r, &x_new) else {
-            break;
-        };
-        let r_new = res_new.norm();
-        if r_new < residual {
-            x = x_new;
-            res = res_new;
-            residual = r_new;
-            refinements += 1;
-        } else {
-            break;
-        }
-    }
+    // Hewer: ΔX = A_cᵀ ΔX A_c + Res(X), A_c = A − B (R + Bᵀ X B)⁻¹ Bᵀ X A.
+    let hewer = |x: &DMatrix<f64>, res: &DMatrix<f64>| {
+        let chol = (r + b.transpose() * x * b).cholesky()?;
+        let ac = a - b * chol.solve(&(b.transpose() * x * a));
+        stein(&ac, res, opts)
+    };
+    let (x, residual, refinements) = refine(x, res, opts.refine_steps, hewer, |x| {
+        dare_residual_matrix(a, b, q, r, x)
+    });
     Ok(RiccatiSolution {
         x,
         residual,
@@ -541,11 +552,7 @@ pub fn care_sign(
     r: &DMatrix<f64>,
     opts: &RiccatiOptions,
 ) -> Result<RiccatiSolution> {
-    check_problem(a, b, q, r)?;
-    let eig_a = checks::eigenvalues(a)?;
-    checks::check_stabilizable_with(a, &eig_a, b, Time::Continuous)?;
-    checks::check_detectable_with(a, &eig_a, q, Time::Continuous)?;
-    let g = gain_matrix(b, r)?;
+    let g = checked_gain(a, b, q, r, Time::Continuous)?;
     let n = a.nrows();
     let nn = 2 * n;
     let mut z = DMatrix::<f64>::zeros(nn, nn);
