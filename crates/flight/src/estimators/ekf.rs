@@ -112,21 +112,10 @@ pub const PROTOTYPE_GYRO_PSD_DEG2_S2_HZ: [f64; 3] = [0.245, 0.301, 0.196];
 /// (π/180)²: deg² → rad².
 const DEG2_TO_RAD2: f64 = (core::f64::consts::PI / 180.0) * (core::f64::consts::PI / 180.0);
 
-/// Index of each entry of the paper's six-entry R_k (eq. 21, 23).
-pub mod r_idx {
-    /// ā_x variance ((m/s²)²) — used
-    pub const ACC_X: usize = 0;
-    /// ā_y variance ((m/s²)²) — used
-    pub const ACC_Y: usize = 1;
-    /// ḡ_x variance — not used (the gyro is the input)
-    pub const GYR_X: usize = 2;
-    /// ḡ_y variance — not used
-    pub const GYR_Y: usize = 3;
-    /// ḡ_z variance — not used
-    pub const GYR_Z: usize = 4;
-    /// compass variance, used as the heading variance (rad²)
-    pub const COMPASS: usize = 5;
-}
+/// Index of each entry of the paper's six-entry R_k (eq. 21, 23): the linear KF's output
+/// vector `[ā_x, ā_y, ḡ_x, ḡ_y, ḡ_z, N̄_y]`. This filter uses `ACC_X`, `ACC_Y` and `COMPASS_Y`
+/// (as the heading variance); the gyro entries are not used (the gyro is its input).
+pub use super::linear_kf::out as r_idx;
 
 /// User tuning of [`Ekf`] and [`EkfBias`]. `Default` = the paper's eq. (23); the bias fields
 /// and [`Params::bias_filter_q_k`] are used by [`EkfBias`] only (the paper gives no tuning for
@@ -337,7 +326,7 @@ impl<T: Float> Coefficients<T> {
         Self {
             q_rate,
             r_acc: Vector3::new(p.r_k[r_idx::ACC_X], p.r_k[r_idx::ACC_Y], p.acc_z_var),
-            r_heading: p.r_k[r_idx::COMPASS],
+            r_heading: p.r_k[r_idx::COMPASS_Y],
             p0,
         }
     }
