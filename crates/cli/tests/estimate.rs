@@ -14,14 +14,7 @@ fn broad_lines() -> Vec<String> {
 
 #[test]
 fn broad_excerpt_is_scored_over_its_movement_phase() {
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        data(BROAD_EXCERPT).to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--json",
-    ]);
+    let r = estimate_mekf(data(BROAD_EXCERPT).to_str().unwrap(), &["--json"]);
     assert!(r.ok(), "{}", r.stderr);
     let j = r.json();
     assert_eq!(j["samples"], 6286);
@@ -85,14 +78,7 @@ fn nan_references_in_the_movement_phase_are_excluded_and_counted() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("07_undisturbed_nan_std.csv");
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        path.to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--json",
-    ]);
+    let r = estimate_mekf(path.to_str().unwrap(), &["--json"]);
     assert!(r.ok(), "{}", r.stderr);
     let j = r.json();
     let m = filter(&j, "mekf");
@@ -124,15 +110,7 @@ fn a_malformed_csv_names_line_and_column_and_writes_nothing() {
 fn out_dir_gets_one_csv_per_filter_and_the_report() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("est");
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        data(BROAD_EXCERPT).to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let r = estimate_mekf(data(BROAD_EXCERPT).to_str().unwrap(), &["--out", out.to_str().unwrap()]);
     assert!(r.ok(), "{}", r.stderr);
     assert!(r.stdout.contains("mekf") && r.stdout.contains("total"), "{}", r.stdout);
     let csv = std::fs::read_to_string(out.join("mekf.csv")).unwrap();
@@ -189,16 +167,7 @@ fn a_filter_config_changes_the_result_and_typos_are_errors() {
     let run = |cfg: &str| {
         let f = dir.path().join("f.toml");
         std::fs::write(&f, cfg).unwrap();
-        hoverlab(&[
-            "estimate",
-            "--input",
-            p.to_str().unwrap(),
-            "--filter",
-            "mekf",
-            "--filter-config",
-            f.to_str().unwrap(),
-            "--json",
-        ])
+        estimate_mekf(p.to_str().unwrap(), &["--filter-config", f.to_str().unwrap(), "--json"])
     };
     let base = hoverlab(&["estimate", "--input", p.to_str().unwrap(), "--filter", "mekf", "--json"]).json();
     let same = run("").json();
@@ -226,16 +195,7 @@ fn csv_without_reference_still_runs_but_has_no_rmse() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("imu_only.csv");
     std::fs::write(&path, text.join("\n")).unwrap();
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        path.to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--frame",
-        "enu",
-        "--json",
-    ]);
+    let r = estimate_mekf(path.to_str().unwrap(), &["--frame", "enu", "--json"]);
     assert!(r.ok(), "{}", r.stderr);
     let j = r.json();
     assert!(filter(&j, "mekf")["rmse_deg"].is_null());

@@ -13,26 +13,12 @@ fn estimate_bytes(bytes: &[u8]) -> Run {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("log.ulg");
     std::fs::write(&path, bytes).unwrap();
-    hoverlab(&[
-        "estimate",
-        "--input",
-        path.to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--json",
-    ])
+    estimate_mekf(path.to_str().unwrap(), &["--json"])
 }
 
 #[test]
 fn the_excerpt_is_compared_with_px4s_own_estimate_and_says_so() {
-    let r = hoverlab(&[
-        "estimate",
-        "--input",
-        data(ULOG_EXCERPT).to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--json",
-    ]);
+    let r = estimate_mekf(data(ULOG_EXCERPT).to_str().unwrap(), &["--json"]);
     assert!(r.ok(), "{}", r.stderr);
     let j = r.json();
     assert_eq!(j["format"], "ulog");
@@ -50,13 +36,7 @@ fn the_excerpt_is_compared_with_px4s_own_estimate_and_says_so() {
     assert!(inc < 1.0, "inclination {inc}");
     assert!(total < 5.0, "total {total}");
     // The table version says it too.
-    let t = hoverlab(&[
-        "estimate",
-        "--input",
-        data(ULOG_EXCERPT).to_str().unwrap(),
-        "--filter",
-        "mekf",
-    ]);
+    let t = estimate_mekf(data(ULOG_EXCERPT).to_str().unwrap(), &[]);
     assert!(t.stdout.contains("not ground truth"), "{}", t.stdout);
 }
 

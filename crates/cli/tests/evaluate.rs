@@ -40,15 +40,7 @@ fn a_directory_is_expanded_and_the_mean_is_over_recordings() {
         assert!((m - (per[0] + per[1]) / 2.0).abs() < 1e-12, "{key}: {m} vs {per:?}");
     }
     // The same recording through `estimate` gives the same numbers (evaluate adds no alignment).
-    let e = hoverlab(&[
-        "estimate",
-        "--input",
-        recs[0]["input"].as_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--json",
-    ])
-    .json();
+    let e = estimate_mekf(recs[0]["input"].as_str().unwrap(), &["--json"]).json();
     assert_eq!(filter(&e, "mekf")["rmse_deg"], filter(&recs[0], "mekf")["rmse_deg"]);
 }
 

@@ -35,16 +35,10 @@ fn tuning_never_makes_it_worse_and_its_toml_reproduces_the_score() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("mekf.toml");
     std::fs::write(&cfg, j["toml"].as_str().unwrap()).unwrap();
-    let e = hoverlab(&[
-        "estimate",
-        "--input",
+    let e = estimate_mekf(
         data(BROAD_EXCERPT).to_str().unwrap(),
-        "--filter",
-        "mekf",
-        "--filter-config",
-        cfg.to_str().unwrap(),
-        "--json",
-    ]);
+        &["--filter-config", cfg.to_str().unwrap(), "--json"],
+    );
     assert!(e.ok(), "{}", e.stderr);
     let total = filter(&e.json(), "mekf")["rmse_deg"]["total"].as_f64().unwrap();
     assert!((total - best).abs() < 1e-9, "{total} vs {best}");

@@ -34,6 +34,13 @@ pub fn hoverlab<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Run {
     }
 }
 
+/// `hoverlab estimate --input INPUT --filter mekf EXTRA…`: the single-filter run most tests make.
+pub fn estimate_mekf(input: &str, extra: &[&str]) -> Run {
+    let mut args = vec!["estimate", "--input", input, "--filter", "mekf"];
+    args.extend_from_slice(extra);
+    hoverlab(&args)
+}
+
 /// A file of the committed test data.
 pub fn data(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(rel)
