@@ -50,6 +50,17 @@ pub fn expect_finite(matrix: &'static str, m: &DMatrix<f64>) -> Result<()> {
     Ok(())
 }
 
+/// Check a system `(A, B)`: A square, B with A's rows, both finite; returns `(n, m)`.
+pub fn check_system(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<(usize, usize)> {
+    let n = a.nrows();
+    expect_shape("A", a, n, n)?;
+    let m = b.ncols();
+    expect_shape("B", b, n, m)?;
+    expect_finite("A", a)?;
+    expect_finite("B", b)?;
+    Ok((n, m))
+}
+
 fn max_abs(m: &DMatrix<f64>) -> f64 {
     m.iter().fold(0.0_f64, |a, x| a.max(x.abs()))
 }

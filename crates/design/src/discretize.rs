@@ -36,12 +36,7 @@ pub fn check_sample_time(ts_s: f64) -> Result<()> {
 /// ```
 pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, ts_s: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
     check_sample_time(ts_s)?;
-    let n = a.nrows();
-    checks::expect_shape("A", a, n, n)?;
-    let m = b.ncols();
-    checks::expect_shape("B", b, n, m)?;
-    checks::expect_finite("A", a)?;
-    checks::expect_finite("B", b)?;
+    let (n, m) = checks::check_system(a, b)?;
     let mut big = DMatrix::<f64>::zeros(n + m, n + m);
     big.view_mut((0, 0), (n, n)).copy_from(&(a * ts_s));
     big.view_mut((0, n), (n, m)).copy_from(&(b * ts_s));

@@ -115,12 +115,7 @@ fn symmetrize(m: &mut DMatrix<f64>) {
 
 /// Check the shapes and the weights of a Riccati problem; returns (n, m).
 fn check_problem(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<(usize, usize)> {
-    let n = a.nrows();
-    checks::expect_shape("A", a, n, n)?;
-    let m = b.ncols();
-    checks::expect_shape("B", b, n, m)?;
-    checks::expect_finite("A", a)?;
-    checks::expect_finite("B", b)?;
+    let (n, m) = checks::check_system(a, b)?;
     checks::check_state_weight("Q", q, n)?;
     checks::check_input_weight("R", r, m)?;
     Ok((n, m))
