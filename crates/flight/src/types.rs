@@ -139,6 +139,12 @@ pub struct AttitudeEstimate<T: Float> {
     pub flags: EstimateFlags,
 }
 
+/// The gyro part of a sample is usable when every rate is finite (zero is a valid rate) and
+/// `dt` is finite and positive; otherwise the estimators hold their state (crate docs).
+pub fn usable_gyro_step<T: Float>(sample: &ImuSample<T>) -> bool {
+    sample.gyr_body.iter().all(|x| x.is_finite()) && sample.dt.is_finite() && sample.dt > T::zero()
+}
+
 /// A reading is usable when every component is finite and it is not (near) zero.
 pub fn usable_vector<T: Float>(v: &Vector3<T>) -> bool {
     v.iter().all(|x| x.is_finite()) && v.norm_squared() > c::<T>(1e-20)

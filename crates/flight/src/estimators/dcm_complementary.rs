@@ -57,7 +57,7 @@ use crate::calibration::{
     MagUnusable, attitude_from_vectors, down_from_acc, horizontal_north_body, roll_pitch_from_down,
 };
 use crate::estimators::{AttitudeEstimator, FilterKind};
-use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, c};
+use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, c, usable_gyro_step};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 /// User tuning of [`DcmComplementary`]. `Default` = the paper's.
@@ -184,7 +184,7 @@ impl<T: Float> AttitudeEstimator<T> for DcmComplementary<T> {
         let st = &mut self.state;
         st.flags = EstimateFlags::default();
         let dt = sample.dt;
-        if !(sample.gyr_body.iter().all(|v| v.is_finite()) && dt.is_finite() && dt > T::zero()) {
+        if !usable_gyro_step(sample) {
             st.flags.gyr_rejected = true;
             st.flags.acc_rejected = true;
             st.flags.mag_rejected = true;

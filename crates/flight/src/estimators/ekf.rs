@@ -82,7 +82,7 @@
 use crate::attitude::{euler_from_quaternion, euler_kinematics, quaternion_from_euler, wrap_pi};
 use crate::calibration::{MagUnusable, down_from_acc, down_from_roll_pitch, heading_from_north, horizontal_north_body};
 use crate::estimators::{AttitudeEstimator, FilterKind};
-use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, c};
+use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, c, usable_gyro_step};
 use nalgebra::{Matrix6, RowVector6, UnitQuaternion, Vector3, Vector6};
 
 /// The heading counts as observable while a compass reading was fused within this time (s).
@@ -510,7 +510,7 @@ impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for EkfFilter<T, BIAS> {
     fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
         self.state.flags = EstimateFlags::default();
         let dt = sample.dt;
-        let gyr_ok = sample.gyr_body.iter().all(|v| v.is_finite()) && dt.is_finite() && dt > T::zero();
+        let gyr_ok = usable_gyro_step(sample);
         if !gyr_ok {
             // a bad gyro (or dt) holds the state: no propagation and no fusion this step
             self.state.flags.gyr_rejected = true;

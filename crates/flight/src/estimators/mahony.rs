@@ -41,7 +41,9 @@
 use super::AttitudeEstimator;
 use super::mekf::euler_zyx;
 use crate::calibration::{attitude_from_acc_mag, horizontal_north_body};
-use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_vector};
+use crate::types::{
+    AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_gyro_step, usable_vector,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The tuning of [`Mahony`].
@@ -114,8 +116,7 @@ pub(crate) struct Screened {
 
 /// Screen a sample by the crate's robustness rules, counting every unusable reading in `health`.
 pub(crate) fn screen<T: Float>(sample: &ImuSample<T>, health: &mut Health) -> Screened {
-    let dt = sample.dt;
-    let gyr_ok = sample.gyr_body.iter().all(|x| x.is_finite()) && dt.is_finite() && dt > T::zero();
+    let gyr_ok = usable_gyro_step(sample);
     let acc_ok = usable_vector(&sample.acc_body);
     let mag_ok = mag_valid(&sample.mag);
     health.skipped_acc += u32::from(!acc_ok);

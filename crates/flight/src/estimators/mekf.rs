@@ -166,7 +166,9 @@
 use super::AttitudeEstimator;
 use crate::attitude::{asin_fast, atan2_fast};
 use crate::calibration::attitude_from_acc_mag;
-use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector};
+use crate::types::{
+    AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_gyro_step, usable_vector,
+};
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
 /// First index of the attitude error δθ (body rotation vector, rad) in the error state.
@@ -1077,7 +1079,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
     fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
         let mut flags = EstimateFlags::default();
         let dt = sample.dt;
-        let gyr_ok = usable_or_zero(&sample.gyr_body) && dt.is_finite() && dt > T::zero();
+        let gyr_ok = usable_gyro_step(sample);
         let acc_ok = usable_vector(&sample.acc_body);
         let mag_valid = match sample.mag {
             MagReading::None => None,
@@ -1209,11 +1211,6 @@ fn butterworth2<T: Float>(tau: T, dt: T) -> [T; 5] {
     let a1 = c::<T>(2.0) * (cc * cc - T::one()) / d;
     let a2 = (T::one() - sqrt2 * cc + cc * cc) / d;
     [tau, dt, b0, a1, a2]
-}
-
-/// A gyro sample is usable when finite (zero is a valid rate).
-fn usable_or_zero<T: Float>(v: &Vector3<T>) -> bool {
-    v.iter().all(|x| x.is_finite())
 }
 
 /// The error-state transition of one gyro step with the bias-corrected rate `omega` (rad/s):

@@ -60,7 +60,7 @@
 use crate::attitude::euler_from_quaternion;
 use crate::calibration::{MagUnusable, down_from_acc, horizontal_north_body};
 use crate::estimators::{AttitudeEstimator, FilterKind};
-use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, c};
+use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, c, usable_gyro_step};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// User tuning of [`PassiveComplementary`] and [`PassiveComplementaryBias`]. `Default` = the
@@ -162,7 +162,7 @@ impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for PassiveComplementaryFi
         let st = &mut self.state;
         st.flags = EstimateFlags::default();
         let dt = sample.dt;
-        if !(sample.gyr_body.iter().all(|v| v.is_finite()) && dt.is_finite() && dt > T::zero()) {
+        if !usable_gyro_step(sample) {
             st.flags.gyr_rejected = true;
             st.flags.acc_rejected = true;
             st.flags.mag_rejected = true;
