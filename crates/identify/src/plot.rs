@@ -11,6 +11,20 @@ use crate::noise::NoiseReport;
 use crate::range_finder::{RangeFinderData, RangeFinderFit};
 use plotters::prelude::*;
 
+/// The legend of `chart`'s labelled series at `position`, on a translucent white box with a black border.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(err)
+}
+
 /// Colours of M1..M4 and of the axes x, y, z.
 const PALETTE: [RGBColor; 4] = [
     RGBColor(31, 119, 180),
@@ -122,12 +136,7 @@ pub fn range_finder_svg(data: &RangeFinderData, fit: &RangeFinderFit) -> Result<
             .map_err(err)?
             .label(format!("fit, rms {:.3} cm", fit.rms_residual_cm))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[1].stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::MiddleRight)?;
         let (r0, r1) = span(fit.residuals_cm.iter().copied().chain([0.0]), 0.1);
         let mut res = ChartBuilder::on(&bottom)
             .caption("residual, fit minus measured", (FONT, 14))
@@ -209,13 +218,7 @@ pub fn motor_static_svg(data: &MotorStaticData, fit: &MotorStaticFit) -> Result<
                 .draw_series([Cross::new((m.pwm0_us, fit.omega0_rad_s), 6, BLACK.stroke_width(2))])
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
         root.present().map_err(err)?;
     }
     Ok(svg)
@@ -270,13 +273,7 @@ pub fn motor_step_svg(data: &MotorStepData, fit: &MotorStepFit) -> Result<String
             .map_err(err)?
             .label(format!("first order, rms {:.2} rad/s", fit.rms_residual_rad_s))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], PALETTE[1].stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
+        legend(&mut chart, SeriesLabelPosition::LowerRight)?;
         let (p0, p1) = span(data.pwm_us.iter().copied(), 0.1);
         let mut pwm = ChartBuilder::on(&bottom)
             .margin(10)
@@ -365,13 +362,7 @@ pub fn noise_svg(report: &NoiseReport, title: &str) -> Result<String> {
                         .map_err(err)?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
             // Allan deviation
             let aunit = report.units.get(&curves[0].name).map_or("", |u| u.bias_instability);
             let (t0, t1) = log_span(curves.iter().flat_map(|c| c.allan.tau_s.iter().copied()));
@@ -413,13 +404,7 @@ pub fn noise_svg(report: &NoiseReport, title: &str) -> Result<String> {
                         .map_err(err)?;
                 }
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::LowerLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(err)?;
+            legend(&mut chart, SeriesLabelPosition::LowerLeft)?;
         }
         root.present().map_err(err)?;
     }
