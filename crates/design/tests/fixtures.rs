@@ -5,7 +5,7 @@
 //! Ad and Bd to 1e-15 absolute, closed-loop eigenvalues to 1e-6 relative
 //! (two near-repeated pairs are ill-conditioned), residual ≤ scipy's.
 
-use hoverlab_design::{dlqr, lqr, paper, zoh};
+use hoverlab_design::{LqrSolution, dlqr, lqr, paper, zoh};
 use nalgebra::{Complex, DMatrix};
 use serde_json::Value;
 
@@ -65,23 +65,21 @@ fn check_eigs(ours: &[Complex<f64>], reference: &[Complex<f64>], tol: f64) -> f6
     worst
 }
 
-#[test]
-fn lqr12_matches_scipy_and_python_control() {
-    let f = fixture();
-    let c = &f["lqr12_continuous"];
-    let s = lqr(&mat(&c["A"]), &mat(&c["B"]), &mat(&c["Q"]), &mat(&c["R"])).unwrap();
+/// `s` against the fixture case `c`: K and P to 1e-9 relative of scipy's and python-control's,
+/// the closed-loop eigenvalues to 1e-6, and a Riccati residual no larger than scipy's.
+fn check_against_references(case: &str, s: &LqrSolution, c: &Value) {
     for (who, r) in [("scipy", c), ("python-control", &c["python_control"])] {
         let dk = rel(&s.k, &mat(&r["K"]));
         let dp = rel(&s.p, &mat(&r["P"]));
-        println!("lqr12 vs {who}: K {dk:e}, P {dp:e} relative");
+        println!("{case} vs {who}: K {dk:e}, P {dp:e} relative");
         assert!(dk <= 1e-9, "K differs from {who} by {dk:e} relative");
         assert!(dp <= 1e-9, "P differs from {who} by {dp:e} relative");
         let de = check_eigs(&s.closed_loop_eigenvalues, &eigs(&r["closed_loop_eigenvalues"]), 1e-6);
-        println!("lqr12 vs {who}: eigenvalues {de:e} relative");
+        println!("{case} vs {who}: eigenvalues {de:e} relative");
     }
     let scipy_res = c["riccati_residual_fro"].as_f64().unwrap();
     println!(
-        "lqr12 residual: ours {:e}, scipy {scipy_res:e} ({} iterations)",
+        "{case} residual: ours {:e}, scipy {scipy_res:e} ({} iterations)",
         s.riccati_residual, s.iterations
     );
     assert!(
@@ -89,6 +87,14 @@ fn lqr12_matches_scipy_and_python_control() {
         "residual {:e} > scipy's {scipy_res:e}",
         s.riccati_residual
     );
+}
+
+#[test]
+fn lqr12_matches_scipy_and_python_control() {
+    let f = fixture();
+    let c = &f["lqr12_continuous"];
+    let s = lqr(&mat(&c["A"]), &mat(&c["B"]), &mat(&c["Q"]), &mat(&c["R"])).unwrap();
+    check_against_references("lqr12", &s, c);
 }
 
 #[test]
@@ -137,25 +143,7 @@ fn check_dlqr8(case: &str) {
     assert!(dad <= 1e-15, "Ad differs by {dad:e}");
     assert!(dbd <= 1e-15, "Bd differs by {dbd:e}");
     let s = dlqr(&ad, &bd, &mat(&c["Q"]), &mat(&c["R"])).unwrap();
-    for (who, r) in [("scipy", c), ("python-control", &c["python_control"])] {
-        let dk = rel(&s.k, &mat(&r["K"]));
-        let dp = rel(&s.p, &mat(&r["P"]));
-        println!("{case} vs {who}: K {dk:e}, P {dp:e} relative");
-        assert!(dk <= 1e-9, "K differs from {who} by {dk:e} relative");
-        assert!(dp <= 1e-9, "P differs from {who} by {dp:e} relative");
-        let de = check_eigs(&s.closed_loop_eigenvalues, &eigs(&r["closed_loop_eigenvalues"]), 1e-6);
-        println!("{case} vs {who}: eigenvalues {de:e} relative");
-    }
-    let scipy_res = c["riccati_residual_fro"].as_f64().unwrap();
-    println!(
-        "{case} residual: ours {:e}, scipy {scipy_res:e} ({} iterations)",
-        s.riccati_residual, s.iterations
-    );
-    assert!(
-        s.riccati_residual <= scipy_res,
-        "residual {:e} > scipy's {scipy_res:e}",
-        s.riccati_residual
-    );
+    check_against_references(case, &s, c);
 }
 
 #[test]
