@@ -637,6 +637,50 @@ impl<T: Float> MagReference<T> {
     }
 }
 
+/// The magnetometer-delay estimate (module docs, "Magnetometer delay"): a scalar Kalman filter
+/// on `δ` fed by the high-passed heading innovation and its sensitivity to `δ`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct MagDelay<T: Float> {
+    /// the estimate δ̂ (s)
+    delay: T,
+    /// its variance (s²)
+    var: T,
+    /// low-pass mean of the heading innovation (rad)
+    y_mean: T,
+    /// low-pass mean of its sensitivity to the delay (rad/s)
+    s_mean: T,
+}
+
+impl<T: Float> MagDelay<T> {
+    /// No delay, with prior std `std` (s).
+    fn new(std: T) -> Self {
+        Self {
+            delay: T::zero(),
+            var: std * std,
+            y_mean: T::zero(),
+            s_mean: T::zero(),
+        }
+    }
+
+    /// One fused reading: heading innovation `y ≈ s (δ − δ̂)` of noise variance `r`, both
+    /// high-passed with smoothing factor `alpha` so that a slow heading error (a steady turn
+    /// has a constant `s`) is not taken for a delay.
+    fn update(&mut self, y: T, s: T, r: T, alpha: T) {
+        self.y_mean += (y - self.y_mean) * alpha;
+        self.s_mean += (s - self.s_mean) * alpha;
+        let (yh, sh) = (y - self.y_mean, s - self.s_mean);
+        let v = self.var;
+        let den = sh * sh * v + r;
+        // written so that a zero or NaN innovation variance leaves the delay as it is
+        if den > T::zero() {
+            let gain = v * sh / den;
+            let limit: T = c(MAG_DELAY_MAX);
+            self.delay = (self.delay + gain * yh).max(-limit).min(limit);
+            self.var = (v - gain * sh * v).max(c(MAG_DELAY_VAR_MIN));
+        }
+    }
+}
+
 /// Everything of [`Mekf`] that evolves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct State<T: Float> {
@@ -666,12 +710,8 @@ struct State<T: Float> {
     acc_tau: T,
     /// gyro white-noise PSD in use: the parameter's, or less as measured at rest ((rad/s)²/Hz)
     gyr_psd: T,
-    /// estimated delay of the magnetometer behind the gyro (s)
-    mag_delay: T,
-    /// its variance (s²)
-    mag_delay_var: T,
-    /// low-pass means of the heading innovation and of its delay sensitivity
-    mag_delay_means: [T; 2],
+    /// the magnetometer's delay behind the gyro, as estimated
+    mag_delay: MagDelay<T>,
     /// the quantities that depend on `dt` only, for the last `dt`
     dtc: DtCache<T>,
     mag: MagReference<T>,
@@ -715,7 +755,7 @@ impl<T: Float> Mekf<T> {
     /// The estimated delay of the magnetometer behind the gyro (s) and its std (module docs,
     /// "Magnetometer delay").
     pub fn mag_delay(&self) -> (T, T) {
-        (self.state.mag_delay, self.state.mag_delay_var.sqrt())
+        (self.state.mag_delay.delay, self.state.mag_delay.var.sqrt())
     }
 
     /// Whether the filter has an attitude yet (from TRIAD or [`AttitudeEstimator::initialize`]).
@@ -746,9 +786,7 @@ impl<T: Float> Mekf<T> {
             acc_tau_psd: -T::one(),
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
-            mag_delay: T::zero(),
-            mag_delay_var: p.mag_delay_std * p.mag_delay_std,
-            mag_delay_means: [T::zero(); 2],
+            mag_delay: MagDelay::new(p.mag_delay_std),
             dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
@@ -917,7 +955,7 @@ impl<T: Float> Mekf<T> {
         let st = &mut self.state;
         // the field now, from the delayed reading: m(t) ≈ m(t − δ) − δ ω × m (module docs)
         let wxm = omega.cross(m);
-        let w = r_bw * (m - wxm * st.mag_delay);
+        let w = r_bw * (m - wxm * st.mag_delay.delay);
         let w2 = w.norm_squared();
         let n = w.x * w.x + w.y * w.y;
         if st.mag.learning(p) {
@@ -963,23 +1001,10 @@ impl<T: Float> Mekf<T> {
         let ts = self.params.mag_timing_std;
         let r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
         mag.push(h, y, r);
-        // the delay's scalar Kalman update: y ≈ s (δ − δ̂), s = ∂α/∂δ̂, on the high-passed
-        // y and s, so that a slow heading error is not taken for a delay (module docs)
+        // s = ∂α/∂δ̂ with d = R̂ (ω × m) (module docs)
         let d = mul3v(r_bw, &wxm);
         let sens = (w.y * d.x - w.x * d.y) * inv_n;
-        let alpha = st.dtc.mag_delay_alpha;
-        st.mag_delay_means[0] += (y - st.mag_delay_means[0]) * alpha;
-        st.mag_delay_means[1] += (sens - st.mag_delay_means[1]) * alpha;
-        let (yh, sh) = (y - st.mag_delay_means[0], sens - st.mag_delay_means[1]);
-        let v = st.mag_delay_var;
-        let den = sh * sh * v + r;
-        // written so that a zero or NaN innovation variance leaves the delay as it is
-        if den > T::zero() {
-            let gain = v * sh / den;
-            let limit: T = c(MAG_DELAY_MAX);
-            st.mag_delay = (st.mag_delay + gain * yh).max(-limit).min(limit);
-            st.mag_delay_var = (v - gain * sh * v).max(c(MAG_DELAY_VAR_MIN));
-        }
+        st.mag_delay.update(y, sens, r, st.dtc.mag_delay_alpha);
         true
     }
 
