@@ -139,11 +139,17 @@ fn atan2_libm<T: Float>(y: T, x: T) -> T {
     y.atan2(x)
 }
 
-/// `asin(s)` in [−π/2, π/2] as [`atan2_fast`]`(s, √((1 − s)(1 + s)))`: `1 − s` is exact
-/// for `s ≥ ½`, so the cosine keeps its relative accuracy up to `|s| = 1`, and the result
-/// is within 2 ulp of libm's `asin` in f64 (3 in f32; `tests/fast_trig.rs`); NaN for
-/// `|s| > 1`, as libm's.
+/// `asin(s)` in [−π/2, π/2] as [`atan2_fast`]`(s, √(1 − s²))`, the cosine's square taken as
+/// `(1 − s)(1 + s)` for `|s| ≥ ½` (where `1 − s` is exact, so it keeps its relative accuracy
+/// up to `|s| = 1`) and as `1 − s·s` below (one rounding less than the product of two
+/// rounded factors); within 2 ulp of libm's `asin` in f64 (3 in f32; `tests/fast_trig.rs`);
+/// NaN for `|s| > 1`, as libm's.
 #[inline]
 pub fn asin_fast<T: Float>(s: T) -> T {
-    atan2_fast(s, ((T::one() - s) * (T::one() + s)).sqrt())
+    let c2 = if s.abs() < c::<T>(0.5) {
+        T::one() - s * s
+    } else {
+        (T::one() - s) * (T::one() + s)
+    };
+    atan2_fast(s, c2.sqrt())
 }
