@@ -6,6 +6,7 @@ use hoverlab_design::riccati::{RiccatiOptions, care, care_sign, dare};
 use hoverlab_design::{dlqr, lqr};
 use nalgebra::{DMatrix, dmatrix};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// A random problem: A with entries in [−2, 2]/√n (spectral radius ≲ 2), B in
 /// [−1, 1], Q = MᵀM + 0.01 I, R = NᵀN + 0.1 I (positive definite, so with a
@@ -53,7 +54,12 @@ fn dare_tolerance(a: &DMatrix<f64>, q: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+    // a fixed seed: the same cases on every run (the project's streams are all seeded)
+    #![proptest_config(ProptestConfig {
+        cases: 300,
+        rng_seed: RngSeed::Fixed(20240607),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn random_care_has_small_residual_and_stable_closed_loop((a, b, q, r) in problem()) {

@@ -5,6 +5,7 @@
 
 use hoverlab_flight::attitude::{asin_fast, atan2_fast};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// Distance in ulps between two f64 of the same sign (or both zero).
 fn ulps(a: f64, b: f64) -> u64 {
@@ -131,7 +132,12 @@ fn f32_is_accurate_to_f32() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(20_000))]
+    // a fixed seed: the same cases on every run (the project's streams are all seeded)
+    #![proptest_config(ProptestConfig {
+        cases: 20_000,
+        rng_seed: RngSeed::Fixed(20240607),
+        ..ProptestConfig::default()
+    })]
 
     /// Random points of every octant and of widely different scales.
     #[test]

@@ -12,6 +12,7 @@ use hoverlab_flight::estimators::mekf::{
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 const H: f64 = 1e-6;
 const TOL: f64 = 1e-7;
@@ -50,7 +51,12 @@ fn propagated_error(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    // a fixed seed: the same cases on every run (the project's streams are all seeded)
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: RngSeed::Fixed(20240607),
+        ..ProptestConfig::default()
+    })]
 
     /// Φ = [[R(φ)ᵀ, −J_r(φ) dt], [0, I]] is the derivative of the exact one-step error map.
     #[test]

@@ -11,6 +11,7 @@ use hoverlab_flight::estimators::ekf::{acc_jacobian, acc_model, predict_state, p
 use hoverlab_flight::{Euler, MagReading, attitude::quaternion_from_euler};
 use nalgebra::{Matrix3x6, Matrix6, Vector3, Vector6};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 const H: f64 = 1e-6;
 const TOL: f64 = 1e-6;
@@ -55,7 +56,12 @@ fn bias() -> impl Strategy<Value = f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(512))]
+    // a fixed seed: the same cases on every run (the project's streams are all seeded)
+    #![proptest_config(ProptestConfig {
+        cases: 512,
+        rng_seed: RngSeed::Fixed(20240607),
+        ..ProptestConfig::default()
+    })]
 
     /// `ekf-bias`: the full 6×6 prediction Jacobian (angles and biases).
     #[test]

@@ -9,9 +9,15 @@ use hoverlab_model::state::x12;
 use hoverlab_model::{Plant, PlantState, Vehicle};
 use nalgebra::{SVector, Vector3};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // a fixed seed: the same cases on every run (the project's streams are all seeded)
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: RngSeed::Fixed(20240607),
+        ..ProptestConfig::default()
+    })]
 
     /// d/dt of the Euler angles of the integrated quaternion = T(Φ) Ω (eq. 4), by a
     /// central difference over ±1e-5 s (|θ| ≤ 80°, away from the singularity of eq. 6).
