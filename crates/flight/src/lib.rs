@@ -62,4 +62,4 @@ pub mod range_finder;
 pub mod types;
 
 pub use estimators::AttitudeEstimator;
-pub use types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading};
+pub use types::{AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading};

@@ -1,6 +1,6 @@
 //! The types every estimator shares: one IMU sample in, one attitude estimate out.
 
-use nalgebra::{RealField, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, RealField, UnitQuaternion, Vector3};
 
 /// The float type of the flight code: `f32` on a board, `f64` in simulation.
 pub trait Float: RealField + Copy {}
@@ -109,6 +109,8 @@ pub struct Health {
     pub gated_mag: u32,
     /// steps where an Euler filter clamped cos θ near gimbal lock
     pub gimbal_clamps: u32,
+    /// times the magnetic reference was given up and learned again (the field changed for good)
+    pub mag_readoptions: u32,
 }
 
 impl Health {
@@ -137,6 +139,27 @@ pub struct AttitudeEstimate<T: Float> {
     pub heading_observable: bool,
     /// What happened in this update.
     pub flags: EstimateFlags,
+}
+
+/// The covariance of an estimator's attitude error (rad²), in the parametrization of the error
+/// the filter carries: what a consistency test (NEES) must compare the true error with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AttitudeCovariance<T: Float> {
+    /// The error `δθ` of `q_true = q_est ⊗ Exp(δθ)`: a body-frame rotation vector (the
+    /// multiplicative filter's error state).
+    BodyRotation(Matrix3<T>),
+    /// The error of the ZYX Euler angles `(φ, θ, ψ)_true − (φ, θ, ψ)_est`, the yaw difference
+    /// wrapped to (−π, π] (the paper's Euler-angle filters, eq. 20–23).
+    EulerZyx(Matrix3<T>),
+}
+
+impl<T: Float> AttitudeCovariance<T> {
+    /// The 3×3 covariance, whatever its parametrization.
+    pub fn matrix(&self) -> &Matrix3<T> {
+        match self {
+            AttitudeCovariance::BodyRotation(p) | AttitudeCovariance::EulerZyx(p) => p,
+        }
+    }
 }
 
 /// The gyro part of a sample is usable when every rate is finite (zero is a valid rate) and

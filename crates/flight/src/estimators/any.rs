@@ -24,7 +24,7 @@
 use super::{
     AttitudeEstimator, FilterKind, dcm_complementary, ekf, linear_kf, madgwick, mahony, mekf, passive_complementary,
 };
-use crate::types::{AttitudeEstimate, Float, Health, ImuSample};
+use crate::types::{AttitudeCovariance, AttitudeEstimate, Float, Health, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Declares [`FilterParams`], [`AnyEstimator`] and their dispatch from one list:
@@ -137,6 +137,9 @@ impl<T: Float> AttitudeEstimator<T> for AnyEstimator<T> {
     }
     fn health(&self) -> Health {
         self.as_dyn().health()
+    }
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        self.as_dyn().attitude_covariance()
     }
 }
 

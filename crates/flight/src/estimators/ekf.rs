@@ -82,7 +82,9 @@
 use crate::attitude::{euler_from_quaternion, euler_kinematics, quaternion_from_euler, wrap_pi};
 use crate::calibration::{MagUnusable, down_from_acc, down_from_roll_pitch, heading_from_north, horizontal_north_body};
 use crate::estimators::{AttitudeEstimator, FilterKind};
-use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, c, usable_gyro_step};
+use crate::types::{
+    AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, c, usable_gyro_step,
+};
 use nalgebra::{Matrix6, RowVector6, UnitQuaternion, Vector3, Vector6};
 
 /// The heading counts as observable while a compass reading was fused within this time (s).
@@ -565,6 +567,11 @@ impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for EkfFilter<T, BIAS> {
         self.state = Self::initial_state(&self.coef);
     }
 
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        Some(AttitudeCovariance::EulerZyx(
+            self.state.p.fixed_view::<3, 3>(idx::ROLL, idx::ROLL).into_owned(),
+        ))
+    }
     fn health(&self) -> Health {
         self.state.health
     }

@@ -65,7 +65,9 @@
 use crate::attitude::{euler_from_quaternion, quaternion_from_euler, wrap_pi};
 use crate::estimators::ekf::{HEADING_OBSERVABLE_TIMEOUT, scalar_update};
 use crate::estimators::{AttitudeEstimator, FilterKind};
-use crate::types::{AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector};
+use crate::types::{
+    AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector,
+};
 use nalgebra::{Matrix6, Matrix6x4, RowVector6, UnitQuaternion, Vector3, Vector4, Vector6};
 
 /// Index of each state.
@@ -445,6 +447,11 @@ impl<T: Float> AttitudeEstimator<T> for LinearKf<T> {
         self.state = Self::initial_state(&self.coef);
     }
 
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        Some(AttitudeCovariance::EulerZyx(
+            self.state.p.fixed_view::<3, 3>(idx::ROLL, idx::ROLL).into_owned(),
+        ))
+    }
     fn health(&self) -> Health {
         self.state.health
     }

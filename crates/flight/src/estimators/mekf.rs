@@ -167,7 +167,8 @@ use super::AttitudeEstimator;
 use crate::attitude::{asin_fast, atan2_fast};
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{
-    AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_gyro_step, usable_vector,
+    AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c,
+    usable_gyro_step, usable_vector,
 };
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
@@ -977,6 +978,7 @@ impl<T: Float> Mekf<T> {
                 if st.mag.rejected_time >= p.mag_max_rejection_time {
                     // re-adopt: the field has changed for good; learn it from this sample on
                     st.mag.relearn();
+                    st.health.mag_readoptions += 1;
                     st.mag.learn_heading = true;
                     st.mag.learn(&w, dt);
                 } else {
@@ -1205,6 +1207,11 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         self.state = Self::initial_state(&self.params, UnitQuaternion::identity(), Vector3::zeros(), false);
     }
 
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        Some(AttitudeCovariance::BodyRotation(
+            self.state.p.fixed_view::<3, 3>(ATT, ATT).into_owned(),
+        ))
+    }
     fn health(&self) -> Health {
         self.state.health
     }

@@ -5,7 +5,7 @@
 //! evolving state; `reset()` returns to the state after construction, and the
 //! estimator is `Clone`, so a clone is a snapshot that continues the run exactly.
 
-use crate::types::{AttitudeEstimate, Float, Health, ImuSample};
+use crate::types::{AttitudeCovariance, AttitudeEstimate, Float, Health, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
 
 pub mod any;
@@ -31,6 +31,11 @@ pub trait AttitudeEstimator<T: Float> {
     fn reset(&mut self);
     /// What was skipped since the last reset.
     fn health(&self) -> Health;
+    /// The covariance of the current attitude error, for filters that carry one (Kalman
+    /// filters); `None` for the others. Read when needed (a consistency test), not per update.
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        None
+    }
 }
 
 /// The estimators by name.
