@@ -37,6 +37,13 @@
 //! `σ_g² I` is isotropic). `P⁺ = Φ P Φᵀ + Q` is computed by 3×3 blocks
 //! (`Mekf::propagate`).
 //!
+//! A gyro's errors are not all white: its scale-factor and cross-axis errors grow with the rate.
+//! They enter `Q_θθ` as a white rate noise of density `s_g |ω| · √(1 s)`
+//! ([`Params::gyr_scale_error`] `= s_g`): `σ_g² dt` becomes `(σ_g² + s_g² |ω|² · 1 s) dt`. Without
+//! it the filter learns the gyro's white noise at rest (tiny on a good MEMS gyro), is certain of
+//! its attitude during a fast turn, and stops listening to the magnetometer: on BROAD's slow and
+//! fast rotations the heading drifted 4–8° with the reported 1σ at 0.1° (mean NEES in the hundreds).
+//!
 //! # Measurements
 //! The accelerometer's two rows and the magnetometer's (or compass's) row are
 //! fused together in one update, and the rest detector's three rows after them,
@@ -55,7 +62,8 @@
 //!   `e₁ = R̂ᵀ e_N` and `e₂ = −R̂ᵀ e_E` (the first two rows of `R̂`: orthonormal at every
 //!   attitude and free to compute), so `y = ((R̂ z)_N, −(R̂ z)_E)`; the noise being
 //!   isotropic, any other basis ([`tangent_basis`] builds one from body axes) rotates `y`
-//!   and `H_θ` alike and gives the same update. Noise `r = λ σ_a²/(dt g²)` per axis. Linear
+//!   and `H_θ` alike and gives the same update. Noise `r = λ σ_a²/(dt g²)` per axis, `σ_a` the larger of
+//!   [`Params::acc_noise_density`] and the density measured from successive samples ("Vibration"). Linear
 //!   acceleration is not white noise, so `λ ≥ 1` adapts it:
 //!   `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)²` with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
 //!   normalized innovation squared per degree of freedom `d²/2` computed with
@@ -84,6 +92,13 @@
 //!   against `r₀ √(dt/(2τ))` instead of `r₀`: the geometric mean of the white noise's
 //!   variance `r₀` and its variance after the low-pass, `r₀ dt/(2τ)` (the low-passed
 //!   noise is smaller but correlated over `τ`). The norm gate stays on the raw sample.
+//! * **Vibration** — the accelerometer's white noise is measured from successive samples: for white
+//!   noise of per-axis variance `σ²`, `E|a_k − a_{k−1}|² = 6σ²`, while a smooth motion moves the
+//!   reading little from one sample to the next (on BROAD's hand-held motions at 286 Hz the measured
+//!   density stays at 0.003–0.06 m/s²/√Hz; a hovering vehicle's vibration reads 0.27). The low-pass
+//!   mean (time constant [`NOISE_METER_TIME`]) gives `σ_a,meas² = mean · dt`, and the update uses the
+//!   larger of it and [`Params::acc_noise_density`]: a vibrating vehicle's accelerometer is trusted
+//!   as little as it deserves, a quiet one as much as the parameter allows.
 //! * **Gyro noise learned at rest** — with [`Params::gyr_noise_from_rest`], the gyro's
 //!   per-sample variance measured by the rest detector gives its white-noise density,
 //!   `σ_g² = var · dt / 3`; the smallest value seen is used, never above
@@ -108,10 +123,20 @@
 //!   `u = R̂ᵀ e_D` (`fuse_heading`; the Joseph form holds for any gain).
 //!   Noise `r = (σ_m²/dt + σ_t² |ω|²)/(n/|w|²)`: white noise plus the turn of the field
 //!   during the magnetometer's timing uncertainty `σ_t` ([`Params::mag_timing_std`]).
-//!   Gated when the norm departs from the reference by more than
-//!   [`Params::mag_norm_gate`] (relative) or the dip by more than
-//!   [`Params::mag_dip_gate`]; after [`Params::mag_max_rejection_time`] of
-//!   continuous rejection the current field is re-learned as the new reference.
+//!   *Magnetic disturbances* (after VQF, Laidig & Seel 2023, section 2.4): the norm and dip of the
+//!   current field, low-passed over [`MAG_CURRENT_TIME`], are compared with the reference's;
+//!   outside [`Params::mag_norm_gate`] (relative) or [`Params::mag_dip_gate`] the field is
+//!   disturbed, and it is fused again only after it has passed both for
+//!   [`Params::mag_min_undisturbed_time`] without a break (a disturbance's field wanders through the
+//!   gates now and then). While undisturbed the reference norm and dip follow the field with time
+//!   constant [`Params::mag_ref_time`] (the field differs a few percent between the places a body
+//!   moves through). A field consistent with itself for [`Params::mag_new_time`] while the body
+//!   turns faster than [`MAG_NEW_MIN_RATE`] becomes the new reference (the environment changed);
+//!   after [`Params::mag_max_rejection_time`] of rejection the field is re-learned anyway. A field
+//!   that passes these tests but whose heading innovation exceeds [`Params::mag_innovation_gate`]
+//!   standard deviations is not fused — a magnet attached to the body gives such fields at some
+//!   attitudes — unless such fields add up to [`Params::mag_innovation_gate_time`] (then the
+//!   heading, not the field, is wrong). Meanwhile the heading is the gyro's, with its bias.
 //! * **Magnetometer delay** — a magnetometer is often a separate chip, sampled and
 //!   filtered apart from the gyro, so its reading lags: on BROAD's IMU by 13 ms, which at
 //!   600 °/s is a 8° heading error. The filter estimates the delay `δ` online and reads the
@@ -186,14 +211,14 @@ pub const ATT_VAR_MAX: f64 = 4.0;
 pub const BIAS_VAR_MIN: f64 = 1e-10;
 /// Largest gyro-bias variance kept in `P` ((rad/s)²): (5.7 °/s)².
 pub const BIAS_VAR_MAX: f64 = 1e-2;
-/// The accelerometer noise is inflated when the mean normalized innovation squared
-/// per degree of freedom exceeds this (a consistent filter has 1; a 1-s mean of
-/// 100 samples stays below 1.5 but for a 4σ fluctuation).
-pub const ACC_NIS_NOMINAL: f64 = 1.5;
 /// The magnetic reference is learned only from samples whose accelerometer agrees
 /// with the tilt: normalized innovation squared per degree of freedom at most this
 /// (`d² ≤ 9`, 99 % of consistent samples) and no noise inflation.
 pub const MAG_LEARN_NIS_MAX: f64 = 4.5;
+/// The accelerometer noise is inflated when the mean normalized innovation squared
+/// per degree of freedom exceeds this (a consistent filter has 1; a 1-s mean of
+/// 100 samples stays below 1.5 but for a 4σ fluctuation).
+pub const ACC_NIS_NOMINAL: f64 = 1.5;
 /// Largest normalized innovation squared per degree of freedom one accelerometer
 /// sample adds to the mean (an outlier must not blind the filter for seconds).
 pub const ACC_NIS_SAMPLE_MAX: f64 = 100.0;
@@ -209,6 +234,11 @@ pub const MAG_DELAY_MAX: f64 = 0.1;
 pub const MAG_DELAY_HIGHPASS_TIME: f64 = 1.0;
 /// Smallest variance of the delay estimate (s²): (0.1 ms)², so it keeps following slowly.
 pub const MAG_DELAY_VAR_MIN: f64 = 1e-8;
+/// Time constant of the low-pass of the current field's norm and dip that the gates judge (s), as VQF.
+pub const MAG_CURRENT_TIME: f64 = 0.05;
+/// The candidate reference counts time only while the body turns faster than this (rad/s, 20 °/s
+/// as VQF): a new field seen from one attitude only may be a disturbance that moves with the body.
+pub const MAG_NEW_MIN_RATE: f64 = 0.349;
 /// A magnetometer is rejected when the horizontal fraction of the field, `n/|w|²`,
 /// is below this (field within ~6° of vertical: no heading).
 pub const MAG_HORIZONTAL_MIN: f64 = 0.01;
@@ -224,6 +254,10 @@ pub struct Params<T> {
     /// Gyro white-noise density σ_g (rad/s/√Hz). The per-sample std is `σ_g/√dt`.
     /// Default 0.005 (0.05 rad/s per sample at 100 Hz; 0.29 °/s/√Hz).
     pub gyr_noise_density: T,
+    /// Gyro errors that grow with the rate — scale-factor and cross-axis errors, relative
+    /// (module docs, "Propagation"). Default 0.001 (0.1 %, what is left of a MEMS gyro's
+    /// scale-factor error after its factory calibration).
+    pub gyr_scale_error: T,
     /// Gyro bias random walk σ_b (rad/s/√s). Default 1e-4.
     pub gyr_bias_random_walk: T,
     /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, DESIGN.md).
@@ -256,8 +290,10 @@ pub struct Params<T> {
     /// [`Params::gyr_noise_density`] (the smallest seen so far). Default true.
     pub gyr_noise_from_rest: bool,
     /// Magnetometer white-noise density σ_m, relative to the field's norm (1/√Hz).
-    /// It covers calibration residuals and timing as well as white noise. Default 0.007
-    /// (7 % of the field per sample at 100 Hz).
+    /// It stands for the calibration residuals and local field gradients as well as the
+    /// white noise: errors of about 1 % of the field correlated over ≈ 0.25 s, whose
+    /// equivalent white density (first-order Gauss–Markov, `σ √(2τ)`) is ≈ 0.007. Default 0.007
+    /// (7 % of the field per sample at 100 Hz, but correlated errors average out only slowly).
     pub mag_noise_density: T,
     /// Uncertainty of the magnetometer's sampling instant relative to the gyro's (s):
     /// the field turns by `|ω| · δt` in that time, which adds `(σ_t |ω|)²` to the
@@ -279,6 +315,23 @@ pub struct Params<T> {
     /// After this long with the magnetometer rejected (s), the current field is
     /// re-learned as the new reference. Default 60 (as VQF).
     pub mag_max_rejection_time: T,
+    /// The field must have passed the norm and dip gates for this long without a break before
+    /// it is fused again (s): a disturbance's field wanders through the gates now and then.
+    /// Default 0.5 (as VQF).
+    pub mag_min_undisturbed_time: T,
+    /// A field that stays consistent with itself (norm and dip within the gates of a
+    /// candidate reference) for this long while the body turns (s) replaces the reference
+    /// (the environment changed). Default 20 (as VQF).
+    pub mag_new_time: T,
+    /// Time constant with which the reference norm and dip follow an undisturbed field (s):
+    /// the field differs a few percent between places a body moves through. Default 20 (as VQF).
+    pub mag_ref_time: T,
+    /// A field whose heading innovation exceeds this many standard deviations is not fused
+    /// (it passed the norm and dip gates but disagrees with the heading). Default 4.
+    pub mag_innovation_gate: T,
+    /// ... unless such fields keep coming for this long in all (s): then the heading is wrong
+    /// and the field right. Default 2.
+    pub mag_innovation_gate_time: T,
     /// Magnetic declination: the heading of the horizontal field in the world frame (rad,
     /// from world x towards world y; east of north in NED). The world frame's x is
     /// `mag_declination` west of the field's horizontal direction, from the start and after
@@ -308,6 +361,7 @@ impl<T: Float> Default for Params<T> {
     fn default() -> Self {
         Self {
             gyr_noise_density: c(0.005),
+            gyr_scale_error: c(0.001),
             gyr_bias_random_walk: c(1e-4),
             gyr_bias_init_std: c(1f64.to_radians()),
             attitude_init_std: c(5f64.to_radians()),
@@ -326,6 +380,11 @@ impl<T: Float> Default for Params<T> {
             mag_norm_gate: c(0.1),
             mag_dip_gate: c(10f64.to_radians()),
             mag_max_rejection_time: c(60.0),
+            mag_min_undisturbed_time: c(0.5),
+            mag_new_time: c(20.0),
+            mag_ref_time: c(20.0),
+            mag_innovation_gate: c(4.0),
+            mag_innovation_gate_time: c(2.0),
             mag_declination: T::zero(),
             compass_noise_density: c::<T>(0.125).sqrt() * c::<T>(1f64.to_radians()),
             rest_window: c(0.5),
@@ -345,10 +404,14 @@ struct Coefficients<T> {
     gyr_psd: T,
     /// σ_b² ((rad/s)²/s)
     bias_psd: T,
+    /// s_g² · (1 s): the rate-proportional gyro error's PSD per (rad/s)² of rate (s)
+    gyr_scale_psd: T,
     /// σ_a²/g² (1/Hz): direction noise density squared of the normalized accelerometer
     acc_dir_psd: T,
     /// acc_innovation_gate²
     acc_gate2: T,
+    /// 1/g² (s⁴/m²)
+    inv_g2: T,
     /// σ_m² (1/Hz)
     mag_psd: T,
     /// compass heading density² (rad²/Hz)
@@ -374,8 +437,10 @@ impl<T: Float> Coefficients<T> {
         Self {
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
             bias_psd: p.gyr_bias_random_walk * p.gyr_bias_random_walk,
+            gyr_scale_psd: p.gyr_scale_error * p.gyr_scale_error,
             acc_dir_psd: p.acc_noise_density * p.acc_noise_density / (p.gravity * p.gravity),
             acc_gate2: p.acc_innovation_gate * p.acc_innovation_gate,
+            inv_g2: T::one() / (p.gravity * p.gravity),
             mag_psd: p.mag_noise_density * p.mag_noise_density,
             compass_psd: p.compass_noise_density * p.compass_noise_density,
             cos_dip_gate: p.mag_dip_gate.cos(),
@@ -574,6 +639,19 @@ struct MagReference<T: Float> {
     heading_sin: T,
     /// continuous time the magnetometer has been gated out (s)
     rejected_time: T,
+    /// time the heading innovation gate has rejected fields that passed the other gates (s)
+    inn_rejected_time: T,
+    /// low-pass norm and dip (rad) of the current field ([`MAG_CURRENT_TIME`])
+    norm_lp: T,
+    dip_lp: T,
+    /// the reference dip (rad)
+    dip: T,
+    /// time the field has passed the gates without a break (s)
+    undisturbed_time: T,
+    /// candidate reference: norm, dip (rad), and the time the field has agreed with it while turning (s)
+    cand_norm: T,
+    cand_dip: T,
+    cand_time: T,
     /// time since the last fused magnetic reading (s)
     since_fused: T,
     /// a magnetic reading was fused since the reset
@@ -597,6 +675,14 @@ impl<T: Float> MagReference<T> {
             heading_cos,
             heading_sin,
             rejected_time: T::zero(),
+            inn_rejected_time: T::zero(),
+            norm_lp: T::zero(),
+            dip_lp: T::zero(),
+            dip: T::zero(),
+            undisturbed_time: T::zero(),
+            cand_norm: T::zero(),
+            cand_dip: T::zero(),
+            cand_time: T::zero(),
             since_fused: T::zero(),
             ever_fused: false,
             learn_heading: false,
@@ -628,6 +714,10 @@ impl<T: Float> MagReference<T> {
         let dn = d.norm();
         self.sin_dip = d.z / dn;
         self.cos_dip = (d.x * d.x + d.y * d.y).sqrt() / dn;
+        self.dip = asin_fast(self.sin_dip);
+        self.norm_lp = self.norm;
+        self.dip_lp = self.dip;
+        self.undisturbed_time = T::zero();
         if self.learn_heading {
             let dh = (d.x * d.x + d.y * d.y).sqrt();
             if dh > T::zero() {
@@ -682,6 +772,53 @@ impl<T: Float> MagDelay<T> {
     }
 }
 
+/// The white-noise level of a 3-axis sensor measured from successive samples (module docs,
+/// "Vibration"): for white noise of per-axis variance `σ²`, `E|a_k − a_{k−1}|² = 6 σ²`, while a
+/// smooth motion changes the reading little from one sample to the next. The mean is a low-pass of
+/// time constant [`NOISE_METER_TIME`]; the density is `σ² dt`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct NoiseMeter<T: Float> {
+    prev: Vector3<T>,
+    /// low-pass mean of `|Δa|²/6 · dt` (unit²/Hz)
+    psd: T,
+    /// samples seen, saturating at 2
+    primed: u8,
+}
+
+impl<T: Float> NoiseMeter<T> {
+    fn new() -> Self {
+        Self {
+            prev: Vector3::zeros(),
+            psd: T::zero(),
+            primed: 0,
+        }
+    }
+
+    /// Feed one valid reading.
+    fn push(&mut self, v: &Vector3<T>, dt: T) {
+        if self.primed > 0 {
+            let x = (v - self.prev).norm_squared() * dt * c::<T>(1.0 / 6.0);
+            if self.primed == 1 {
+                self.psd = x;
+                self.primed = 2;
+            } else {
+                self.psd += (x - self.psd) * (dt / (c::<T>(NOISE_METER_TIME) + dt));
+            }
+        } else {
+            self.primed = 1;
+        }
+        self.prev = *v;
+    }
+
+    /// The measured noise PSD (unit²/Hz; 0 before two samples).
+    fn psd(&self) -> T {
+        if self.primed == 2 { self.psd } else { T::zero() }
+    }
+}
+
+/// Time constant of the accelerometer's measured white-noise level (s).
+pub const NOISE_METER_TIME: f64 = 10.0;
+
 /// Everything of [`Mekf`] that evolves.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct State<T: Float> {
@@ -713,6 +850,8 @@ struct State<T: Float> {
     gyr_psd: T,
     /// the magnetometer's delay behind the gyro, as estimated
     mag_delay: MagDelay<T>,
+    /// the accelerometer's white noise, measured from successive samples
+    acc_noise: NoiseMeter<T>,
     /// the quantities that depend on `dt` only, for the last `dt`
     dtc: DtCache<T>,
     mag: MagReference<T>,
@@ -777,8 +916,8 @@ impl<T: Float> Mekf<T> {
             bias,
             p: cov,
             initialized,
-            acc_nis: T::one(),
             tilt_consistent: false,
+            acc_nis: T::one(),
             acc_lp_s: [Vector3::zeros(); 2],
             acc_lp_primed: false,
             acc_lp_coef: [T::zero(); 5],
@@ -788,6 +927,7 @@ impl<T: Float> Mekf<T> {
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
             mag_delay: MagDelay::new(p.mag_delay_std),
+            acc_noise: NoiseMeter::new(),
             dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
@@ -823,7 +963,7 @@ impl<T: Float> Mekf<T> {
         let mut ptb_new = x;
         let mut pbb_new = pbb;
         let dtc = &self.state.dtc;
-        let q_tt = self.state.gyr_psd * dt + dtc.q_tt_bias;
+        let q_tt = (self.state.gyr_psd + self.coef.gyr_scale_psd * omega.norm_squared()) * dt + dtc.q_tt_bias;
         let (q_tb, q_bb) = (dtc.q_tb, dtc.q_bb);
         for i in 0..3 {
             ptt_new[(i, i)] += q_tt;
@@ -894,7 +1034,12 @@ impl<T: Float> Mekf<T> {
         // −e₂ = R̂ᵀ e_E are the first two rows of R̂ (orthonormal at every attitude); H_θ = [−e₂ᵀ; e₁ᵀ]
         let e1 = r_bw.row(0).transpose();
         let e2 = -r_bw.row(1).transpose();
-        let r0 = self.state.dtc.acc_r0;
+        // the accelerometer's white noise: the parameter's, or more as measured (vibration)
+        let r0 = self
+            .state
+            .dtc
+            .acc_r0
+            .max(self.state.acc_noise.psd() * self.coef.inv_g2 / dt);
         // H Pθθ Hᵀ (2×2)
         let p = &self.state.p;
         let pe = |e: &Vector3<T>| -> Vector3<T> {
@@ -952,42 +1097,22 @@ impl<T: Float> Mekf<T> {
 
     /// The 3-axis magnetometer update (module docs); returns whether it was fused.
     fn fuse_mag3(&mut self, m: &Vector3<T>, omega: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, mag: &mut Rows<T>) -> bool {
-        let p = &self.params;
-        let st = &mut self.state;
         // the field now, from the delayed reading: m(t) ≈ m(t − δ) − δ ω × m (module docs)
         let wxm = omega.cross(m);
-        let w = r_bw * (m - wxm * st.mag_delay.delay);
+        let w = r_bw * (m - wxm * self.state.mag_delay.delay);
         let w2 = w.norm_squared();
         let n = w.x * w.x + w.y * w.y;
-        if st.mag.learning(p) {
-            if !st.tilt_consistent {
+        if self.state.mag.learning(&self.params) {
+            if !self.state.tilt_consistent {
                 // the field seen through a wrong tilt would be learned wrong: wait
-                st.health.gated_mag += 1;
+                self.state.health.gated_mag += 1;
                 return false;
             }
-            st.mag.learn(&w, dt);
-        } else {
-            let nrm = w2.sqrt();
-            let norm_ok = (nrm / st.mag.norm - T::one()).abs() <= p.mag_norm_gate;
-            // |dip − dip_ref| ≤ gate  ⇔  cos(dip − dip_ref) ≥ cos(gate) (dips in [−90°, 90°])
-            let cos_diff = (n.sqrt() * st.mag.cos_dip + w.z * st.mag.sin_dip) / nrm;
-            let dip_ok = cos_diff >= self.coef.cos_dip_gate;
-            if !(norm_ok && dip_ok) {
-                st.health.gated_mag += 1;
-                st.mag.rejected_time += dt;
-                if st.mag.rejected_time >= p.mag_max_rejection_time {
-                    // re-adopt: the field has changed for good; learn it from this sample on
-                    st.mag.relearn();
-                    st.health.mag_readoptions += 1;
-                    st.mag.learn_heading = true;
-                    st.mag.learn(&w, dt);
-                } else {
-                    return false;
-                }
-            } else {
-                st.mag.rejected_time = T::zero();
-            }
+            self.state.mag.learn(&w, dt);
+        } else if !self.gate_mag(&w, w2, dt) {
+            return false;
         }
+        let st = &mut self.state;
         let horizontal_enough = n > c::<T>(MAG_HORIZONTAL_MIN) * w2;
         if !horizontal_enough {
             st.health.gated_mag += 1;
@@ -1002,12 +1127,92 @@ impl<T: Float> Mekf<T> {
         let h = r_bw.transpose() * g_world;
         let ts = self.params.mag_timing_std;
         let r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
+        // innovation gate: a field that passes the norm and dip tests but disagrees with the
+        // heading by more than the gate is a disturbance that mimics the earth's field — unless
+        // the disagreement lasts (then the heading is wrong, not the field)
+        let pt = st.p.fixed_view::<3, 3>(ATT, ATT);
+        let s_inn = (pt * h).dot(&h) + r;
+        let g = self.params.mag_innovation_gate;
+        if y * y > g * g * s_inn && st.mag.inn_rejected_time < self.params.mag_innovation_gate_time {
+            st.mag.inn_rejected_time += dt;
+            st.health.gated_mag += 1;
+            return false;
+        }
+        st.mag.inn_rejected_time = T::zero();
         mag.push(h, y, r);
         // s = ∂α/∂δ̂ with d = R̂ (ω × m) (module docs)
         let d = mul3v(r_bw, &wxm);
         let sens = (w.y * d.x - w.x * d.y) * inv_n;
         st.mag_delay.update(y, sens, r, st.dtc.mag_delay_alpha);
         true
+    }
+
+    /// The magnetic disturbance test (module docs): whether the field `w` (world frame by the
+    /// estimate, `w2 = |w|²`) may be fused; updates the reference, the candidate and the timers.
+    fn gate_mag(&mut self, w: &Vector3<T>, w2: T, dt: T) -> bool {
+        let p = &self.params;
+        let st = &mut self.state;
+        let nrm = w2.sqrt();
+        let dip = asin_fast((w.z / nrm).max(-T::one()).min(T::one()));
+        let mr = &mut st.mag;
+        let a = dt / (c::<T>(MAG_CURRENT_TIME) + dt);
+        mr.norm_lp += (nrm - mr.norm_lp) * a;
+        mr.dip_lp += (dip - mr.dip_lp) * a;
+        let consistent =
+            |n: T, d: T| (mr.norm_lp - n).abs() <= p.mag_norm_gate * n && (mr.dip_lp - d).abs() <= p.mag_dip_gate;
+        let undisturbed_now = consistent(mr.norm, mr.dip);
+        // a candidate for a new reference: the field consistent with itself while the body turns
+        if consistent(mr.cand_norm, mr.cand_dip) {
+            let rate = st.rest.gyr_mean - st.bias;
+            if rate.norm_squared() >= c::<T>(MAG_NEW_MIN_RATE * MAG_NEW_MIN_RATE) {
+                mr.cand_time += dt;
+            }
+            let k = dt / (p.mag_ref_time + dt);
+            mr.cand_norm += (mr.norm_lp - mr.cand_norm) * k;
+            mr.cand_dip += (mr.dip_lp - mr.cand_dip) * k;
+        } else {
+            mr.cand_time = T::zero();
+            mr.cand_norm = mr.norm_lp;
+            mr.cand_dip = mr.dip_lp;
+        }
+        if undisturbed_now {
+            mr.undisturbed_time += dt;
+        } else {
+            mr.undisturbed_time = T::zero();
+            if mr.cand_time >= p.mag_new_time {
+                // the environment changed: the candidate becomes the reference
+                mr.norm = mr.cand_norm;
+                mr.dip = mr.cand_dip;
+                let (sd, cd) = mr.dip.sin_cos();
+                mr.sin_dip = sd;
+                mr.cos_dip = cd;
+                mr.undisturbed_time = p.mag_min_undisturbed_time;
+                mr.rejected_time = T::zero();
+                st.health.mag_readoptions += 1;
+            }
+        }
+        if mr.undisturbed_time >= p.mag_min_undisturbed_time && consistent(mr.norm, mr.dip) {
+            // the reference follows the undisturbed field slowly
+            let k = dt / (p.mag_ref_time + dt);
+            mr.norm += (mr.norm_lp - mr.norm) * k;
+            mr.dip += (mr.dip_lp - mr.dip) * k;
+            let (sd, cd) = mr.dip.sin_cos();
+            mr.sin_dip = sd;
+            mr.cos_dip = cd;
+            mr.rejected_time = (mr.rejected_time - dt - dt).max(T::zero());
+            return true;
+        }
+        st.health.gated_mag += 1;
+        mr.rejected_time += dt;
+        if mr.rejected_time >= p.mag_max_rejection_time {
+            // re-adopt: the field has changed for good; learn it from this sample on
+            mr.relearn();
+            mr.learn_heading = true;
+            st.health.mag_readoptions += 1;
+            mr.learn(w, dt);
+            return true;
+        }
+        false
     }
 
     /// The 2-axis compass update (module docs); returns whether it was fused.
@@ -1143,6 +1348,9 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         let mut dx = Vector6::zeros();
         let mut rows = Rows::new();
         let r_bw = self.state.q.to_rotation_matrix().into_inner();
+        if acc_ok {
+            self.state.acc_noise.push(&sample.acc_body, dt);
+        }
         let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
         flags.acc_rejected = !acc_fused;
 
