@@ -131,8 +131,15 @@
 //!   gates now and then). While undisturbed the reference norm and dip follow the field with time
 //!   constant [`Params::mag_ref_time`] (the field differs a few percent between the places a body
 //!   moves through). A field consistent with itself for [`Params::mag_new_time`] while the body
-//!   turns faster than [`MAG_NEW_MIN_RATE`] becomes the new reference (the environment changed);
-//!   after [`Params::mag_max_rejection_time`] of rejection the field is re-learned anyway. A field
+//!   turns faster than [`MAG_NEW_MIN_RATE`] gives the reference its norm and dip (the environment
+//!   changed; the reference heading is kept, as in VQF, unless the new field points further from
+//!   it than a gated disturbance can turn it, `mag_norm_gate` rad: then it is a new place's field
+//!   and its heading is taken from the estimate, without a jump), and so does one consistent for as long
+//!   after [`Params::mag_max_rejection_time`] of rejection, turning or not. (An earlier version
+//!   re-learned the whole reference, heading included, after 60 s of rejection: on BROAD's trial 33
+//!   the attached magnet's field became the reference, and the heading error reached 9°.) The norm
+//!   gate is relative to the horizontal field, `|m| cos dip` (a disturbance of norm δ turns the
+//!   heading by up to δ/(|m| cos dip)). A field
 //!   that passes these tests but whose heading innovation exceeds [`Params::mag_innovation_gate`]
 //!   standard deviations is not fused — a magnet attached to the body gives such fields at some
 //!   attitudes — unless such fields add up to [`Params::mag_innovation_gate_time`] (then the
@@ -307,21 +314,24 @@ pub struct Params<T> {
     /// The reference field (norm, dip, horizontal direction) is learned over this
     /// time after initialization or re-adoption (s). Default 1.0.
     pub mag_ref_learn_time: T,
-    /// The magnetometer is rejected when `| |m|/|m_ref| − 1 |` exceeds this (relative). Default 0.1.
+    /// The magnetometer is rejected when its norm departs from the reference's by more than this
+    /// fraction of the reference's *horizontal* field, `|m_ref| cos dip`: a disturbance of norm δ
+    /// can turn the horizontal field, and so the heading, by up to `δ/(|m_ref| cos dip)` rad.
+    /// Default 0.2 (≈ 11° at most; at BROAD's dip of 69° the gate is 7 % of the field).
     pub mag_norm_gate: T,
     /// The magnetometer is rejected when its dip departs from the reference dip by more than this (rad).
     /// Default 0.1745 (10°).
     pub mag_dip_gate: T,
-    /// After this long with the magnetometer rejected (s), the current field is
-    /// re-learned as the new reference. Default 60 (as VQF).
+    /// After this long with the magnetometer rejected (s), a field consistent with itself for
+    /// [`Params::mag_new_time`] becomes the reference even if the body did not turn. Default 60 (as VQF).
     pub mag_max_rejection_time: T,
     /// The field must have passed the norm and dip gates for this long without a break before
     /// it is fused again (s): a disturbance's field wanders through the gates now and then.
     /// Default 0.5 (as VQF).
     pub mag_min_undisturbed_time: T,
     /// A field that stays consistent with itself (norm and dip within the gates of a
-    /// candidate reference) for this long while the body turns (s) replaces the reference
-    /// (the environment changed). Default 20 (as VQF).
+    /// candidate reference) for this long while the body turns (s) replaces the reference's norm
+    /// and dip (the environment changed; the reference heading stays, as in VQF). Default 20 (as VQF).
     pub mag_new_time: T,
     /// Time constant with which the reference norm and dip follow an undisturbed field (s):
     /// the field differs a few percent between places a body moves through. Default 20 (as VQF).
@@ -377,7 +387,7 @@ impl<T: Float> Default for Params<T> {
             mag_timing_std: c(0.02),
             mag_delay_std: c(0.02),
             mag_ref_learn_time: c(1.0),
-            mag_norm_gate: c(0.1),
+            mag_norm_gate: c(0.2),
             mag_dip_gate: c(10f64.to_radians()),
             mag_max_rejection_time: c(60.0),
             mag_min_undisturbed_time: c(0.5),
@@ -648,6 +658,10 @@ struct MagReference<T: Float> {
     dip: T,
     /// time the field has passed the gates without a break (s)
     undisturbed_time: T,
+    /// the candidate has agreed with the field this long, turning or not (s)
+    cand_still_time: T,
+    /// the candidate's mean horizontal direction (world x, y of `w/|w|`)
+    dir_lp: Vector2<T>,
     /// candidate reference: norm, dip (rad), and the time the field has agreed with it while turning (s)
     cand_norm: T,
     cand_dip: T,
@@ -680,6 +694,8 @@ impl<T: Float> MagReference<T> {
             dip_lp: T::zero(),
             dip: T::zero(),
             undisturbed_time: T::zero(),
+            cand_still_time: T::zero(),
+            dir_lp: Vector2::zeros(),
             cand_norm: T::zero(),
             cand_dip: T::zero(),
             cand_time: T::zero(),
@@ -687,15 +703,6 @@ impl<T: Float> MagReference<T> {
             ever_fused: false,
             learn_heading: false,
         }
-    }
-
-    /// Start learning a new reference (keeps the fusion history).
-    fn relearn(&mut self) {
-        self.dir_sum_world = Vector3::zeros();
-        self.norm_sum = T::zero();
-        self.count = T::zero();
-        self.learn_time = T::zero();
-        self.rejected_time = T::zero();
     }
 
     fn learning(&self, p: &Params<T>) -> bool {
@@ -896,6 +903,13 @@ impl<T: Float> Mekf<T> {
     /// "Magnetometer delay").
     pub fn mag_delay(&self) -> (T, T) {
         (self.state.mag_delay.delay, self.state.mag_delay.var.sqrt())
+    }
+
+    /// The magnetic reference in use: norm (the magnetometer's unit) and dip (rad, positive
+    /// down), and whether the current field counts as disturbed; `None` before one was learned.
+    pub fn mag_reference(&self) -> Option<(T, T, bool)> {
+        let m = &self.state.mag;
+        (m.count > T::zero()).then_some((m.norm, m.dip, m.undisturbed_time < self.params.mag_min_undisturbed_time))
     }
 
     /// Whether the filter has an attitude yet (from TRIAD or [`AttitudeEstimator::initialize`]).
@@ -1158,8 +1172,11 @@ impl<T: Float> Mekf<T> {
         let a = dt / (c::<T>(MAG_CURRENT_TIME) + dt);
         mr.norm_lp += (nrm - mr.norm_lp) * a;
         mr.dip_lp += (dip - mr.dip_lp) * a;
-        let consistent =
-            |n: T, d: T| (mr.norm_lp - n).abs() <= p.mag_norm_gate * n && (mr.dip_lp - d).abs() <= p.mag_dip_gate;
+        // the norm gate is relative to the horizontal field (`|m| cos dip`): a disturbance of norm δ
+        // turns the horizontal field by up to δ/(|m| cos dip), the heading error it can cause
+        let consistent = |n: T, d: T| {
+            (mr.norm_lp - n).abs() <= p.mag_norm_gate * n * d.cos() && (mr.dip_lp - d).abs() <= p.mag_dip_gate
+        };
         let undisturbed_now = consistent(mr.norm, mr.dip);
         // a candidate for a new reference: the field consistent with itself while the body turns
         if consistent(mr.cand_norm, mr.cand_dip) {
@@ -1167,11 +1184,18 @@ impl<T: Float> Mekf<T> {
             if rate.norm_squared() >= c::<T>(MAG_NEW_MIN_RATE * MAG_NEW_MIN_RATE) {
                 mr.cand_time += dt;
             }
+            mr.cand_still_time += dt;
+            // the candidate's mean horizontal direction (the mean over its whole life, at most
+            // the last mag_ref_time)
+            let kd = dt / (mr.cand_still_time.min(p.mag_ref_time) + dt);
+            mr.dir_lp += (Vector2::new(w.x, w.y) / nrm - mr.dir_lp) * kd;
             let k = dt / (p.mag_ref_time + dt);
             mr.cand_norm += (mr.norm_lp - mr.cand_norm) * k;
             mr.cand_dip += (mr.dip_lp - mr.cand_dip) * k;
         } else {
             mr.cand_time = T::zero();
+            mr.cand_still_time = T::zero();
+            mr.dir_lp = Vector2::new(w.x, w.y) / nrm;
             mr.cand_norm = mr.norm_lp;
             mr.cand_dip = mr.dip_lp;
         }
@@ -1179,8 +1203,11 @@ impl<T: Float> Mekf<T> {
             mr.undisturbed_time += dt;
         } else {
             mr.undisturbed_time = T::zero();
-            if mr.cand_time >= p.mag_new_time {
-                // the environment changed: the candidate becomes the reference
+            // the environment changed: a field consistent with itself for mag_new_time while the
+            // body turned, or for as long after mag_max_rejection_time of rejection, gives the
+            // reference its norm and dip; the reference heading stays (module docs)
+            let long_rejected = mr.rejected_time >= p.mag_max_rejection_time && mr.cand_still_time >= p.mag_new_time;
+            if mr.cand_time >= p.mag_new_time || long_rejected {
                 mr.norm = mr.cand_norm;
                 mr.dip = mr.cand_dip;
                 let (sd, cd) = mr.dip.sin_cos();
@@ -1188,6 +1215,20 @@ impl<T: Float> Mekf<T> {
                 mr.cos_dip = cd;
                 mr.undisturbed_time = p.mag_min_undisturbed_time;
                 mr.rejected_time = T::zero();
+                mr.cand_time = T::zero();
+                mr.cand_still_time = T::zero();
+                // a new field that points further from the reference heading than a gated
+                // disturbance can turn it is a new place's field: its heading is taken from the
+                // estimate (no jump); closer, north stays where it was
+                let (dx, dy) = (mr.dir_lp.x, mr.dir_lp.y);
+                let dn = (dx * dx + dy * dy).sqrt();
+                if dn > T::zero() {
+                    let cos_off = (dx * mr.heading_cos + dy * mr.heading_sin) / dn;
+                    if cos_off < p.mag_norm_gate.cos() {
+                        mr.heading_cos = dx / dn;
+                        mr.heading_sin = dy / dn;
+                    }
+                }
                 st.health.mag_readoptions += 1;
             }
         }
@@ -1204,14 +1245,6 @@ impl<T: Float> Mekf<T> {
         }
         st.health.gated_mag += 1;
         mr.rejected_time += dt;
-        if mr.rejected_time >= p.mag_max_rejection_time {
-            // re-adopt: the field has changed for good; learn it from this sample on
-            mr.relearn();
-            mr.learn_heading = true;
-            st.health.mag_readoptions += 1;
-            mr.learn(w, dt);
-            return true;
-        }
         false
     }
 
