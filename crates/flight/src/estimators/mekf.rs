@@ -88,7 +88,11 @@
 //!   estimate: linear accelerations average out and only the gyro drift within `τ`
 //!   lags. The measurement `z` above is then the low-passed direction `R̂ᵀ lp/|lp|` —
 //!   except at rest (no linear acceleration to average) and during the first `τ`
-//!   after start-up, when it is the raw sample. The consistency `ν̄` is then judged
+//!   after start-up, when it is the raw sample — and while the specific force shows no more
+//!   variance about its low-pass than [`ACC_MOTION_RATIO`] times the measured white noise (mean over
+//!   [`ACC_MOTION_TIME`]): without linear acceleration to average out the raw sample is the better
+//!   measurement, white noise being what the Kalman update is optimal for (a hovering vehicle's
+//!   vibration, the synthetic sequences). The consistency `ν̄` is then judged
 //!   against `r₀ √(dt/(2τ))` instead of `r₀`: the geometric mean of the white noise's
 //!   variance `r₀` and its variance after the low-pass, `r₀ dt/(2τ)` (the low-passed
 //!   noise is smaller but correlated over `τ`). The norm gate stays on the raw sample.
@@ -422,6 +426,8 @@ struct Coefficients<T> {
     acc_gate2: T,
     /// 1/g² (s⁴/m²)
     inv_g2: T,
+    /// σ_a² ((m/s²)²/Hz)
+    acc_psd: T,
     /// σ_m² (1/Hz)
     mag_psd: T,
     /// compass heading density² (rad²/Hz)
@@ -451,6 +457,7 @@ impl<T: Float> Coefficients<T> {
             acc_dir_psd: p.acc_noise_density * p.acc_noise_density / (p.gravity * p.gravity),
             acc_gate2: p.acc_innovation_gate * p.acc_innovation_gate,
             inv_g2: T::one() / (p.gravity * p.gravity),
+            acc_psd: p.acc_noise_density * p.acc_noise_density,
             mag_psd: p.mag_noise_density * p.mag_noise_density,
             compass_psd: p.compass_noise_density * p.compass_noise_density,
             cos_dip_gate: p.mag_dip_gate.cos(),
@@ -823,6 +830,11 @@ impl<T: Float> NoiseMeter<T> {
     }
 }
 
+/// The low-passed specific force is fused (instead of the raw sample) while the variance about
+/// the low-pass exceeds this many times the white noise's: there is linear acceleration to average.
+pub const ACC_MOTION_RATIO: f64 = 1.5;
+/// Time constant of that variance's mean (s).
+pub const ACC_MOTION_TIME: f64 = 1.0;
 /// Time constant of the accelerometer's measured white-noise level (s).
 pub const NOISE_METER_TIME: f64 = 10.0;
 
@@ -835,6 +847,8 @@ struct State<T: Float> {
     initialized: bool,
     /// low-pass mean of the accelerometer's normalized innovation squared per dof (–)
     acc_nis: T,
+    /// low-pass mean of the per-axis variance of the specific force about its low-pass ((m/s²)²)
+    acc_motion_var: T,
     /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
     tilt_consistent: bool,
     /// the two state vectors (transposed direct form II) of the low-pass filter of the
@@ -932,6 +946,7 @@ impl<T: Float> Mekf<T> {
             initialized,
             tilt_consistent: false,
             acc_nis: T::one(),
+            acc_motion_var: T::zero(),
             acc_lp_s: [Vector3::zeros(); 2],
             acc_lp_primed: false,
             acc_lp_coef: [T::zero(); 5],
@@ -1006,7 +1021,7 @@ impl<T: Float> Mekf<T> {
         }
         let tau = self.state.acc_tau;
         // the low-pass output is used once it has seen a time constant of samples, and not at rest
-        let lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
+        let mut lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
         // the specific force in the estimated world frame, R̂ a
         let w = mul3v(r_bw, acc);
         // the measured direction in the world frame is R̂ z = v/|v|, v = R̂ a or its low-pass;
@@ -1031,8 +1046,15 @@ impl<T: Float> Mekf<T> {
                 st.acc_lp_primed = true;
                 w
             };
+            // linear acceleration shows as more variance about the low-pass than the white noise
+            // measured from successive samples has; without it the raw sample is the better
+            // measurement (white noise is what the Kalman update is optimal for)
+            let hp = (w - lp).norm_squared() * c::<T>(1.0 / 3.0);
+            st.acc_motion_var += (hp - st.acc_motion_var) * (dt / (c::<T>(ACC_MOTION_TIME) + dt));
+            let noise_var = st.acc_noise.psd().max(self.coef.acc_psd) / dt;
+            lowpassed = lowpassed && st.acc_motion_var > c::<T>(ACC_MOTION_RATIO) * noise_var;
             if !lowpassed {
-                // at rest there is no linear acceleration to average out: the raw sample, without lag
+                // no linear acceleration to average out (at rest, or only white noise): the raw sample, without lag
                 (Vector2::new(w.x, -w.y), T::one() / nrm2)
             } else {
                 (Vector2::new(lp.x, -lp.y), T::one() / lp.norm_squared())
