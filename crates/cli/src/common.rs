@@ -1,7 +1,9 @@
 //! Options and helpers every command shares.
 
 use anyhow::{Context, Result};
+use hoverlab_flight::estimators::any::FilterParams;
 use hoverlab_model::Vehicle;
+use hoverlab_replay::evaluate::{Init, Selection, load_filter_params};
 use std::path::{Path, PathBuf};
 
 /// `--vehicle FILE`: every command that uses the vehicle takes it.
@@ -43,4 +45,33 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
     std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
     Ok(())
+}
+
+/// `--filter NAME ...|all` and `--filter-config FILE`, shared by estimate, evaluate and tune.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct FilterArgs {
+    /// Estimators to run, by name, or `all` (default). `linear-kf` needs pwm columns; `all` skips it without them.
+    #[arg(long = "filter", value_name = "NAME", num_args = 1..)]
+    pub filters: Vec<String>,
+    /// TOML file with estimator parameters, one section per filter (`[mekf]`, `[ekf]`, …), as `hoverlab tune` prints.
+    #[arg(long, value_name = "FILE")]
+    pub filter_config: Option<PathBuf>,
+    /// How the estimators start.
+    #[arg(long, value_enum, default_value_t = Init::Calibration)]
+    pub init: Init,
+}
+
+impl FilterArgs {
+    /// Parse the names of `--filter`.
+    pub fn selection(&self) -> Result<Selection> {
+        Selection::from_names(&self.filters)
+    }
+
+    /// The parameters of `--filter-config`, or the defaults.
+    pub fn params(&self) -> Result<FilterParams<f64>> {
+        match &self.filter_config {
+            None => Ok(FilterParams::default()),
+            Some(path) => load_filter_params(path),
+        }
+    }
 }

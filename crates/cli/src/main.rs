@@ -1,12 +1,12 @@
 //! `hoverlab`: the command-line front of the toolkit.
 //!
-//! One module per command under `commands/`; file readers and writers under `io/`.
+//! One module per command under `commands/`; the readers, the metric, the evaluation and the
+//! tuner are the `hoverlab-replay` library's.
 
 mod commands;
 mod common;
-mod io;
-mod metrics;
 mod report;
+mod tables;
 
 use clap::{Parser, Subcommand};
 

@@ -43,7 +43,9 @@ pub fn estimate_mekf(input: &str, extra: &[&str]) -> Run {
 
 /// A file of the committed test data.
 pub fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../replay/tests/data")
+        .join(rel)
 }
 
 pub const BROAD_EXCERPT: &str = "broad/07_undisturbed_fast_rotation_B_excerpt_std.csv";

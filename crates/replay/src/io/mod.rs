@@ -20,82 +20,13 @@ pub mod hdf5;
 pub mod repoimu;
 pub mod ulog;
 
+pub use crate::recording::{Format, Frame, Recording, ReferenceKind};
 use anyhow::{Context, Result, bail};
-use hoverlab_flight::ImuSample;
 use nalgebra::UnitQuaternion;
 use std::path::{Path, PathBuf};
 
-/// The world/body frames a CSV file is written in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Frame {
-    /// world NED, body FRD: the project's own convention, used as is
-    Ned,
-    /// world ENU, body z-up (FLU-like, as BROAD and RepoIMU): converted on load
-    Enu,
-}
-
-/// The file formats the readers know.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Format {
-    /// comma-separated, columns by header name (`t_s,gyr_x,…`; BROAD's and pyulog's `_std.csv`)
-    Csv,
-    /// RepoIMU's original semicolon CSV with two header lines
-    Repoimu,
-    /// PX4 ULog
-    Ulog,
-    /// BROAD's original HDF5 (imu_gyr, imu_acc, imu_mag, opt_quat, movement, attribute sampling_rate), ENU
-    Hdf5,
-}
-
-/// What the reference attitude of a recording is.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ReferenceKind {
-    /// an external measurement (motion capture)
-    GroundTruth,
-    /// another estimator's output (PX4's on-board attitude): agreement, not accuracy
-    OnboardEstimate(String),
-    /// the file has no reference attitude
-    None,
-}
-
-/// One recording, converted to the project's convention.
-#[derive(Clone, Debug)]
-pub struct Recording {
-    /// where it was read from
-    pub source: PathBuf,
-    /// the format it was read as
-    pub format: Format,
-    /// sample times (s), strictly increasing
-    pub t_s: Vec<f64>,
-    /// the sensor samples, `dt` from the timestamps (the first one takes the second's)
-    pub samples: Vec<ImuSample<f64>>,
-    /// reference attitude body(FRD)-to-NED per sample, `None` where the file has none (NaN)
-    pub reference: Vec<Option<UnitQuaternion<f64>>>,
-    /// BROAD's movement flag, when the file has it
-    pub movement: Option<Vec<bool>>,
-    /// every sample carries a magnetometer reading
-    pub has_mag: bool,
-    /// every sample carries the four PWM commands
-    pub has_pwm: bool,
-    /// what the reference is
-    pub reference_kind: ReferenceKind,
-    /// what the reader did to the data beyond unit-free relabelling (alignments, holds, …)
-    pub notes: Vec<String>,
-}
-
-impl Recording {
-    /// Number of samples.
-    pub fn len(&self) -> usize {
-        self.samples.len()
-    }
-    /// Samples with no reference attitude.
-    pub fn reference_nan(&self) -> usize {
-        self.reference.iter().filter(|r| r.is_none()).count()
-    }
-}
-
 /// How to read one input: `--format` and `--frame` if given, else detected.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct LoadOptions {
     /// `--format`; detected when `None`
     pub format: Option<Format>,
@@ -249,7 +180,7 @@ pub fn reference_quaternion(w: f64, x: f64, y: f64, z: f64) -> Option<UnitQuater
 #[cfg(test)]
 mod tests {
     use super::*;
-    use hoverlab_flight::MagReading;
+    use hoverlab_flight::{ImuSample, MagReading};
     use nalgebra::Vector3;
 
     fn data(rel: &str) -> PathBuf {

@@ -1,4 +1,6 @@
-//! Frame conversions and attitude helpers of the readers.
+//! Frame conversions and attitude helpers of the readers. (TRIAD, the attitude from one
+//! accelerometer and magnetometer reading, is the flight crate's
+//! [`hoverlab_flight::calibration::attitude_from_acc_mag`].)
 //!
 //! BROAD and RepoIMU write their vectors in a z-up sensor frame S and their reference as
 //! sensor-to-world with a z-up world E (ENU for BROAD). Into the project's convention (both data
@@ -12,7 +14,7 @@
 
 use super::Frame;
 use hoverlab_flight::{ImuSample, MagReading};
-use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// The note of a recording converted from ENU.
 const ENU_NOTE: &str = "converted from ENU / z-up sensor frame to NED / FRD (v_B = (x, -y, -z), q_NB = q_NE q_ES q_SB)";
@@ -86,32 +88,6 @@ pub fn enu_sensor_to_ned_body(q_es: &UnitQuaternion<f64>) -> UnitQuaternion<f64>
     q_ned_from_enu() * q_es * q_sensor_from_body()
 }
 
-/// The attitude (body-to-NED) that the accelerometer (specific force, body) and magnetometer
-/// (body, any unit) say, by TRIAD: down from `−acc`, east from `down × mag`, north completing the
-/// triad. Without a usable magnetometer, north is the body x axis projected on the horizontal
-/// (heading 0). `None` when the accelerometer is unusable.
-pub fn attitude_from_acc_mag(acc_body: &Vector3<f64>, mag_body: Option<&Vector3<f64>>) -> Option<UnitQuaternion<f64>> {
-    let down = -acc_body.try_normalize(1e-9)?;
-    let east = mag_body
-        .and_then(|m| down.cross(m).try_normalize(1e-9))
-        .or_else(|| {
-            let x = Vector3::x();
-            let north = (x - down * x.dot(&down)).try_normalize(1e-6)?;
-            Some(down.cross(&north))
-        })
-        .or_else(|| {
-            // body x vertical: take body y for east
-            let y = Vector3::y();
-            (y - down * y.dot(&down)).try_normalize(1e-6)
-        })?;
-    let north = east.cross(&down);
-    // Rows of R (body → world) are the world axes in body coordinates.
-    let r = Matrix3::from_rows(&[north.transpose(), east.transpose(), down.transpose()]);
-    Some(UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-        r,
-    )))
-}
-
 /// Spherical interpolation between two attitudes along the shorter arc, `s ∈ [0, 1]`.
 pub fn slerp_short(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, s: f64) -> UnitQuaternion<f64> {
     let b = if a.coords.dot(&b.coords) < 0.0 {
@@ -169,23 +145,6 @@ mod tests {
     }
 
     #[test]
-    fn triad_recovers_an_attitude_from_gravity_and_field() {
-        let q_true = UnitQuaternion::from_euler_angles(0.3, -0.4, 2.5);
-        let g_ned = Vector3::new(0.0, 0.0, 9.81);
-        let m_ned = Vector3::new(0.4, 0.0, 0.9); // dip ≈ 66°
-        let acc_b = q_true.inverse() * (-g_ned);
-        let mag_b = q_true.inverse() * m_ned;
-        let q = attitude_from_acc_mag(&acc_b, Some(&mag_b)).unwrap();
-        assert!(q.angle_to(&q_true) < 1e-9, "{}", q.angle_to(&q_true));
-        // Without a magnetometer: tilt right, heading 0.
-        let q6 = attitude_from_acc_mag(&acc_b, None).unwrap();
-        let (r, p, y) = q6.euler_angles();
-        assert_relative_eq!(r, 0.3, epsilon = 1e-9);
-        assert_relative_eq!(p, -0.4, epsilon = 1e-9);
-        assert!(y.abs() < 1e-9);
-    }
-
-    #[test]
     fn slerp_takes_the_short_way_and_the_mean_ignores_sign() {
         let a = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.1);
         let b = UnitQuaternion::from_euler_angles(0.0, 0.0, 0.3);
@@ -194,25 +153,5 @@ mod tests {
         assert_relative_eq!(m.euler_angles().2, 0.2, epsilon = 1e-12);
         let mean = mean_attitude(&[a, neg_b]).unwrap();
         assert_relative_eq!(mean.euler_angles().2, 0.2, epsilon = 1e-12);
-    }
-}
-
-#[cfg(test)]
-mod agree_with_flight {
-    use super::*;
-
-    #[test]
-    fn triad_equals_the_flight_crates_triad() {
-        for k in 0..50 {
-            let q = UnitQuaternion::from_euler_angles(0.1 * k as f64, -0.05 * k as f64, 0.3 * k as f64);
-            let acc = q.inverse() * Vector3::new(0.1, -0.2, -9.8);
-            let mag = q.inverse() * Vector3::new(15.9, 0.3, 41.0);
-            let a = attitude_from_acc_mag(&acc, Some(&mag)).unwrap();
-            let (b, used) =
-                hoverlab_flight::calibration::attitude_from_acc_mag(&acc, &hoverlab_flight::MagReading::Mag3(mag))
-                    .unwrap();
-            assert!(used);
-            assert!(a.angle_to(&b) < 1e-9, "{k}: {}", a.angle_to(&b).to_degrees());
-        }
     }
 }

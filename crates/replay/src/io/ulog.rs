@@ -15,7 +15,7 @@
 //! A truncated or malformed log is an error, never a partial result.
 
 use super::frames::slerp_short;
-use super::{Format, Recording, ReferenceKind, steps_from_times};
+use super::{Format, Frame, Recording, ReferenceKind, steps_from_times};
 use anyhow::{Result, anyhow, bail};
 use hoverlab_flight::{ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -183,6 +183,7 @@ pub fn read(path: &Path) -> Result<Recording> {
     Ok(Recording {
         source: path.to_path_buf(),
         format: Format::Ulog,
+        frame: Frame::Ned,
         t_s,
         samples,
         reference,

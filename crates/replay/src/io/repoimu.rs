@@ -20,8 +20,8 @@
 //! while Test08_Trial1 is unchanged (0.90°); with it on the world side (a Vicon world tilted
 //! 1.6°), Test04 shows a constant +2.7° roll error in every estimator.
 
-use super::frames::{attitude_from_acc_mag, enu_sensor_to_ned_body, mean_attitude, sensor_to_body};
-use super::{Format, Recording, ReferenceKind, reference_quaternion, steps_from_times};
+use super::frames::{enu_sensor_to_ned_body, mean_attitude, sensor_to_body};
+use super::{Format, Frame, Recording, ReferenceKind, reference_quaternion, steps_from_times};
 use anyhow::{Context, Result, bail};
 use hoverlab_flight::{ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -106,6 +106,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording> {
     Ok(Recording {
         source: path.to_path_buf(),
         format: Format::Repoimu,
+        frame: Frame::Enu,
         t_s,
         samples,
         reference,
@@ -146,7 +147,8 @@ fn align_reference(
         })
         .sum::<Vector3<f64>>()
         / n;
-    let q_sensors = attitude_from_acc_mag(&acc, Some(&mag))
+    let q_sensors = hoverlab_flight::calibration::attitude_from_acc_mag(&acc, &MagReading::Mag3(mag))
+        .map(|(q, _)| q)
         .ok_or_else(|| anyhow::anyhow!("cannot align the reference: no usable accelerometer in the rest phase"))?;
     let refs: Vec<UnitQuaternion<f64>> = reference[..rest_end].iter().flatten().copied().collect();
     let q_ref = mean_attitude(&refs)

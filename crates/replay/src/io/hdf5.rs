@@ -118,6 +118,7 @@ pub fn read(path: &Path, frame: Frame) -> Result<Recording> {
     Ok(Recording {
         source: path.to_path_buf(),
         format: Format::Hdf5,
+        frame,
         t_s,
         samples,
         reference,

@@ -163,6 +163,7 @@ pub fn parse(text: &str, frame: Frame, path: &Path) -> Result<Recording> {
     Ok(Recording {
         source: path.to_path_buf(),
         format: Format::Csv,
+        frame,
         t_s,
         samples,
         reference,

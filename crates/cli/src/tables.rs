@@ -1,0 +1,67 @@
+//! The readable tables `estimate` and `evaluate` print.
+
+use hoverlab_replay::evaluate::RecordingReport;
+use hoverlab_replay::metrics;
+use std::fmt::Write as _;
+
+fn fmt_opt(x: Option<f64>, width: usize, prec: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:>width$.prec$}"),
+        _ => format!("{:>width$}", "—"),
+    }
+}
+
+/// The readable table of one recording.
+pub fn table(report: &RecordingReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} ({}, {} samples, {:.1} s)\n  reference: {}\n  scored over: {}; {} samples have no reference",
+        report.input,
+        report.format,
+        report.samples,
+        report.duration_s,
+        report.reference,
+        report.scored_over,
+        report.reference_nan_samples
+    );
+    for n in &report.notes {
+        let _ = writeln!(s, "  note: {n}");
+    }
+    let _ = writeln!(
+        s,
+        "  {:<27} {:>7} {:>7} {:>7} | {:>13} {:>13} {:>13} | {:>9} {:>7}",
+        "RMSE (deg)", "total", "incl.", "head.", "roll mean/sd", "pitch mean/sd", "yaw mean/sd", "ns/sample", "skipped"
+    );
+    for f in &report.filters {
+        let r = f.rmse_deg;
+        let e = f.euler_error_deg;
+        let ms = |m: Option<metrics::MeanStd>| match m {
+            Some(m) => format!("{:>6.2}/{:<6.2}", m.mean, m.std),
+            None => format!("{:>13}", "—"),
+        };
+        let _ = writeln!(
+            s,
+            "  {:<27} {} {} {} | {} {} {} | {:>9.0} {:>7}",
+            f.name,
+            fmt_opt(r.map(|r| r.total), 7, 2),
+            fmt_opt(r.map(|r| r.inclination), 7, 2),
+            fmt_opt(r.map(|r| r.heading), 7, 2),
+            ms(e.map(|e| e.roll)),
+            ms(e.map(|e| e.pitch)),
+            ms(e.map(|e| e.yaw)),
+            f.ns_per_sample,
+            f.skipped_samples
+        );
+    }
+    for f in &report.filters {
+        if let Some(d) = f.mag_delay {
+            let _ = writeln!(
+                s,
+                "  {}: magnetometer {:.1} ± {:.1} ms behind the gyro (estimated, compensated)",
+                f.name, d.ms, d.std_ms
+            );
+        }
+    }
+    s
+}

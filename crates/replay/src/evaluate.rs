@@ -1,0 +1,426 @@
+//! Evaluation: run estimators over recordings and score them with BROAD's metric
+//! ([`crate::metrics`]) — one recording ([`evaluate_recording`], the filters in parallel) or many
+//! ([`load_all`], [`mean_over`]).
+//!
+//! # Example
+//! ```
+//! use hoverlab_replay::evaluate::{Init, Selection, evaluate_recording, filters_for};
+//! use hoverlab_replay::io::{LoadOptions, load};
+//! use hoverlab_flight::estimators::any::FilterParams;
+//! # let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+//! #     .join("tests/data/broad/07_undisturbed_fast_rotation_B_excerpt_std.csv");
+//! let rec = load(&path, LoadOptions::default())?;
+//! let mut notes = Vec::new();
+//! let kinds = filters_for(&Selection::from_names(&["mekf".into()])?, &rec, &mut notes)?;
+//! let ev = evaluate_recording(&rec, &kinds, &FilterParams::default(), 0.0, Init::Calibration, notes)?;
+//! let rmse = ev.report.filters[0].rmse_deg.expect("BROAD has a reference");
+//! assert!(rmse.total < 5.0);
+//! # Ok::<(), anyhow::Error>(())
+//! ```
+
+use crate::io::{self, Format, LoadOptions, Recording, ReferenceKind};
+use crate::metrics::{self, EulerError, Rmse};
+use anyhow::{Context, Result, bail};
+use hoverlab_flight::calibration::{CalibrationParams, StartupCalibration};
+use hoverlab_flight::estimators::FilterKind;
+use hoverlab_flight::estimators::any::{AnyEstimator, FilterParams, is_available};
+use hoverlab_flight::{AttitudeEstimator, Health, MagReading};
+use nalgebra::{UnitQuaternion, Vector3};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// How the estimators start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+pub enum Init {
+    /// the project's start-up calibration (`hoverlab_flight::calibration`) over the first
+    /// seconds: TRIAD of the mean accelerometer and magnetometer, gyro bias = mean gyro; when
+    /// the recording does not start at rest, falls back to `sensors` (and says so)
+    #[default]
+    Calibration,
+    /// from the first sample's accelerometer and magnetometer (TRIAD; heading 0 without a
+    /// magnetometer), zero gyro bias — as BROAD's benchmark does
+    Sensors,
+    /// the estimator's own start (no `initialize` call)
+    Filter,
+}
+
+/// The state every filter of one recording starts from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Start {
+    /// the filter starts itself
+    Own,
+    /// `initialize(q, bias)` before the first sample
+    At(UnitQuaternion<f64>, Vector3<f64>),
+}
+
+/// The start of [`Init`] on `rec`, and a note saying what it was.
+pub fn start_for(rec: &Recording, init: Init) -> (Start, String) {
+    let triad = |why: &str| match initial_attitude(rec) {
+        Some(q) => (
+            Start::At(q, Vector3::zeros()),
+            format!("{why}filters start from TRIAD of the first sample, zero gyro bias"),
+        ),
+        None => (
+            Start::Own,
+            format!("{why}no usable accelerometer sample: filters start themselves"),
+        ),
+    };
+    match init {
+        Init::Filter => (Start::Own, "filters start themselves (--init filter)".into()),
+        Init::Sensors => triad(""),
+        Init::Calibration => {
+            let mut cal = StartupCalibration::new(CalibrationParams::<f64>::default());
+            let need = cal.params().min_duration;
+            for s in &rec.samples {
+                if cal.duration() >= need {
+                    break;
+                }
+                cal.push(s);
+            }
+            match cal.finish() {
+                Ok(c) => (
+                    Start::At(c.q_body_to_world, c.gyro_bias),
+                    format!(
+                        "filters start from the start-up calibration over the first {:.2} s (mean acc/mag TRIAD, gyro bias {:.2} °/s)",
+                        c.duration,
+                        c.gyro_bias.norm().to_degrees()
+                    ),
+                ),
+                Err(e) => triad(&format!("start-up calibration failed ({e}); ")),
+            }
+        }
+    }
+}
+
+/// The filters the user asked for, before looking at a recording.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Selection {
+    /// `all` (or nothing given): every estimator this build has that the recording can feed
+    All,
+    /// the named ones, in the order given
+    Named(Vec<FilterKind>),
+}
+
+impl Selection {
+    /// The selection of filter names as a command line gives them (`--filter mekf ekf`, `--filter
+    /// mekf,ekf`, `--filter all`; nothing = all). An unknown name is an error listing the known ones.
+    pub fn from_names(names: &[String]) -> Result<Selection> {
+        if names.is_empty() || names.iter().any(|f| f == "all") {
+            if names.len() > 1 {
+                bail!("--filter all cannot be combined with filter names");
+            }
+            return Ok(Selection::All);
+        }
+        let mut kinds = Vec::new();
+        for name in names.iter().flat_map(|f| f.split(',')) {
+            let kind = FilterKind::from_name(name.trim()).with_context(|| {
+                let names: Vec<&str> = FilterKind::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown filter {name:?}; known: {}, all", names.join(", "))
+            })?;
+            if !kinds.contains(&kind) {
+                kinds.push(kind);
+            }
+        }
+        Ok(Selection::Named(kinds))
+    }
+}
+
+/// Read a filter-parameter TOML file (sections `[mekf]`, `[ekf]`, …).
+pub fn load_filter_params(path: &Path) -> Result<FilterParams<f64>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read filter config {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("in filter config {}", path.display()))
+}
+
+/// The estimators to run on `rec`: `all` leaves out those the recording cannot feed (and says
+/// so in `notes`); a named one it cannot feed is an error.
+pub fn filters_for(selection: &Selection, rec: &Recording, notes: &mut Vec<String>) -> Result<Vec<FilterKind>> {
+    let available = is_available;
+    match selection {
+        Selection::All => {
+            let mut kinds = Vec::new();
+            for k in FilterKind::ALL {
+                if k.needs_pwm() && !rec.has_pwm {
+                    notes.push(format!("{} skipped: the input has no pwm_1..pwm_4 columns", k.name()));
+                } else if !available(k) {
+                    notes.push(format!("{} skipped: not in this build yet", k.name()));
+                } else {
+                    kinds.push(k);
+                }
+            }
+            Ok(kinds)
+        }
+        Selection::Named(kinds) => {
+            for &k in kinds {
+                if k.needs_pwm() && !rec.has_pwm {
+                    bail!(
+                        "{} needs the PWM commands (columns pwm_1..pwm_4), which {} lacks",
+                        k.name(),
+                        rec.source.display()
+                    );
+                }
+                if !available(k) {
+                    bail!("{} is not in this build yet", k.name());
+                }
+            }
+            Ok(kinds.clone())
+        }
+    }
+}
+
+/// One estimator run over a whole recording.
+pub struct FilterRun {
+    /// which estimator
+    pub kind: FilterKind,
+    /// the estimate after each sample (body-to-NED)
+    pub estimates: Vec<UnitQuaternion<f64>>,
+    /// wall time per sample (ns), the update only
+    pub ns_per_sample: f64,
+    /// what the estimator skipped
+    pub health: Health,
+    /// `mekf` only: its final estimate of the magnetometer's delay behind the gyro
+    pub mag_delay: Option<MagDelay>,
+}
+
+/// An estimated magnetometer delay (`mekf`, [`hoverlab_flight::estimators::mekf::Mekf::mag_delay`]).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct MagDelay {
+    /// the estimate (ms; positive: the magnetometer lags the gyro)
+    pub ms: f64,
+    /// its standard deviation (ms)
+    pub std_ms: f64,
+}
+
+/// The start attitude of [`Init::Sensors`]: TRIAD of the first sample with a usable accelerometer.
+pub fn initial_attitude(rec: &Recording) -> Option<UnitQuaternion<f64>> {
+    rec.samples.iter().find_map(|s| {
+        let mag = match &s.mag {
+            MagReading::Mag3(m) if m.iter().all(|x| x.is_finite()) => Some(m),
+            _ => None,
+        };
+        if rec.has_mag && mag.is_none() {
+            return None;
+        }
+        let mag = mag.map_or(MagReading::None, |m| MagReading::Mag3(*m));
+        hoverlab_flight::calibration::attitude_from_acc_mag(&s.acc_body, &mag).map(|(q, _)| q)
+    })
+}
+
+/// Run `kind` over `rec`.
+pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>, start: Start) -> Result<FilterRun> {
+    let mut est =
+        AnyEstimator::new(kind, params).with_context(|| format!("{} is not in this build yet", kind.name()))?;
+    if let Start::At(q0, bias) = start {
+        est.initialize(q0, bias);
+    }
+    let mut estimates = Vec::with_capacity(rec.len());
+    let start = Instant::now();
+    for s in &rec.samples {
+        estimates.push(est.update(s).q_body_to_world);
+    }
+    let elapsed = start.elapsed();
+    let mag_delay = match &est {
+        AnyEstimator::Mekf(m) if rec.has_mag => {
+            let (d, sd) = m.mag_delay();
+            Some(MagDelay {
+                ms: d * 1e3,
+                std_ms: sd * 1e3,
+            })
+        }
+        _ => None,
+    };
+    Ok(FilterRun {
+        kind,
+        estimates,
+        ns_per_sample: elapsed.as_nanos() as f64 / rec.len().max(1) as f64,
+        health: est.health(),
+        mag_delay,
+    })
+}
+
+/// The score of one filter on one recording (an entry of the JSON `filters` list).
+#[derive(Clone, Debug, Serialize)]
+pub struct FilterReport {
+    /// filter name
+    pub name: String,
+    /// BROAD's RMSE (deg); null when no sample could be scored
+    pub rmse_deg: Option<Rmse>,
+    /// ZYX Euler-angle error statistics (deg); null when no sample could be scored
+    pub euler_error_deg: Option<EulerError>,
+    /// wall time of one update (ns)
+    pub ns_per_sample: f64,
+    /// samples inside the scoring window left out: reference NaN (or estimate non-finite)
+    pub skipped_samples: usize,
+    /// samples scored
+    pub scored_samples: usize,
+    /// sensor readings the estimator itself skipped as invalid (NaN/inf/zero), summed over sensors
+    pub sensor_skips: u32,
+    /// `mekf` with a magnetometer: the magnetometer delay it estimated (absent otherwise)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mag_delay: Option<MagDelay>,
+}
+
+/// Score a run.
+pub fn report_run(rec: &Recording, run: &FilterRun, window: &[bool]) -> FilterReport {
+    let s = metrics::score(&run.estimates, &rec.reference, window);
+    FilterReport {
+        name: run.kind.name().to_string(),
+        rmse_deg: s.rmse_deg,
+        euler_error_deg: s.euler_error_deg,
+        ns_per_sample: run.ns_per_sample,
+        skipped_samples: s.skipped_samples,
+        scored_samples: s.scored_samples,
+        sensor_skips: run.health.skipped_total(),
+        mag_delay: run.mag_delay,
+    }
+}
+
+/// The report of one recording.
+#[derive(Clone, Debug, Serialize)]
+pub struct RecordingReport {
+    /// the input file
+    pub input: String,
+    /// the format it was read as
+    pub format: &'static str,
+    /// number of samples
+    pub samples: usize,
+    /// duration (s)
+    pub duration_s: f64,
+    /// what the reference is
+    pub reference: String,
+    /// samples without a reference (NaN), in the whole file
+    pub reference_nan_samples: usize,
+    /// which samples the RMSE is over
+    pub scored_over: String,
+    /// what the reader and the filter selection did (conversions, alignments, skipped filters)
+    pub notes: Vec<String>,
+    /// one entry per filter
+    pub filters: Vec<FilterReport>,
+}
+
+/// Everything of one recording: the report and the runs (for `--out`).
+pub struct Evaluation {
+    /// the scores
+    pub report: RecordingReport,
+    /// the estimates
+    pub runs: Vec<FilterRun>,
+}
+
+/// A name for the format.
+pub fn format_name(f: Format) -> &'static str {
+    match f {
+        Format::Csv => "csv",
+        Format::Repoimu => "repoimu",
+        Format::Ulog => "ulog",
+        Format::Hdf5 => "hdf5",
+    }
+}
+
+/// The report skeleton of a recording (no filters yet).
+pub fn recording_header(rec: &Recording, skip_s: f64, notes: Vec<String>) -> RecordingReport {
+    let reference = match &rec.reference_kind {
+        ReferenceKind::GroundTruth => "external reference (motion capture)".to_string(),
+        ReferenceKind::OnboardEstimate(s) => s.clone(),
+        ReferenceKind::None => "none: no RMSE".to_string(),
+    };
+    let scored_over = if rec.movement.is_some() {
+        "samples with movement = 1 (BROAD)".to_string()
+    } else {
+        format!("samples from {skip_s} s after the start")
+    };
+    let mut all_notes = rec.notes.clone();
+    all_notes.extend(notes);
+    RecordingReport {
+        input: rec.source.display().to_string(),
+        format: format_name(rec.format),
+        samples: rec.len(),
+        duration_s: rec.t_s.last().unwrap_or(&0.0) - rec.t_s.first().unwrap_or(&0.0),
+        reference,
+        reference_nan_samples: rec.reference_nan(),
+        scored_over,
+        notes: all_notes,
+        filters: Vec::new(),
+    }
+}
+
+/// Run `kinds` on `rec` (in parallel) and score them.
+pub fn evaluate_recording(
+    rec: &Recording,
+    kinds: &[FilterKind],
+    params: &FilterParams<f64>,
+    skip_s: f64,
+    init: Init,
+    mut notes: Vec<String>,
+) -> Result<Evaluation> {
+    let window = metrics::scoring_window(rec, skip_s);
+    let (start, note) = start_for(rec, init);
+    notes.push(note);
+    let runs: Vec<FilterRun> = kinds
+        .par_iter()
+        .map(|&k| run_filter(rec, k, params, start))
+        .collect::<Result<Vec<_>>>()?;
+    let mut report = recording_header(rec, skip_s, notes);
+    report.filters = runs.iter().map(|r| report_run(rec, r, &window)).collect();
+    Ok(Evaluation { report, runs })
+}
+
+/// Mean RMSE (deg) of one filter over the recordings it could be scored on.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct MeanRmse {
+    /// mean total RMSE (deg)
+    pub total: f64,
+    /// mean inclination RMSE (deg)
+    pub inclination: f64,
+    /// mean heading RMSE (deg)
+    pub heading: f64,
+    /// recordings averaged
+    pub recordings: usize,
+}
+
+/// The JSON of `hoverlab evaluate`.
+#[derive(Serialize)]
+pub struct EvaluateReport {
+    /// one report per recording, in input order
+    pub recordings: Vec<RecordingReport>,
+    /// mean over recordings, per filter
+    pub mean: BTreeMap<String, MeanRmse>,
+}
+
+/// Read every recording (in parallel); the first failure stops the run.
+pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Recording>> {
+    paths.par_iter().map(|p| io::load(p, LoadOptions::default())).collect()
+}
+
+/// The mean over recordings of each filter's RMSE, in the order filters first appear.
+pub fn mean_over(reports: &[RecordingReport]) -> BTreeMap<String, MeanRmse> {
+    let mut acc: BTreeMap<String, (f64, f64, f64, usize)> = BTreeMap::new();
+    for r in reports {
+        for f in &r.filters {
+            if let Some(x) = f.rmse_deg {
+                let e = acc.entry(f.name.clone()).or_default();
+                e.0 += x.total;
+                e.1 += x.inclination;
+                e.2 += x.heading;
+                e.3 += 1;
+            }
+        }
+    }
+    acc.into_iter()
+        .map(|(k, (t, i, h, n))| {
+            let n_f = n as f64;
+            (
+                k,
+                MeanRmse {
+                    total: t / n_f,
+                    inclination: i / n_f,
+                    heading: h / n_f,
+                    recordings: n,
+                },
+            )
+        })
+        .collect()
+}
