@@ -54,6 +54,36 @@ pub fn table(report: &RecordingReport) -> String {
             f.skipped_samples
         );
     }
+    let _ = writeln!(
+        s,
+        "  {:<27} {:>7} {:>7} {:>7} {:>6} {:>22} | {:>7} {:>6} {:>6} {:>6}",
+        "diagnostics", "acc rej", "mag rej", "rest s", "re-ad", "final bias (°/s) x y z", "NEES", "≤1σ", "≤2σ", "≤3σ"
+    );
+    for f in &report.filters {
+        let d = &f.diagnostics;
+        let bias = match d.final_gyro_bias_dps {
+            Some(b) => format!("{:>7.3}{:>8.3}{:>7.3}", b[0], b[1], b[2]),
+            None => format!("{:>22}", "—"),
+        };
+        let c = match &f.consistency {
+            Some(c) => format!(
+                "{:>7.2} {:>6.3} {:>6.3} {:>6.3}",
+                c.mean_nees, c.within_1sigma, c.within_2sigma, c.within_3sigma
+            ),
+            None => format!("{:>7} {:>6} {:>6} {:>6}", "—", "—", "—", "—"),
+        };
+        let _ = writeln!(
+            s,
+            "  {:<27} {:>6.1}% {:>6.1}% {:>7.1} {:>6} {} | {}",
+            f.name,
+            100.0 * d.acc_rejected_fraction,
+            100.0 * d.mag_rejected_fraction,
+            d.at_rest_s,
+            d.mag_readoptions,
+            bias,
+            c
+        );
+    }
     for f in &report.filters {
         if let Some(d) = f.mag_delay {
             let _ = writeln!(

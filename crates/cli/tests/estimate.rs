@@ -126,6 +126,43 @@ fn out_dir_gets_one_csv_per_filter_and_the_report() {
         let n = (v[1] * v[1] + v[2] * v[2] + v[3] * v[3] + v[4] * v[4]).sqrt();
         assert!((n - 1.0).abs() < 1e-6, "{l}");
     }
+    // The per-sample flags and NEES, and their summary in the report.
+    assert!(
+        lines[0].ends_with(",acc_rejected,mag_rejected,at_rest,nees"),
+        "{}",
+        lines[0]
+    );
+    let col = |name: &str| lines[0].split(',').position(|c| c == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines[1..].iter().map(|l| l.split(',').collect()).collect();
+    let frac = |name: &str| rows.iter().filter(|r| r[col(name)] == "1").count() as f64 / rows.len() as f64;
+    let m = filter(&report, "mekf");
+    let d = &m["diagnostics"];
+    assert!((d["acc_rejected_fraction"].as_f64().unwrap() - frac("acc_rejected")).abs() < 1e-12);
+    assert!((d["mag_rejected_fraction"].as_f64().unwrap() - frac("mag_rejected")).abs() < 1e-12);
+    assert!((d["at_rest_fraction"].as_f64().unwrap() - frac("at_rest")).abs() < 1e-12);
+    assert!(d["final_gyro_bias_dps"].as_array().unwrap().len() == 3);
+    // The mean of the NEES column over the scored (movement) rows is the report's mean NEES
+    // (to the column's six decimals).
+    let movement: Vec<bool> = std::fs::read_to_string(data(BROAD_EXCERPT))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(14).unwrap().trim() == "1")
+        .collect();
+    let nees: Vec<f64> = rows
+        .iter()
+        .zip(&movement)
+        .filter(|(_, m)| **m)
+        .map(|(r, _)| r[col("nees")].parse::<f64>().unwrap())
+        .collect();
+    let c = &m["consistency"];
+    assert_eq!(c["samples"].as_u64().unwrap() as usize, nees.len());
+    let mean = nees.iter().sum::<f64>() / nees.len() as f64;
+    assert!(
+        (c["mean_nees"].as_f64().unwrap() - mean).abs() < 1e-5 * mean.max(1.0),
+        "{c} vs {mean}"
+    );
+    assert_eq!(c["parametrization"], "body-rotation");
 }
 
 #[test]

@@ -68,3 +68,62 @@ fn a_missing_input_or_an_empty_directory_is_an_error() {
     let r = hoverlab(&["evaluate", dir.path().join("nope.csv").to_str().unwrap()]);
     assert_eq!(r.code, Some(1));
 }
+
+#[test]
+fn a_trial_held_as_hdf5_and_std_csv_counts_once_and_the_skipped_files_are_listed() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::copy(
+        data(BROAD_EXCERPT),
+        d.join("07_undisturbed_fast_rotation_B_excerpt_std.csv"),
+    )
+    .unwrap();
+    std::fs::copy(
+        data(BROAD_HDF5_EXCERPT),
+        d.join("07_undisturbed_fast_rotation_B_excerpt.hdf5"),
+    )
+    .unwrap();
+    // An HDF5 without a CSV twin is read.
+    std::fs::copy(data(BROAD_HDF5_EXCERPT), d.join("99_undisturbed_copy.hdf5")).unwrap();
+    std::fs::write(d.join("README.md"), "not data").unwrap();
+    let csv = d.join("07_undisturbed_fast_rotation_B_excerpt_std.csv");
+    // The directory, and one of its files named again.
+    let r = hoverlab(&[
+        "evaluate",
+        d.to_str().unwrap(),
+        csv.to_str().unwrap(),
+        "--filter",
+        "mekf",
+        "--json",
+    ]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let inputs: Vec<&str> = j["recordings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["input"].as_str().unwrap())
+        .collect();
+    assert_eq!(inputs.len(), 2, "{inputs:?}");
+    assert!(inputs[0].ends_with("_excerpt_std.csv") && inputs[1].ends_with("99_undisturbed_copy.hdf5"));
+    assert_eq!(j["mean"]["mekf"]["recordings"], 2);
+    let skipped = j["skipped_files"].as_array().unwrap();
+    let reason = |name: &str| {
+        skipped
+            .iter()
+            .find(|s| s["file"].as_str().unwrap().ends_with(name))
+            .map(|s| s["reason"].as_str().unwrap().to_string())
+            .unwrap_or_else(|| panic!("{name} not listed: {skipped:?}"))
+    };
+    assert!(reason("_excerpt.hdf5").contains("_excerpt_std.csv"));
+    assert!(reason("README.md").contains("not a recording"));
+    assert!(reason("_excerpt_std.csv").contains("more than once"));
+    assert_eq!(skipped.len(), 3);
+    // The text output lists them too.
+    let t = hoverlab(&["evaluate", d.to_str().unwrap(), "--filter", "mekf"]);
+    assert!(
+        t.ok() && t.stdout.contains("files not read:") && t.stdout.contains("README.md"),
+        "{}",
+        t.stdout
+    );
+}

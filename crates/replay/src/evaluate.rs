@@ -18,13 +18,14 @@
 //! # Ok::<(), anyhow::Error>(())
 //! ```
 
+use crate::consistency::{self, Consistency};
 use crate::io::{self, Format, LoadOptions, Recording, ReferenceKind};
 use crate::metrics::{self, EulerError, Rmse};
 use anyhow::{Context, Result, bail};
 use hoverlab_flight::calibration::{CalibrationParams, StartupCalibration};
 use hoverlab_flight::estimators::FilterKind;
 use hoverlab_flight::estimators::any::{AnyEstimator, FilterParams, is_available};
-use hoverlab_flight::{AttitudeEstimator, Health, MagReading};
+use hoverlab_flight::{AttitudeCovariance, AttitudeEstimator, EstimateFlags, Health, ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -172,13 +173,61 @@ pub fn filters_for(selection: &Selection, rec: &Recording, notes: &mut Vec<Strin
     }
 }
 
+/// What an estimator said after each sample of a batch ([`run_samples`]).
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// the estimate after each sample (body-to-NED)
+    pub estimates: Vec<UnitQuaternion<f64>>,
+    /// what each update did (accelerometer / magnetometer rejected, at rest, …)
+    pub flags: Vec<EstimateFlags>,
+    /// the gyro-bias estimate after each sample (rad/s, body), for filters that estimate one
+    pub gyro_bias: Vec<Option<Vector3<f64>>>,
+    /// the reported 1σ of the attitude error after each sample (rad), for Kalman filters
+    pub attitude_std: Vec<Option<Vector3<f64>>>,
+    /// the attitude-error covariance after each sample, for filters that carry one
+    pub covariance: Option<Vec<AttitudeCovariance<f64>>>,
+    /// wall time of the batch (ns): the updates and the covariance reads
+    pub elapsed_ns: f64,
+}
+
+/// Feed `samples` to `est` one by one and keep what it says after each (the covariance only
+/// when the estimator has one).
+pub fn run_samples(est: &mut AnyEstimator<f64>, samples: &[ImuSample<f64>]) -> Trace {
+    let n = samples.len();
+    let mut t = Trace {
+        estimates: Vec::with_capacity(n),
+        flags: Vec::with_capacity(n),
+        gyro_bias: Vec::with_capacity(n),
+        attitude_std: Vec::with_capacity(n),
+        covariance: est.attitude_covariance().map(|_| Vec::with_capacity(n)),
+        elapsed_ns: 0.0,
+    };
+    let start = Instant::now();
+    for s in samples {
+        let e = est.update(s);
+        t.estimates.push(e.q_body_to_world);
+        t.flags.push(e.flags);
+        t.gyro_bias.push(e.gyro_bias);
+        t.attitude_std.push(e.attitude_std);
+        if let Some(c) = &mut t.covariance
+            && let Some(p) = est.attitude_covariance()
+        {
+            c.push(p);
+        }
+    }
+    t.elapsed_ns = start.elapsed().as_nanos() as f64;
+    t
+}
+
 /// One estimator run over a whole recording.
 pub struct FilterRun {
     /// which estimator
     pub kind: FilterKind,
     /// the estimate after each sample (body-to-NED)
     pub estimates: Vec<UnitQuaternion<f64>>,
-    /// wall time per sample (ns), the update only
+    /// everything else the estimator said after each sample
+    pub trace: Trace,
+    /// wall time per sample (ns): the update (and, for Kalman filters, reading the covariance)
     pub ns_per_sample: f64,
     /// what the estimator skipped
     pub health: Health,
@@ -217,12 +266,8 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
     if let Start::At(q0, bias) = start {
         est.initialize(q0, bias);
     }
-    let mut estimates = Vec::with_capacity(rec.len());
-    let start = Instant::now();
-    for s in &rec.samples {
-        estimates.push(est.update(s).q_body_to_world);
-    }
-    let elapsed = start.elapsed();
+    let mut trace = run_samples(&mut est, &rec.samples);
+    let estimates = std::mem::take(&mut trace.estimates);
     let mag_delay = match &est {
         AnyEstimator::Mekf(m) if rec.has_mag => {
             let (d, sd) = m.mag_delay();
@@ -236,7 +281,8 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
     Ok(FilterRun {
         kind,
         estimates,
-        ns_per_sample: elapsed.as_nanos() as f64 / rec.len().max(1) as f64,
+        ns_per_sample: trace.elapsed_ns / rec.len().max(1) as f64,
+        trace,
         health: est.health(),
         mag_delay,
     })
@@ -262,6 +308,53 @@ pub struct FilterReport {
     /// `mekf` with a magnetometer: the magnetometer delay it estimated (absent otherwise)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mag_delay: Option<MagDelay>,
+    /// what the filter did over the whole recording
+    pub diagnostics: Diagnostics,
+    /// attitude NEES and σ coverage over the scored samples ([`crate::consistency`]); null for
+    /// filters without a covariance or when no scored sample has a usable one
+    pub consistency: Option<Consistency>,
+}
+
+/// What a filter did over a whole recording (every sample, not only the scored ones).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Diagnostics {
+    /// fraction of samples whose accelerometer was not fused (invalid or gated out)
+    pub acc_rejected_fraction: f64,
+    /// fraction of samples whose magnetometer was not fused (absent, invalid or gated out)
+    pub mag_rejected_fraction: f64,
+    /// time the filter's rest detector said the vehicle was still (s; 0 for filters without one)
+    pub at_rest_s: f64,
+    /// fraction of samples at rest
+    pub at_rest_fraction: f64,
+    /// times the magnetic reference was given up and learned again
+    pub mag_readoptions: u32,
+    /// the final gyro-bias estimate (°/s, body x, y, z); null for filters without one
+    pub final_gyro_bias_dps: Option<[f64; 3]>,
+}
+
+/// The [`Diagnostics`] of a run over `samples`.
+pub fn diagnostics(samples: &[ImuSample<f64>], trace: &Trace, health: &Health) -> Diagnostics {
+    let n = trace.flags.len().max(1) as f64;
+    let count = |f: fn(&EstimateFlags) -> bool| trace.flags.iter().filter(|x| f(x)).count() as f64 / n;
+    let at_rest_s = samples
+        .iter()
+        .zip(&trace.flags)
+        .filter(|(s, f)| f.at_rest && s.dt.is_finite())
+        .fold(0.0, |acc, (s, _)| acc + s.dt);
+    let bias = trace
+        .gyro_bias
+        .last()
+        .copied()
+        .flatten()
+        .filter(|b| b.iter().all(|x| x.is_finite()));
+    Diagnostics {
+        acc_rejected_fraction: count(|f| f.acc_rejected),
+        mag_rejected_fraction: count(|f| f.mag_rejected),
+        at_rest_s,
+        at_rest_fraction: count(|f| f.at_rest),
+        mag_readoptions: health.mag_readoptions,
+        final_gyro_bias_dps: bias.map(|b| [b.x.to_degrees(), b.y.to_degrees(), b.z.to_degrees()]),
+    }
 }
 
 /// Score a run.
@@ -276,6 +369,12 @@ pub fn report_run(rec: &Recording, run: &FilterRun, window: &[bool]) -> FilterRe
         scored_samples: s.scored_samples,
         sensor_skips: run.health.skipped_total(),
         mag_delay: run.mag_delay,
+        diagnostics: diagnostics(&rec.samples, &run.trace, &run.health),
+        consistency: run
+            .trace
+            .covariance
+            .as_ref()
+            .and_then(|c| consistency::consistency(&run.estimates, c, &rec.reference, window)),
     }
 }
 
@@ -388,6 +487,8 @@ pub struct EvaluateReport {
     pub recordings: Vec<RecordingReport>,
     /// mean over recordings, per filter
     pub mean: BTreeMap<String, MeanRmse>,
+    /// files named or found in a directory that were not read, and why
+    pub skipped_files: Vec<io::SkippedFile>,
 }
 
 /// Read every recording (in parallel); the first failure stops the run.

@@ -6,6 +6,7 @@
 //! | [`io`] | readers: `_std.csv` layout (the `csv` crate: UTF-8 BOM, quoted headers, CRLF, `-` for stdin), RepoIMU, PX4 ULog (truncated logs read up to their last whole record), BROAD's HDF5; frame conversions |
 //! | [`recording`] | [`Recording`]: time, gyro, accelerometer, magnetometer, reference, movement, PWM, frame, notes |
 //! | [`metrics`] | BROAD's total / inclination / heading error and RMSE |
+//! | [`consistency`] | attitude NEES and σ coverage from [`hoverlab_flight::AttitudeCovariance`] |
 //! | [`evaluate`] | run estimators over recordings (rayon), the per-recording report, the mean over recordings |
 //! | [`tune`] | Nelder–Mead over an estimator's positive parameters |
 //!
@@ -25,6 +26,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod consistency;
 pub mod evaluate;
 pub mod io;
 pub mod metrics;

@@ -7,21 +7,29 @@ use crate::tables::table;
 use anyhow::{Result, bail};
 use hoverlab_replay::evaluate::{FilterRun, evaluate_recording, filters_for};
 use hoverlab_replay::io::{self, Format, Frame, LoadOptions, Recording};
-use hoverlab_replay::metrics;
+use hoverlab_replay::{consistency, metrics};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-/// The estimates of one run as CSV (body FRD to NED; errors against the reference, NaN without one).
+/// The estimates of one run as CSV (body FRD to NED; errors against the reference, NaN without
+/// one), with what the filter did at each sample: `acc_rejected`, `mag_rejected`, `at_rest` (0/1)
+/// and the attitude `nees` ([`hoverlab_replay::consistency`]; NaN for filters without a covariance,
+/// without a reference, or with an unusable covariance).
 pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
-    let mut s = String::with_capacity(rec.len() * 120);
-    s.push_str("t_s,quat_w,quat_x,quat_y,quat_z,roll_deg,pitch_deg,yaw_deg,err_total_deg,err_inclination_deg,err_heading_deg\n");
-    for ((t, q), r) in rec.t_s.iter().zip(&run.estimates).zip(&rec.reference) {
+    let mut s = String::with_capacity(rec.len() * 140);
+    s.push_str("t_s,quat_w,quat_x,quat_y,quat_z,roll_deg,pitch_deg,yaw_deg,err_total_deg,err_inclination_deg,err_heading_deg,acc_rejected,mag_rejected,at_rest,nees\n");
+    for (k, ((t, q), r)) in rec.t_s.iter().zip(&run.estimates).zip(&rec.reference).enumerate() {
         let (roll, pitch, yaw) = q.euler_angles();
         let e = r.map(|r| metrics::attitude_error(q, &r));
         let f = |x: Option<f64>| x.map_or("nan".to_string(), |v| format!("{:.6}", v.to_degrees()));
+        let flags = run.trace.flags.get(k).copied().unwrap_or_default();
+        let nees = match (r, run.trace.covariance.as_ref().and_then(|c| c.get(k))) {
+            (Some(r), Some(p)) => consistency::nees(p, q, r),
+            _ => None,
+        };
         let _ = writeln!(
             s,
-            "{t},{:.9},{:.9},{:.9},{:.9},{:.6},{:.6},{:.6},{},{},{}",
+            "{t},{:.9},{:.9},{:.9},{:.9},{:.6},{:.6},{:.6},{},{},{},{},{},{},{}",
             q.w,
             q.i,
             q.j,
@@ -31,7 +39,11 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
             yaw.to_degrees(),
             f(e.map(|e| e.total)),
             f(e.map(|e| e.inclination)),
-            f(e.map(|e| e.heading))
+            f(e.map(|e| e.heading)),
+            u8::from(flags.acc_rejected),
+            u8::from(flags.mag_rejected),
+            u8::from(flags.at_rest),
+            nees.map_or("nan".to_string(), |v| format!("{v:.6}"))
         );
     }
     s

@@ -2,9 +2,11 @@
 //! recording and the mean over recordings of BROAD's RMSE (the per-dataset score of the BROAD
 //! paper: the mean of the per-trial RMSEs).
 //!
-//! Directories are expanded to the recordings in them ([`hoverlab_replay::io::expand_inputs`]): `*_std.csv`,
-//! `TStick_*.csv` and `*.ulg`; HDF5 files only when named, so that a BROAD folder holding both
-//! forms of a trial counts it once. A BROAD `_std.csv` is read as ENU ([`hoverlab_replay::io::detect_frame`]).
+//! Each trial counts once ([`hoverlab_replay::io::expand_inputs`]): directories are expanded to
+//! the recordings in them (`*_std.csv`, `TStick_*.csv`, `*.ulg`, `*.hdf5`, `*.h5`); a trial held
+//! as both `X.hdf5` and `X_std.csv` is read from the CSV, one as `X.ulg` and `X_std.csv` from the
+//! log, and a file named twice is read once. The files left out are listed with the reason. A
+//! BROAD `_std.csv` is read as ENU ([`hoverlab_replay::io::detect_frame`]).
 
 use crate::common::FilterArgs;
 use crate::tables::table;
@@ -20,9 +22,9 @@ use std::path::PathBuf;
 /// Arguments of `hoverlab evaluate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Recordings (any format `estimate` reads), or directories holding them: a directory contributes its
-    /// `*_std.csv`, `TStick_*.csv` and `*.ulg`; BROAD's `.hdf5`/`.h5` files are read only when named (a BROAD
-    /// folder holds each trial as both `X.hdf5` and `X_std.csv`, which would count it twice).
+    /// Recordings (any format `estimate` reads), or directories holding them (`*_std.csv`, `TStick_*.csv`, `*.ulg`,
+    /// `*.hdf5`, `*.h5`). Each trial counts once: `X_std.csv` is read rather than its twin `X.hdf5`, `X.ulg` rather
+    /// than `X_std.csv`, a file named twice once; the files left out are listed.
     #[arg(required = true, value_name = "FILES_OR_DIRS")]
     pub inputs: Vec<PathBuf>,
     #[command(flatten)]
@@ -42,8 +44,8 @@ pub fn run(args: Args) -> Result<()> {
     }
     let selection = args.filters.selection()?;
     let params = args.filters.params()?;
-    let paths = io::expand_inputs(&args.inputs)?;
-    let recs = load_all(&paths)?;
+    let inputs = io::expand_inputs(&args.inputs)?;
+    let recs = load_all(&inputs.files)?;
     let reports: Vec<RecordingReport> = recs
         .par_iter()
         .map(|rec| {
@@ -56,6 +58,7 @@ pub fn run(args: Args) -> Result<()> {
     let out = EvaluateReport {
         recordings: reports,
         mean,
+        skipped_files: inputs.skipped,
     };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
@@ -78,6 +81,12 @@ pub fn run(args: Args) -> Result<()> {
             "  {:<27} {:>7.2} {:>7.2} {:>7.2} {:>11}",
             name, m.total, m.inclination, m.heading, m.recordings
         );
+    }
+    if !out.skipped_files.is_empty() {
+        let _ = writeln!(s, "files not read:");
+        for f in &out.skipped_files {
+            let _ = writeln!(s, "  {}: {}", f.file, f.reason);
+        }
     }
     print!("{s}");
     Ok(())

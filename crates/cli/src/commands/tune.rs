@@ -66,7 +66,7 @@ pub fn run(args: Args) -> Result<()> {
     if args.max_evals == 0 {
         bail!("--max-evals must be at least 1");
     }
-    let paths = io::expand_inputs(&args.input)?;
+    let paths = io::expand_inputs(&args.input)?.files;
     let recs = load_all(&paths)?;
     for rec in &recs {
         if kind.needs_pwm() && !rec.has_pwm {

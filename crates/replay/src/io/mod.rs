@@ -107,48 +107,146 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
     Ok(rec)
 }
 
-/// The recordings named on the command line: files as given, directories expanded to the files
-/// in them that a reader recognises (`*_std.csv`, `TStick_*.csv`, `*.ulg`, sorted by name). In a
-/// directory, `X_std.csv` is left out when `X.ulg` is beside it (it is the same data). HDF5 files
-/// are read only when named: a BROAD folder holds each trial as `X.hdf5` and `X_std.csv`, which
-/// must not count twice.
-pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
+/// A file [`expand_inputs`] does not read, and why.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct SkippedFile {
+    /// the file
+    pub file: String,
+    /// why it is not read
+    pub reason: String,
+}
+
+/// The recordings to read, and the files left out.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Inputs {
+    /// the files to read, in order: each trial once
+    pub files: Vec<PathBuf>,
+    /// the files not read, with the reason
+    pub skipped: Vec<SkippedFile>,
+}
+
+/// What a file in a directory is, by its name.
+fn recording_kind(name: &str) -> Option<&'static str> {
+    let lower = name.to_ascii_lowercase();
+    if name.ends_with("_std.csv") || (name.starts_with("TStick_") && name.ends_with(".csv")) {
+        Some("csv")
+    } else if lower.ends_with(".ulg") {
+        Some("ulg")
+    } else if lower.ends_with(".hdf5") || lower.ends_with(".h5") {
+        Some("hdf5")
+    } else {
+        None
+    }
+}
+
+/// The trial a file holds, by name: `X` for `X_std.csv`, `X.ulg`, `X.hdf5`, `X.h5` (same directory).
+fn trial_of(path: &Path) -> Option<PathBuf> {
+    let name = path.file_name()?.to_str()?;
+    let stem = name
+        .strip_suffix("_std.csv")
+        .or_else(|| name.strip_suffix(".ulg"))
+        .or_else(|| name.strip_suffix(".hdf5"))
+        .or_else(|| name.strip_suffix(".h5"))?;
+    Some(path.with_file_name(stem))
+}
+
+/// The recordings named on the command line, each trial once.
+///
+/// - A file is read as given; a directory contributes the files in it a reader recognises by
+///   name (`*_std.csv`, `TStick_*.csv`, `*.ulg`, `*.hdf5`, `*.h5`, sorted by name); the other
+///   files in it are listed as skipped.
+/// - The same file named twice (or reached through a directory and by name) is read once.
+/// - A trial a directory holds in two forms is read once: `X_std.csv` rather than `X.hdf5`
+///   (BROAD ships both; the HDF5 is read when it has no CSV twin), and `X.ulg` rather than
+///   `X_std.csv` (the CSV is pyulog's conversion of the log). The form left out is listed as
+///   skipped. Files named one by one are all read (a comparison of the two forms names both).
+pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Inputs> {
+    let mut out = Inputs::default();
+    let mut candidates = Vec::new();
     for input in inputs {
         if input.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(input)
                 .with_context(|| format!("cannot list {}", input.display()))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.is_file())
-                .filter(|p| {
-                    let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-                    n.ends_with("_std.csv") || (n.starts_with("TStick_") && n.ends_with(".csv")) || n.ends_with(".ulg")
-                })
                 .collect();
             found.sort();
-            let ulogs: Vec<PathBuf> = found
-                .iter()
-                .filter(|p| p.extension().is_some_and(|e| e == "ulg"))
-                .cloned()
-                .collect();
-            found.retain(|p| {
+            let before = candidates.len();
+            for p in found {
                 let n = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-                match n.strip_suffix("_std.csv") {
-                    Some(stem) => !ulogs.iter().any(|u| u.file_stem().is_some_and(|s| s == stem)),
-                    None => true,
+                if recording_kind(n).is_some() {
+                    candidates.push((p, true));
+                } else {
+                    out.skipped.push(SkippedFile {
+                        file: p.display().to_string(),
+                        reason:
+                            "not a recording (a directory contributes *_std.csv, TStick_*.csv, *.ulg, *.hdf5, *.h5)"
+                                .into(),
+                    });
                 }
-            });
-            if found.is_empty() {
+            }
+            if candidates.len() == before {
                 bail!(
-                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg) in {} (HDF5 files are read only when named)",
+                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg, *.hdf5, *.h5) in {}",
                     input.display()
                 );
             }
-            out.extend(found);
         } else if input.is_file() {
-            out.push(input.clone());
+            candidates.push((input.clone(), false));
         } else {
             bail!("no such file or directory: {}", input.display());
+        }
+    }
+    // The same file twice: by its canonical path.
+    let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let mut seen = std::collections::HashSet::new();
+    let mut unique = Vec::new();
+    for (p, from_dir) in candidates {
+        if seen.insert(canon(&p)) {
+            unique.push((p, from_dir));
+        } else {
+            out.skipped.push(SkippedFile {
+                file: p.display().to_string(),
+                reason: "named more than once: read once".into(),
+            });
+        }
+    }
+    // One trial in two forms.
+    let kinds: Vec<(PathBuf, Option<PathBuf>, &str)> = unique
+        .iter()
+        .map(|(p, _)| {
+            let c = canon(p);
+            let name = c.file_name().and_then(|n| n.to_str()).unwrap_or("").to_string();
+            let kind = if name.ends_with("_std.csv") {
+                "std-csv"
+            } else {
+                match recording_kind(&name) {
+                    Some("ulg") => "ulg",
+                    Some("hdf5") => "hdf5",
+                    _ => "other",
+                }
+            };
+            (c.clone(), trial_of(&c), kind)
+        })
+        .collect();
+    let twin = |trial: &Option<PathBuf>, kind: &str| -> Option<usize> {
+        let t = trial.as_ref()?;
+        kinds.iter().position(|(_, tr, k)| *k == kind && tr.as_ref() == Some(t))
+    };
+    for (i, (p, from_dir)) in unique.iter().enumerate() {
+        let (_, trial, kind) = &kinds[i];
+        let preferred = match *kind {
+            _ if !from_dir => None,
+            "hdf5" => twin(trial, "std-csv"),
+            "std-csv" => twin(trial, "ulg"),
+            _ => None,
+        };
+        match preferred {
+            Some(j) => out.skipped.push(SkippedFile {
+                file: p.display().to_string(),
+                reason: format!("the same trial as {}, which is read instead", unique[j].0.display()),
+            }),
+            None => out.files.push(p.clone()),
         }
     }
     Ok(out)
@@ -240,13 +338,52 @@ mod tests {
     }
 
     #[test]
-    fn expanding_a_directory_finds_recordings_and_prefers_ulog_over_its_std_csv() {
+    fn expanding_a_directory_reads_each_trial_once_and_lists_what_it_skips() {
         let dir = tempfile::tempdir().unwrap();
-        for n in ["a.ulg", "a_std.csv", "b_std.csv", "TStick_X.csv", "notes.txt", "x.hdf5"] {
+        let names = [
+            "a.ulg",
+            "a_std.csv",
+            "b_std.csv",
+            "TStick_X.csv",
+            "notes.txt",
+            "x.hdf5",
+            "b.hdf5",
+            "c.h5",
+            "c_std.csv",
+        ];
+        for n in names {
             std::fs::write(dir.path().join(n), "").unwrap();
         }
-        let found = expand_inputs(&[dir.path().to_path_buf()]).unwrap();
-        let names: Vec<&str> = found.iter().map(|p| p.file_name().unwrap().to_str().unwrap()).collect();
-        assert_eq!(names, ["TStick_X.csv", "a.ulg", "b_std.csv"]);
+        let d = dir.path().to_path_buf();
+        // The directory, then one of its files again by name.
+        let inputs = expand_inputs(&[d.clone(), d.join("x.hdf5")]).unwrap();
+        // Named one by one, both forms of a trial are read.
+        let named = expand_inputs(&[d.join("b.hdf5"), d.join("b_std.csv")]).unwrap();
+        assert_eq!((named.files.len(), named.skipped.len()), (2, 0));
+        let file_names = |v: Vec<String>| -> Vec<String> {
+            v.iter()
+                .map(|p| Path::new(p).file_name().unwrap().to_str().unwrap().to_string())
+                .collect()
+        };
+        let read = file_names(inputs.files.iter().map(|p| p.display().to_string()).collect());
+        assert_eq!(read, ["TStick_X.csv", "a.ulg", "b_std.csv", "c_std.csv", "x.hdf5"]);
+        let skipped: Vec<(String, String)> = inputs
+            .skipped
+            .iter()
+            .map(|s| (file_names(vec![s.file.clone()])[0].clone(), s.reason.clone()))
+            .collect();
+        let reason = |n: &str| {
+            skipped
+                .iter()
+                .find(|(f, _)| f == n)
+                .map(|(_, r)| r.clone())
+                .unwrap_or_default()
+        };
+        assert_eq!(skipped.len(), 5, "{skipped:?}");
+        assert!(reason("notes.txt").contains("not a recording"));
+        assert!(reason("x.hdf5").contains("more than once"));
+        assert!(reason("b.hdf5").contains("b_std.csv"));
+        assert!(reason("c.h5").contains("c_std.csv"));
+        assert!(reason("a_std.csv").contains("a.ulg"));
     }
 }
