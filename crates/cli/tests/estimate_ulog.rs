@@ -55,22 +55,50 @@ fn a_log_without_sensor_combined_names_it() {
 }
 
 #[test]
-fn a_truncated_log_is_an_error() {
+fn a_truncated_log_is_read_up_to_its_last_whole_record_and_says_so() {
     let bytes = excerpt();
     let records = ulog_records(&bytes);
-    // Cut inside records of the data section and of the definitions.
-    for &(s, e, _) in [records[records.len() / 2], records[records.len() - 3], records[5]].iter() {
+    assert_eq!(
+        imu_records_before(&bytes, bytes.len()),
+        2077,
+        "the count is the reader's on the whole log"
+    );
+    let whole = estimate_mekf(data(ULOG_EXCERPT).to_str().unwrap(), &["--json"]).json();
+    // Cut inside data records: the samples of the whole records before the cut are recovered.
+    let data_records: Vec<(usize, usize, u8)> = records.iter().copied().filter(|r| r.2 == b'D').collect();
+    let m = data_records.len();
+    for &(s, e, kind) in [data_records[m / 2], data_records[m - 3], data_records[m * 3 / 4]].iter() {
+        assert_eq!(kind, b'D');
         let cut = s + (e - s) / 2;
         let r = estimate_bytes(&bytes[..cut]);
-        assert_eq!(r.code, Some(1), "cut at {cut}: {}", r.stdout);
-        assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
-        if s > records[60].0 {
-            assert!(r.stderr.contains("truncated"), "cut at {cut}: {}", r.stderr);
-        }
+        assert!(r.ok(), "cut at {cut}: {}", r.stderr);
+        let j = r.json();
+        let n = imu_records_before(&bytes, cut);
+        assert_eq!(j["samples"].as_u64().unwrap() as usize, n, "cut at {cut}");
+        assert!(n < 2077);
+        let note = j["notes"][0].as_str().unwrap();
+        assert!(note.contains("ULog truncated"), "{note}");
+        assert!(note.contains(&format!("ends at byte {s} of {cut}")), "{note}");
+        assert!(note.contains(&format!("recovered {n} IMU samples")), "{note}");
+        // The text output says it too.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cut.ulg");
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        let t = estimate_mekf(path.to_str().unwrap(), &[]);
+        assert!(t.stdout.contains("ULog truncated"), "{}", t.stdout);
+        // What was recovered is the whole log's start: the same duration per sample.
+        let per = |j: &serde_json::Value| j["duration_s"].as_f64().unwrap() / (j["samples"].as_f64().unwrap() - 1.0);
+        assert!((per(&j) - per(&whole)).abs() < 0.1 * per(&whole));
     }
-    // Cut on a record boundary it is still a valid log (shorter).
+    // Cut inside the definitions: nothing to recover, an error.
+    let (s, e, _) = records[5];
+    let r = estimate_bytes(&bytes[..s + (e - s) / 2]);
+    assert_eq!(r.code, Some(1), "{}", r.stdout);
+    assert!(!r.stderr.contains("panicked"), "{}", r.stderr);
+    // Cut on a record boundary it is a valid log (shorter), not a truncated one.
     let r = estimate_bytes(&bytes[..records[records.len() / 2].0]);
     assert!(r.ok(), "{}", r.stderr);
+    assert!(!r.stdout.contains("truncated"), "{}", r.stdout);
 }
 
 #[test]

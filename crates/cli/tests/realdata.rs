@@ -260,3 +260,35 @@ fn px4_sample_log_agrees_with_px4s_own_estimate_and_with_its_std_csv() {
     );
     assert!((rmse(ulog, "total") - rmse(csv, "total")).abs() < 0.3, "{ulog}\n{csv}");
 }
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn px4_sample_log_cut_at_3_mb_is_read_up_to_its_last_whole_record() {
+    let bytes = std::fs::read(shared_data().join("px4_pyulog/sample.ulg")).unwrap();
+    let cut = 3_000_000;
+    let records = ulog_records(&bytes);
+    let (s, _, _) = *records.iter().find(|&&(s, e, _)| s < cut && e > cut).unwrap();
+    assert!(s < cut, "3 MB falls inside a record");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sample_3mb.ulg");
+    std::fs::write(&path, &bytes[..cut]).unwrap();
+    let r = estimate_mekf(path.to_str().unwrap(), &["--json"]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let n = imu_records_before(&bytes, cut);
+    assert_eq!(j["samples"].as_u64().unwrap() as usize, n);
+    let note = j["notes"][0].as_str().unwrap();
+    println!("{note}");
+    assert!(
+        note.contains(&format!("ends at byte {s} of {cut}")) && note.contains(&format!("recovered {n} IMU samples")),
+        "{note}"
+    );
+    // The whole log has more.
+    let whole = estimate_mekf(
+        shared_data().join("px4_pyulog/sample.ulg").to_str().unwrap(),
+        &["--json"],
+    )
+    .json();
+    assert!(whole["samples"].as_u64().unwrap() as usize > n);
+    assert!(filter(&j, "mekf")["rmse_deg"]["inclination"].as_f64().unwrap() < 2.0);
+}

@@ -177,6 +177,21 @@ pub fn ulog_records(buf: &[u8]) -> Vec<(usize, usize, u8)> {
     out
 }
 
+/// The `sensor_combined` data records that end at or before byte `cut` (an independent count
+/// from the record headers and the subscriptions).
+pub fn imu_records_before(bytes: &[u8], cut: usize) -> usize {
+    let records = ulog_records(bytes);
+    let id = records
+        .iter()
+        .find(|&&(s, e, k)| k == b'A' && &bytes[s + 6..e] == b"sensor_combined")
+        .map(|&(s, _, _)| u16::from_le_bytes([bytes[s + 4], bytes[s + 5]]))
+        .unwrap();
+    records
+        .iter()
+        .filter(|&&(s, e, k)| k == b'D' && e <= cut && u16::from_le_bytes([bytes[s + 3], bytes[s + 4]]) == id)
+        .count()
+}
+
 /// The ULog without topic `name`: its subscription and data records removed (still a valid ULog).
 pub fn ulog_without_topic(buf: &[u8], name: &str) -> Vec<u8> {
     let mut out = buf[..16].to_vec();

@@ -12,7 +12,14 @@
 //! (the gyro's integration interval) when the log has it, else the timestamp step. The latest
 //! magnetometer sample at or before each IMU time is held (no reading before the first one). The
 //! reference is slerped onto the IMU times; outside its time span it is missing (NaN).
-//! A truncated or malformed log is an error, never a partial result.
+//!
+//! **Truncated logs.** A log that ends inside a record (the logger stopped mid-write: about 1 %
+//! of field logs) is read up to its last whole record, and the recording's notes say how much was
+//! recovered (samples, time span) and where the log stops (byte offset of the last whole record,
+//! file size). It is told from a corrupted log by walking the record headers ([`end_of_records`]):
+//! the unfinished last record must declare a size no larger than the records of its type before
+//! it; a record size that points past the end of the file from the middle of the log, a malformed
+//! record, or a broken header or definitions section is still an error, never a partial result.
 
 use super::frames::slerp_short;
 use super::{Format, Frame, Recording, ReferenceKind, steps_from_times};
@@ -83,23 +90,87 @@ fn vec3(t: &Topic, topic: &str, names: [&str; 3]) -> Result<Vec<Vector3<f64>>> {
         .collect())
 }
 
-/// Parse the log; a truncated or malformed file is an error.
-fn parse_file(path: &Path) -> Result<ParsedData> {
+/// Where the records of a ULog end, by walking their headers (16-byte file header, then records
+/// of `u16 size, u8 type, size bytes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RecordsEnd {
+    /// the last record ends at the end of the file
+    Whole,
+    /// the file ends inside a record (or its header) that starts at `last_whole_end`; the records
+    /// before it are whole
+    Truncated {
+        /// byte offset where the last whole record ends
+        last_whole_end: usize,
+    },
+    /// a record declares a size the log cannot hold (larger than every record of its type before
+    /// it and past the end of the file): the log is corrupted there
+    Corrupted {
+        /// byte offset of the record
+        at: usize,
+        /// the size it declares
+        size: usize,
+    },
+}
+
+/// Walk the record headers of a ULog held in `bytes` (see [`RecordsEnd`]).
+pub fn end_of_records(bytes: &[u8]) -> RecordsEnd {
+    let mut pos = 16usize.min(bytes.len());
+    let mut largest = [0usize; 256];
+    while pos < bytes.len() {
+        if pos + 3 > bytes.len() {
+            return RecordsEnd::Truncated { last_whole_end: pos };
+        }
+        let size = usize::from(u16::from_le_bytes([bytes[pos], bytes[pos + 1]]));
+        let kind = usize::from(bytes[pos + 2]);
+        let end = pos + 3 + size;
+        if end > bytes.len() {
+            if size > largest[kind] {
+                return RecordsEnd::Corrupted { at: pos, size };
+            }
+            return RecordsEnd::Truncated { last_whole_end: pos };
+        }
+        largest[kind] = largest[kind].max(size);
+        pos = end;
+    }
+    RecordsEnd::Whole
+}
+
+/// Parse the log: a complete one, or a truncated one up to its last whole record (with a note
+/// saying where it stops); a malformed file is an error.
+fn parse_file(path: &Path) -> Result<(ParsedData, Option<String>)> {
     let p = path.to_str().ok_or_else(|| anyhow!("path is not UTF-8"))?.to_string();
     // The crate aims never to panic on malformed input; should it still do, report an error.
     let parsed = std::panic::catch_unwind(move || px4_ulog::full_parser::read_file(&p))
         .map_err(|_| anyhow!("the ULog parser failed on this file (corrupted?)"))?
         .map_err(|e| anyhow!("not a readable ULog: {e}"))?;
     match &parsed.completeness {
-        Completeness::Complete => Ok(parsed),
-        Completeness::Truncated => bail!("ULog is truncated: the file ends inside a record"),
+        Completeness::Complete => Ok((parsed, None)),
+        Completeness::Truncated => {
+            let bytes = std::fs::read(path).map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
+            match end_of_records(&bytes) {
+                RecordsEnd::Truncated { last_whole_end } => Ok((
+                    parsed,
+                    Some(format!(
+                        "ULog truncated: the file ends inside a record; read up to its last whole record, which ends at byte {last_whole_end} of {}",
+                        bytes.len()
+                    )),
+                )),
+                RecordsEnd::Corrupted { at, size } => bail!(
+                    "ULog is corrupted: the record at byte {at} declares {size} bytes, more than the file holds ({} bytes) and than any record of its type before it",
+                    bytes.len()
+                ),
+                RecordsEnd::Whole => {
+                    bail!("ULog is corrupted: the parser stopped inside a record, yet the records end with the file")
+                }
+            }
+        }
         Completeness::MalformedRecord(m) => bail!("ULog is corrupted: malformed record ({m})"),
     }
 }
 
 /// Read a PX4 ULog (see the module documentation).
 pub fn read(path: &Path) -> Result<Recording> {
-    let data = parse_file(path)?;
+    let (data, truncated) = parse_file(path)?;
     let sc = topic(&data, "sensor_combined", "needed for gyro and accelerometer")?;
     let att = topic(&data, "vehicle_attitude", "needed for the reference attitude")?;
     let imu_t_us = field(sc, "sensor_combined", "timestamp")?;
@@ -178,6 +249,19 @@ pub fn read(path: &Path) -> Result<Recording> {
             s = s.with_mag(MagReading::Mag3(mag[m_idx - 1]));
         }
         samples.push(s);
+    }
+    if let Some(note) = truncated {
+        let span = match (t_s.first(), t_s.last()) {
+            (Some(a), Some(b)) => format!("t = {a:.3} … {b:.3} s"),
+            _ => "no time span".into(),
+        };
+        notes.insert(
+            0,
+            format!(
+                "{note}: recovered {} IMU samples ({span}), the log stops at the last of them",
+                t_s.len()
+            ),
+        );
     }
     let has_mag = !samples.is_empty() && samples.iter().all(|s| matches!(s.mag, MagReading::Mag3(_)));
     Ok(Recording {
