@@ -238,3 +238,29 @@ fn csv_without_reference_still_runs_but_has_no_rmse() {
     assert!(filter(&j, "mekf")["rmse_deg"].is_null());
     assert_eq!(j["samples"], 499);
 }
+
+#[test]
+fn dash_reads_the_recording_from_standard_input() {
+    use std::io::Write;
+    let file = estimate_mekf(data(BROAD_EXCERPT).to_str().unwrap(), &["--json"]).json();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_hoverlab"))
+        .args([
+            "estimate", "--input", "-", "--frame", "enu", "--filter", "mekf", "--json",
+        ])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(&std::fs::read(data(BROAD_EXCERPT)).unwrap())
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["input"], "-");
+    assert_eq!(filter(&j, "mekf")["rmse_deg"], filter(&file, "mekf")["rmse_deg"]);
+    assert_eq!(j["samples"], file["samples"]);
+}

@@ -119,7 +119,7 @@ fn hdf5_is_detected_by_extension_or_magic_and_forced_with_format() {
     let help = hoverlab(&["estimate", "--help"]).stdout;
     assert!(help.contains("hdf5") && help.contains(".h5"), "{help}");
     let help = hoverlab(&["evaluate", "--help"]).stdout;
-    assert!(help.contains("read only when named"), "{help}");
+    assert!(help.contains("X.hdf5") && help.contains("X_std.csv"), "{help}");
 }
 
 impl Broad {
@@ -322,7 +322,7 @@ fn a_truncated_or_corrupt_file_is_an_error_not_a_panic() {
 }
 
 #[test]
-fn evaluate_reads_hdf5_only_when_named() {
+fn evaluate_reads_a_directorys_hdf5_unless_its_std_csv_twin_is_beside_it() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
         data(BROAD_EXCERPT),
@@ -341,13 +341,16 @@ fn evaluate_reads_hdf5_only_when_named() {
     assert!(r.ok(), "{}", r.stderr);
     let j = r.json();
     let recs = j["recordings"].as_array().unwrap();
-    assert_eq!(recs.len(), 2);
-    assert_eq!(recs[1]["format"], "hdf5");
+    // Named by hand, the HDF5 twin is read as well (in the directory's order).
+    let mut formats: Vec<&str> = recs.iter().map(|r| r["format"].as_str().unwrap()).collect();
+    formats.sort();
+    assert_eq!(formats, ["csv", "hdf5"]);
     assert_eq!(j["mean"]["mekf"]["recordings"], 2);
-    // A directory holding only HDF5 files says why it found nothing.
+    // A directory holding only HDF5 files reads them.
     let only = tempfile::tempdir().unwrap();
     std::fs::copy(data(BROAD_HDF5_EXCERPT), only.path().join("07.hdf5")).unwrap();
-    let r = hoverlab(&["evaluate", only.path().to_str().unwrap()]);
-    assert_eq!(r.code, Some(1));
-    assert!(r.stderr.contains("HDF5 files are read only when named"), "{}", r.stderr);
+    let r = hoverlab(&["evaluate", only.path().to_str().unwrap(), "--filter", "mekf", "--json"]);
+    assert!(r.ok(), "{}", r.stderr);
+    let recs = r.json()["recordings"].as_array().unwrap().clone();
+    assert_eq!((recs.len(), recs[0]["format"].as_str()), (1, Some("hdf5")));
 }

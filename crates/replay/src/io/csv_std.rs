@@ -6,7 +6,8 @@
 //!
 //! `t_s` s (strictly increasing), gyro rad/s, accelerometer m/s² (specific force), magnetometer any
 //! unit, quaternion body-to-world scalar first (`nan` = no reference), movement 0/1, PWM µs.
-//! Columns may come in any order; unknown columns are ignored. In [`Frame::Enu`] the vectors and
+//! Columns may come in any order; unknown columns are ignored. Read with the `csv` crate: a UTF-8
+//! byte-order mark, quoted headers and fields, and CRLF line ends are read as the plain file. In [`Frame::Enu`] the vectors and
 //! the reference are converted as in [`super::frames`].
 
 use super::frames::{RawSample, to_project_convention};
@@ -21,7 +22,7 @@ const QUAT: [&str; 4] = ["quat_w", "quat_x", "quat_y", "quat_z"];
 const PWM: [&str; 4] = ["pwm_1", "pwm_2", "pwm_3", "pwm_4"];
 
 /// Where a group of columns is in the header: all of them, or none.
-fn group<const N: usize>(header: &[&str], names: [&str; N], required: bool) -> Result<Option<[usize; N]>> {
+fn group<const N: usize>(header: &[String], names: [&str; N], required: bool) -> Result<Option<[usize; N]>> {
     let found: Vec<Option<usize>> = names.iter().map(|n| header.iter().position(|h| h == n)).collect();
     if found.iter().all(Option::is_some) {
         let mut idx = [0; N];
@@ -49,43 +50,75 @@ fn group<const N: usize>(header: &[&str], names: [&str; N], required: bool) -> R
 /// Read a `_std.csv` file written in `frame`.
 pub fn read(path: &Path, frame: Frame) -> Result<Recording> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
-        anyhow::anyhow!("line {line}: not UTF-8 text")
-    })?;
-    parse(&text, frame, path)
+    parse_bytes(&bytes, frame, path)
 }
 
 /// Parse the text of a `_std.csv` file (`path` only names it in the result).
 pub fn parse(text: &str, frame: Frame, path: &Path) -> Result<Recording> {
-    let mut lines = text.lines().enumerate();
-    let Some((_, header_line)) = lines.next() else {
-        bail!("line 1: empty file, expected a header starting with t_s");
+    parse_bytes(text.as_bytes(), frame, path)
+}
+
+/// The line a `csv` error is on, and what it says.
+fn csv_error(e: &csv::Error, bytes: &[u8]) -> anyhow::Error {
+    let mut offset = e.position().map_or(0, |p| p.byte() as usize).min(bytes.len());
+    while offset < bytes.len() && matches!(bytes[offset], b'\r' | b'\n') {
+        offset += 1;
+    }
+    let line = 1 + bytes[..offset].iter().filter(|&&b| b == b'\n').count();
+    match e.kind() {
+        csv::ErrorKind::Utf8 { .. } => anyhow::anyhow!("line {line}: not UTF-8 text"),
+        _ => anyhow::anyhow!("line {line}: {e}"),
+    }
+}
+
+/// Parse the bytes of a `_std.csv` file, through the `csv` crate: a UTF-8 byte-order mark, quoted
+/// fields and headers (R's `write.csv`, Python's `QUOTE_ALL`), and CRLF or LF line ends are all
+/// read as the plain file; blank lines are skipped. (`path` only names it in the result.)
+pub fn parse_bytes(bytes: &[u8], frame: Frame, path: &Path) -> Result<Recording> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(bytes);
+    let mut record = csv::StringRecord::new();
+    let header: Vec<String> = loop {
+        match reader.read_record(&mut record) {
+            Ok(false) => bail!("line 1: empty file, expected a header starting with t_s"),
+            Ok(true) if record.iter().all(str::is_empty) => continue,
+            Ok(true) => break record.iter().map(str::to_string).collect(),
+            Err(e) => return Err(csv_error(&e, bytes)),
+        }
     };
-    let header: Vec<&str> = header_line.trim_end_matches('\r').split(',').map(str::trim).collect();
     let base = group(&header, REQUIRED, true)?.unwrap_or_default();
     let mag = group(&header, MAG, false)?;
     let quat = group(&header, QUAT, false)?;
     let pwm = group(&header, PWM, false)?;
-    let movement = header.iter().position(|h| *h == "movement");
+    let movement = header.iter().position(|h| h == "movement");
     let width = header.len();
 
     let mut t_s = Vec::new();
     let mut raw = Vec::new();
     let mut reference = Vec::new();
     let mut moving = Vec::new();
-    let mut fields: Vec<&str> = Vec::with_capacity(width);
-    for (i, line) in lines {
-        let line_no = i + 1;
-        let line = line.trim_end_matches('\r');
-        if line.trim().is_empty() {
+    let (mut line_no, mut counted) = (1usize, 0usize);
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(false) => break,
+            Ok(true) => {}
+            Err(e) => return Err(csv_error(&e, bytes)),
+        }
+        // The line the record starts on, counted from its byte offset.
+        let mut offset = record.position().map_or(0, |p| p.byte() as usize).min(bytes.len());
+        // (After a CRLF the reported start can be the LF: a record never starts with one.)
+        while offset < bytes.len() && matches!(bytes[offset], b'\r' | b'\n') {
+            offset += 1;
+        }
+        line_no += bytes[counted..offset].iter().filter(|&&b| b == b'\n').count();
+        counted = offset;
+        if record.iter().all(str::is_empty) {
             continue;
         }
-        fields.clear();
-        fields.extend(line.split(','));
+        let fields = &record;
         if fields.len() != width {
             let col = fields.len().min(width) + 1;
             if fields.len() < width {
@@ -101,7 +134,7 @@ pub fn parse(text: &str, frame: Frame, path: &Path) -> Result<Recording> {
             );
         }
         let num = |j: usize| -> Result<f64> {
-            let s = fields[j].trim();
+            let s = &fields[j];
             s.parse::<f64>()
                 .map_err(|_| anyhow::anyhow!("line {line_no}, column {} ({}): not a number: {s:?}", j + 1, header[j]))
         };
@@ -237,5 +270,83 @@ mod tests {
         let m_ned = q * m;
         assert!(m_ned.x > 14.9 && m_ned.y.abs() < 1e-9 && m_ned.z > 39.9, "{m_ned}");
         assert_eq!(r.movement, Some(vec![false, true]));
+    }
+
+    /// The committed BROAD excerpt, as written.
+    fn excerpt() -> String {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/data/broad/07_undisturbed_fast_rotation_B_excerpt_std.csv");
+        std::fs::read_to_string(p).unwrap()
+    }
+
+    fn same(a: &Recording, b: &Recording) {
+        assert_eq!(a.t_s, b.t_s);
+        assert_eq!(a.samples, b.samples);
+        assert_eq!(a.reference, b.reference);
+        assert_eq!(a.movement, b.movement);
+        assert_eq!((a.has_mag, a.has_pwm, &a.notes), (b.has_mag, b.has_pwm, &b.notes));
+    }
+
+    #[test]
+    fn bom_quoted_header_quoted_fields_and_crlf_read_as_the_plain_file() {
+        let plain_text = excerpt();
+        assert!(!plain_text.contains('\r') && !plain_text.contains('"'));
+        let plain = parse(&plain_text, Frame::Enu, Path::new("a.csv")).unwrap();
+        assert_eq!(plain.len(), 6286);
+        let mut lines: Vec<String> = plain_text.lines().map(str::to_string).collect();
+        let quote = |l: &str| l.split(',').map(|f| format!("\"{f}\"")).collect::<Vec<_>>().join(",");
+        // A UTF-8 byte-order mark (Excel, PowerShell).
+        let bom = format!("\u{feff}{plain_text}");
+        // A quoted header (R's write.csv quotes the names).
+        let mut q = lines.clone();
+        q[0] = quote(&q[0]);
+        let quoted_header = q.join("\n") + "\n";
+        // Every field quoted (Python's csv.QUOTE_ALL), with CRLF line ends (Python's default).
+        let quote_all: String = lines.iter().map(|l| quote(l) + "\r\n").collect();
+        // CRLF only.
+        let crlf: String = lines.iter().map(|l| format!("{l}\r\n")).collect();
+        // All at once, and a blank line at the end.
+        lines[0] = quote(&lines[0]);
+        let all = format!("\u{feff}{}\r\n\r\n", lines.join("\r\n"));
+        for (what, text) in [
+            ("BOM", bom),
+            ("quoted header", quoted_header),
+            ("QUOTE_ALL + CRLF", quote_all),
+            ("CRLF", crlf),
+            ("all", all),
+        ] {
+            let r = parse(&text, Frame::Enu, Path::new("a.csv")).unwrap_or_else(|e| panic!("{what}: {e:#}"));
+            same(&plain, &r);
+        }
+    }
+
+    #[test]
+    fn the_format_is_detected_through_a_bom_and_quotes() {
+        for head in ["\u{feff}t_s,gyr_x", "\"t_s\",\"gyr_x\"", "t_s,gyr_x"] {
+            assert_eq!(
+                super::super::format_of(head.as_bytes(), ""),
+                Some(Format::Csv),
+                "{head}"
+            );
+        }
+        assert_eq!(
+            super::super::format_of(b"\xEF\xBB\xBFTime (s);Vicon", ""),
+            Some(Format::Repoimu)
+        );
+        assert_eq!(super::super::format_of(b"hello", ""), None);
+    }
+
+    #[test]
+    fn a_bad_field_in_a_quoted_crlf_file_names_its_line() {
+        let text = "\"t_s\",\"gyr_x\",\"gyr_y\",\"gyr_z\",\"acc_x\",\"acc_y\",\"acc_z\"\r\n0,0,0,0,0,0,1\r\n\"0.01\",0,\"x\",0,0,0,1\r\n";
+        let e = parse_str(text).unwrap_err().to_string();
+        assert!(e.contains("line 3, column 3 (gyr_y): not a number"), "{e}");
+        let e = parse_str("t_s,gyr_x\n\u{fffd}").unwrap_err().to_string();
+        assert!(e.contains("line 1"), "{e}");
+        let bad_utf8 = b"t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n0,0,0,0,0,0,1\n0.01,\xff,0,0,0,0,1\n";
+        let e = parse_bytes(bad_utf8, Frame::Ned, Path::new("b.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("UTF-8"), "{e}");
     }
 }

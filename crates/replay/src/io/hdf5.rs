@@ -34,6 +34,11 @@ const DATASETS: [(&str, usize, &str); 5] = [
 /// Read a BROAD HDF5 file written in `frame` (BROAD's own files: [`Frame::Enu`]).
 pub fn read(path: &Path, frame: Frame) -> Result<Recording> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    read_bytes(bytes, path, frame)
+}
+
+/// Read a BROAD HDF5 file held in memory (`path` only names it in the result).
+pub fn read_bytes(bytes: Vec<u8>, path: &Path, frame: Frame) -> Result<Recording> {
     let len = bytes.len() as u64;
     let file = Hdf5File::from_vec(bytes).map_err(|e| anyhow!("not a readable HDF5 file: {e}"))?;
     // A file cut short may still parse up to its datasets; its superblock knows its length.

@@ -34,6 +34,24 @@ pub struct LoadOptions {
     pub frame: Option<Frame>,
 }
 
+/// The format of a file from its extension (`""` when none) and first bytes.
+fn format_of(head: &[u8], ext: &str) -> Option<Format> {
+    if head.starts_with(b"ULog\x01\x12\x35") || ext == "ulg" {
+        return Some(Format::Ulog);
+    }
+    if head.starts_with(b"\x89HDF\r\n\x1a\n") || ext == "hdf5" || ext == "h5" {
+        return Some(Format::Hdf5);
+    }
+    let text = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(head);
+    if text.starts_with(b"Time (s);") {
+        return Some(Format::Repoimu);
+    }
+    if ext == "csv" || text.starts_with(b"t_s") || text.starts_with(b"\"t_s\"") {
+        return Some(Format::Csv);
+    }
+    None
+}
+
 /// The format of `path`: from its extension and first bytes.
 pub fn detect_format(path: &Path) -> Result<Format> {
     let mut head = [0u8; 64];
@@ -43,28 +61,17 @@ pub fn detect_format(path: &Path) -> Result<Format> {
         f.read(&mut head)
             .with_context(|| format!("cannot read {}", path.display()))?
     };
-    let head = &head[..n];
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    if head.starts_with(b"ULog\x01\x12\x35") || ext == "ulg" {
-        return Ok(Format::Ulog);
-    }
-    if head.starts_with(b"\x89HDF\r\n\x1a\n") || ext == "hdf5" || ext == "h5" {
-        return Ok(Format::Hdf5);
-    }
-    if head.starts_with(b"Time (s);") {
-        return Ok(Format::Repoimu);
-    }
-    if ext == "csv" || head.starts_with(b"t_s") {
-        return Ok(Format::Csv);
-    }
-    bail!(
-        "cannot tell the format of {} (not .csv/.ulg/.hdf5/.h5, no known header); give --format",
-        path.display()
-    )
+    format_of(&head[..n], &ext).with_context(|| {
+        format!(
+            "cannot tell the format of {} (not .csv/.ulg/.hdf5/.h5, no known header); give --format",
+            path.display()
+        )
+    })
 }
 
 /// The frame of a `_std.csv` file: ENU for BROAD (named like a BROAD trial, or beside BROAD's
@@ -85,8 +92,14 @@ pub fn detect_frame(path: &Path) -> Frame {
     }
 }
 
-/// Read one recording.
+/// Read one recording. The path `-` reads standard input (the format from `opts` or the first
+/// bytes; a CSV's frame from `opts`, else NED).
 pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
+    if path == Path::new("-") {
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut bytes).context("cannot read standard input")?;
+        return load_bytes(bytes, path, opts).context("in standard input");
+    }
     let format = match opts.format {
         Some(f) => f,
         None => detect_format(path)?,
@@ -103,6 +116,42 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
     .with_context(|| format!("in {}", path.display()))?;
     if rec.samples.len() < 2 {
         bail!("{}: fewer than two samples", path.display());
+    }
+    Ok(rec)
+}
+
+/// Read one recording held in memory (`name` names it in the result and the errors): the
+/// format from `opts` or the first bytes, a CSV's frame from `opts` or `name` ([`detect_frame`]).
+pub fn load_bytes(bytes: Vec<u8>, name: &Path, opts: LoadOptions) -> Result<Recording> {
+    let ext = name
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    let format = match opts.format {
+        Some(f) => f,
+        None => format_of(&bytes[..bytes.len().min(64)], &ext)
+            .context("cannot tell the format (no known header or magic bytes); give --format")?,
+    };
+    let rec = match format {
+        Format::Csv => csv_std::parse_bytes(&bytes, opts.frame.unwrap_or_else(|| detect_frame(name)), name)?,
+        Format::Repoimu => repoimu::parse(&String::from_utf8_lossy(&bytes), name)?,
+        Format::Hdf5 => hdf5::read_bytes(bytes, name, opts.frame.unwrap_or(Frame::Enu))?,
+        Format::Ulog => {
+            // px4-ulog reads files: go through a temporary one, removed afterwards.
+            static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+            let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let tmp = std::env::temp_dir().join(format!("hoverlab-replay-{}-{k}.ulg", std::process::id()));
+            std::fs::write(&tmp, &bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+            let r = ulog::read(&tmp);
+            let _ = std::fs::remove_file(&tmp);
+            let mut rec = r?;
+            rec.source = name.to_path_buf();
+            rec
+        }
+    };
+    if rec.samples.len() < 2 {
+        bail!("{}: fewer than two samples", name.display());
     }
     Ok(rec)
 }
@@ -191,7 +240,7 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Inputs> {
                     input.display()
                 );
             }
-        } else if input.is_file() {
+        } else if input.is_file() || input == Path::new("-") {
             candidates.push((input.clone(), false));
         } else {
             bail!("no such file or directory: {}", input.display());
@@ -201,10 +250,17 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Inputs> {
     let canon = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
     let mut seen = std::collections::HashSet::new();
     let mut unique = Vec::new();
+    let mut first_of = std::collections::HashMap::new();
     for (p, from_dir) in candidates {
-        if seen.insert(canon(&p)) {
+        let c = canon(&p);
+        if seen.insert(c.clone()) {
+            first_of.insert(c, unique.len());
             unique.push((p, from_dir));
         } else {
+            // Named by hand as well as found in a directory: it counts as named.
+            if !from_dir && let Some(&i) = first_of.get(&c) {
+                unique[i].1 = false;
+            }
             out.skipped.push(SkippedFile {
                 file: p.display().to_string(),
                 reason: "named more than once: read once".into(),
