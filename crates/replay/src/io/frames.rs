@@ -88,6 +88,12 @@ pub fn enu_sensor_to_ned_body(q_es: &UnitQuaternion<f64>) -> UnitQuaternion<f64>
     q_ned_from_enu() * q_es * q_sensor_from_body()
 }
 
+/// The inverse of [`enu_sensor_to_ned_body`]: a body(FRD)-to-NED attitude as z-up-sensor-to-ENU,
+/// `q_ES = q_NE⁻¹ ⊗ q_NB ⊗ q_SB⁻¹` (what vqf and BROAD write).
+pub fn ned_body_to_enu_sensor(q_nb: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    q_ned_from_enu().inverse() * q_nb * q_sensor_from_body().inverse()
+}
+
 /// Spherical interpolation between two attitudes along the shorter arc, `s ∈ [0, 1]`.
 pub fn slerp_short(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, s: f64) -> UnitQuaternion<f64> {
     let b = if a.coords.dot(&b.coords) < 0.0 {
@@ -142,6 +148,13 @@ mod tests {
         let v_n_expected = Vector3::new(v_e.y, v_e.x, -v_e.z);
         let v_n = enu_sensor_to_ned_body(&q_es) * sensor_to_body(v_s);
         assert_relative_eq!(v_n, v_n_expected, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn enu_to_ned_and_back_is_the_identity() {
+        let q_es = UnitQuaternion::from_euler_angles(0.4, -0.7, 2.1);
+        let back = ned_body_to_enu_sensor(&enu_sensor_to_ned_body(&q_es));
+        assert!(back.angle_to(&q_es) < 1e-12);
     }
 
     #[test]
