@@ -81,11 +81,12 @@ def _dt(dt: Any, n: int) -> np.ndarray:
     if dt is None:
         raise ValueError("dt: required (s), a number or one step per sample")
     try:
-        d = np.ascontiguousarray(dt, dtype=np.float64)
+        d = np.asarray(dt, dtype=np.float64)
     except (TypeError, ValueError) as e:
         raise ValueError(f"dt: not a number ({e})") from None
     if d.ndim == 0:
         d = np.full(n, float(d))
+    d = np.ascontiguousarray(d)
     if d.ndim != 1 or d.shape[0] != n:
         raise ValueError(f"dt: expected a number or {n} steps, got shape {d.shape}")
     return d
@@ -263,15 +264,23 @@ def _toml_of(d: Mapping[str, Any], name: str) -> str:
 
     def table(prefix: str, t: Mapping[str, Any]) -> None:
         subs = []
+        arrays = []
         for k, v in t.items():
             if isinstance(v, Mapping):
                 subs.append((k, v))
+            elif isinstance(v, (list, tuple)) and v and all(isinstance(x, Mapping) for x in v):
+                arrays.append((k, v))
             else:
                 lines.append(f"{json.dumps(str(k))} = {value(v)}")
         for k, v in subs:
             full = f"{prefix}.{json.dumps(str(k))}" if prefix else json.dumps(str(k))
             lines.append(f"[{full}]")
             table(full, v)
+        for k, items in arrays:
+            full = f"{prefix}.{json.dumps(str(k))}" if prefix else json.dumps(str(k))
+            for item in items:
+                lines.append(f"[[{full}]]")
+                table(full, item)
 
     if not isinstance(d, Mapping):
         raise ValueError(f"{name}: expected a path or a dict, got {type(d).__name__}")

@@ -1,0 +1,56 @@
+"""hoverlab.read + hoverlab.estimate + hoverlab.broad_metric give the CLI's scores on the same
+files, to 1e-12 deg: the same readers, the same start, the same filter arithmetic."""
+
+import pytest
+
+import hoverlab
+from conftest import BROAD_CSV, BROAD_HDF5, SYNTHETIC, ULOG
+
+FILTERS = [f for f in hoverlab.FILTERS if f != "linear-kf"]
+
+
+def python_scores(path, filt, init):
+    rec = hoverlab.read(path)
+    out = hoverlab.estimate(rec.gyr, rec.acc, rec.mag, dt=rec.dt, filter=filt, init=init)
+    return hoverlab.broad_metric(out["quat"], rec.quat_ref, rec.movement)
+
+
+@pytest.mark.parametrize("path", [BROAD_CSV, BROAD_HDF5, ULOG, SYNTHETIC], ids=lambda p: p.name)
+@pytest.mark.parametrize("init", ["calibration", "sensors"])
+def test_every_filter_scores_as_the_cli(cli, path, init):
+    report = cli("estimate", "--input", str(path), "--init", init)
+    by_name = {f["name"]: f for f in report["filters"]}
+    assert set(FILTERS) <= set(by_name), by_name.keys()
+    for filt in FILTERS:
+        want = by_name[filt]
+        got = python_scores(path, filt, init)
+        assert got["scored_samples"] == want["scored_samples"], filt
+        assert got["skipped_samples"] == want["skipped_samples"], filt
+        for key in ("total", "inclination", "heading"):
+            w = want["rmse_deg"][key]
+            g = got[f"{key}_rmse_deg"]
+            assert abs(g - w) <= 1e-12, f"{path.name} {filt} {key}: python {g!r} vs cli {w!r}"
+
+
+def test_the_recording_carries_what_the_file_has():
+    rec = hoverlab.read(BROAD_CSV)
+    assert len(rec) == 6286 and rec.format == "csv" and rec.frame == "enu"
+    assert rec.gyr.shape == (6286, 3) and rec.quat_ref.shape == (6286, 4)
+    assert rec.movement.sum() == 3856
+    assert rec.pwm_us is None
+    assert any("ENU" in n for n in rec.notes)
+    # Specific force at rest, rotated to NED by the reference, reads (0, 0, -g).
+    import numpy as np
+
+    w, x, y, z = rec.quat_ref[0]
+    r = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    f = r @ rec.acc[:200].mean(axis=0)
+    assert abs(f[2] + 9.8) < 0.2 and abs(f[0]) < 0.2 and abs(f[1]) < 0.2
+    u = hoverlab.read(ULOG)
+    assert u.format == "ulog" and "not ground truth" in u.reference_kind
