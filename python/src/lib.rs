@@ -48,6 +48,9 @@ fn rows<const K: usize>(a: &PyReadonlyArray2<'_, f64>, name: &str, n: Option<usi
             shape[0], shape[1]
         )));
     }
+    if let Ok(flat) = a.as_slice() {
+        return Ok(flat.chunks_exact(K).map(|c| std::array::from_fn(|j| c[j])).collect());
+    }
     let v = a.as_array();
     Ok((0..shape[0]).map(|i| std::array::from_fn(|j| v[[i, j]])).collect())
 }
@@ -158,45 +161,79 @@ fn out_vec(v: &Vector3<f64>, frame: Frame) -> Vector3<f64> {
     if frame == Frame::Enu { sensor_to_body(*v) } else { *v }
 }
 
-/// The dict `estimate` and `Estimator.update_batch` return.
-fn trace_dict<'py>(py: Python<'py>, trace: &Trace, frame: Frame) -> PyResult<Bound<'py, PyDict>> {
+/// ZYX Euler angles (deg) of a unit quaternion, straight from its components with the flight
+/// crate's fast atan2/asin (within 2 ulp of libm's): roll `atan2(2(wx + yz), 1 − 2(x² + y²))`,
+/// pitch `asin(2(wy − zx))` (clamped to ±90°), yaw `atan2(2(wz + xy), 1 − 2(y² + z²))`.
+fn euler_zyx_deg(q: &UnitQuaternion<f64>) -> [f64; 3] {
+    use hoverlab_flight::attitude::{asin_fast, atan2_fast};
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let roll = atan2_fast(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    let pitch = asin_fast((2.0 * (w * y - z * x)).clamp(-1.0, 1.0));
+    let yaw = atan2_fast(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    [roll.to_degrees(), pitch.to_degrees(), yaw.to_degrees()]
+}
+
+/// The arrays `estimate` and `Estimator.update_batch` return, computed without the GIL.
+struct Outputs {
+    n: usize,
+    quat: Vec<f64>,
+    euler_deg: Vec<f64>,
+    bias: Option<Vec<f64>>,
+    sigma_deg: Option<Vec<f64>>,
+    flags: Vec<hoverlab_flight::EstimateFlags>,
+    ns_per_sample: f64,
+}
+
+/// The outputs of a trace in the caller's frame.
+fn outputs(trace: Trace, frame: Frame) -> Outputs {
     let n = trace.estimates.len();
     let mut quat = Vec::with_capacity(4 * n);
-    let mut euler = Vec::with_capacity(3 * n);
+    let mut euler_deg = Vec::with_capacity(3 * n);
     for q in &trace.estimates {
         let q = out_quat(q, frame);
         quat.extend_from_slice(&[q.w, q.i, q.j, q.k]);
-        let e = hoverlab_flight::attitude::euler_from_quaternion(&q);
-        euler.extend_from_slice(&[e.roll.to_degrees(), e.pitch.to_degrees(), e.yaw.to_degrees()]);
+        euler_deg.extend_from_slice(&euler_zyx_deg(&q));
     }
+    let vec3s = |v: &[Option<Vector3<f64>>], f: &dyn Fn(&Vector3<f64>) -> Vector3<f64>| -> Option<Vec<f64>> {
+        if v.is_empty() || v.iter().any(Option::is_none) {
+            return None;
+        }
+        let mut flat = Vec::with_capacity(3 * v.len());
+        for x in v.iter().flatten() {
+            let y = f(x);
+            flat.extend_from_slice(&[y.x, y.y, y.z]);
+        }
+        Some(flat)
+    };
+    Outputs {
+        n,
+        quat,
+        euler_deg,
+        bias: vec3s(&trace.gyro_bias, &|b| out_vec(b, frame)),
+        sigma_deg: vec3s(&trace.attitude_std, &|s| s.map(f64::to_degrees)),
+        ns_per_sample: trace.elapsed_ns / n.max(1) as f64,
+        flags: trace.flags,
+    }
+}
+
+/// The dict `estimate` and `Estimator.update_batch` return.
+fn outputs_dict<'py>(py: Python<'py>, o: Outputs) -> PyResult<Bound<'py, PyDict>> {
+    let n = o.n;
     let d = PyDict::new(py);
     let arr2 = |v: Vec<f64>, k: usize| Array2::from_shape_vec((n, k), v).map_err(|e| value_err(e.to_string()));
-    d.set_item("quat", arr2(quat, 4)?.into_pyarray(py))?;
-    d.set_item("euler_deg", arr2(euler, 3)?.into_pyarray(py))?;
-    let vec3s =
-        |v: &[Option<Vector3<f64>>], f: &dyn Fn(&Vector3<f64>) -> Vector3<f64>| -> PyResult<Option<Array2<f64>>> {
-            if v.is_empty() || v.iter().any(Option::is_none) {
-                return Ok(None);
-            }
-            let flat: Vec<f64> = v
-                .iter()
-                .flatten()
-                .flat_map(|x| f(x).iter().copied().collect::<Vec<_>>())
-                .collect();
-            Ok(Some(arr2(flat, 3)?))
-        };
-    let bias = vec3s(&trace.gyro_bias, &|b| out_vec(b, frame))?;
-    d.set_item("bias", bias.map(|b| b.into_pyarray(py)))?;
-    let sigma = vec3s(&trace.attitude_std, &|s| s.map(f64::to_degrees))?;
-    d.set_item("sigma_deg", sigma.map(|s| s.into_pyarray(py)))?;
+    d.set_item("quat", arr2(o.quat, 4)?.into_pyarray(py))?;
+    d.set_item("euler_deg", arr2(o.euler_deg, 3)?.into_pyarray(py))?;
+    d.set_item("bias", o.bias.map(|b| arr2(b, 3)).transpose()?.map(|b| b.into_pyarray(py)))?;
+    d.set_item("sigma_deg", o.sigma_deg.map(|s| arr2(s, 3)).transpose()?.map(|s| s.into_pyarray(py)))?;
     let flags = PyDict::new(py);
-    let col = |f: fn(&hoverlab_flight::EstimateFlags) -> bool| Array1::from_iter(trace.flags.iter().map(f));
+    let col = |f: fn(&hoverlab_flight::EstimateFlags) -> bool| Array1::from_iter(o.flags.iter().map(f));
     flags.set_item("acc_rejected", col(|f| f.acc_rejected).into_pyarray(py))?;
     flags.set_item("mag_rejected", col(|f| f.mag_rejected).into_pyarray(py))?;
     flags.set_item("gyr_rejected", col(|f| f.gyr_rejected).into_pyarray(py))?;
     flags.set_item("at_rest", col(|f| f.at_rest).into_pyarray(py))?;
     flags.set_item("gimbal_clamped", col(|f| f.gimbal_clamped).into_pyarray(py))?;
     d.set_item("flags", flags)?;
+    d.set_item("ns_per_sample", o.ns_per_sample)?;
     Ok(d)
 }
 
@@ -254,20 +291,17 @@ fn _estimate<'py>(
         return Err(value_err("gyr: no samples"));
     }
     let has_mag = mag.is_some();
-    let trace = py.detach(move || -> Result<Trace, String> {
+    let out = py.detach(move || -> Result<Outputs, String> {
         let rec = recording_of(s, has_mag);
         let (start, _) = start_for(&rec, init);
-        let mut est =
-            AnyEstimator::new(kind, &params).ok_or_else(|| format!("filter: {} is not in this build", kind.name()))?;
+        let mut est = AnyEstimator::new(kind, &params)
+            .ok_or_else(|| format!("filter: {} is not in this build", kind.name()))?;
         if let Start::At(q, b) = start {
             est.initialize(q, b);
         }
-        Ok(run_samples(&mut est, &rec.samples))
+        Ok(outputs(run_samples(&mut est, &rec.samples, false), frame))
     });
-    let trace = trace.map_err(value_err)?;
-    let d = trace_dict(py, &trace, frame)?;
-    d.set_item("ns_per_sample", trace.elapsed_ns / trace.estimates.len().max(1) as f64)?;
-    Ok(d)
+    outputs_dict(py, out.map_err(value_err)?)
 }
 
 /// A stateful estimator fed sample by sample or batch by batch (like vqf's `VQF`).
@@ -319,9 +353,10 @@ impl PyEstimator {
         let n = gyr.shape()[0];
         let s = samples(&gyr, &acc, mag.as_ref(), &vec![self.dt; n], self.frame)?;
         let est = &mut self.est;
-        let trace = py.detach(|| run_samples(est, &s));
+        let frame = self.frame;
+        let out = py.detach(|| outputs(run_samples(est, &s, false), frame));
         self.last = self.est.estimate();
-        trace_dict(py, &trace, self.frame)
+        outputs_dict(py, out)
     }
 
     /// Start from an attitude (w, x, y, z, in the estimator's frame) and a gyro bias (rad/s).

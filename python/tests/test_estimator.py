@@ -75,3 +75,17 @@ def test_simulate_runs_a_scenario_dict():
         hoverlab.simulate({"name": "x", "no_such_key": 1.0})
     with pytest.raises(FileNotFoundError):
         hoverlab.simulate("/nonexistent/scenario.toml")
+
+
+def test_euler_angles_are_scipys_zyx_of_the_quaternion():
+    from scipy.spatial.transform import Rotation
+
+    rec = hoverlab.read(BROAD_CSV)
+    out = hoverlab.estimate(rec.gyr, rec.acc, rec.mag, dt=rec.dt, filter="mekf")
+    q = out["quat"]
+    ypr = Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_euler("ZYX", degrees=True)
+    rpy = ypr[:, ::-1]
+    d = out["euler_deg"] - rpy
+    d = (d + 180.0) % 360.0 - 180.0
+    assert np.max(np.abs(d)) < 1e-9
+    assert np.max(np.abs(out["euler_deg"][:, 1])) > 10.0  # the trial tilts: a test that can fail

@@ -190,16 +190,19 @@ pub struct Trace {
     pub elapsed_ns: f64,
 }
 
-/// Feed `samples` to `est` one by one and keep what it says after each (the covariance only
-/// when the estimator has one).
-pub fn run_samples(est: &mut AnyEstimator<f64>, samples: &[ImuSample<f64>]) -> Trace {
+/// Feed `samples` to `est` one by one and keep what it says after each; the covariance when
+/// `keep_covariance` and the estimator has one.
+pub fn run_samples(est: &mut AnyEstimator<f64>, samples: &[ImuSample<f64>], keep_covariance: bool) -> Trace {
     let n = samples.len();
     let mut t = Trace {
         estimates: Vec::with_capacity(n),
         flags: Vec::with_capacity(n),
         gyro_bias: Vec::with_capacity(n),
         attitude_std: Vec::with_capacity(n),
-        covariance: est.attitude_covariance().map(|_| Vec::with_capacity(n)),
+        covariance: est
+            .attitude_covariance()
+            .filter(|_| keep_covariance)
+            .map(|_| Vec::with_capacity(n)),
         elapsed_ns: 0.0,
     };
     let start = Instant::now();
@@ -266,7 +269,7 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
     if let Start::At(q0, bias) = start {
         est.initialize(q0, bias);
     }
-    let mut trace = run_samples(&mut est, &rec.samples);
+    let mut trace = run_samples(&mut est, &rec.samples, true);
     let estimates = std::mem::take(&mut trace.estimates);
     let mag_delay = match &est {
         AnyEstimator::Mekf(m) if rec.has_mag => {

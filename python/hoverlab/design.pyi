@@ -1,0 +1,19 @@
+"""Type stubs of hoverlab.design."""
+
+from typing import Any, Optional, Tuple
+
+import numpy as np
+import numpy.typing as npt
+
+M = npt.NDArray[np.float64]
+
+def care(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike, R: npt.ArrayLike) -> M: ...
+def dare(A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike, R: npt.ArrayLike) -> M: ...
+def lqr(
+    A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike, R: npt.ArrayLike
+) -> Tuple[M, M, npt.NDArray[np.complex128]]: ...
+def dlqr(
+    A: npt.ArrayLike, B: npt.ArrayLike, Q: npt.ArrayLike, R: npt.ArrayLike
+) -> Tuple[M, M, npt.NDArray[np.complex128]]: ...
+def c2d(A: npt.ArrayLike, B: npt.ArrayLike, dt: float) -> Tuple[M, M]: ...
+def paper_model(vehicle: Optional[Any] = None) -> dict[str, Any]: ...
