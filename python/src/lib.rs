@@ -223,8 +223,14 @@ fn outputs_dict<'py>(py: Python<'py>, o: Outputs) -> PyResult<Bound<'py, PyDict>
     let arr2 = |v: Vec<f64>, k: usize| Array2::from_shape_vec((n, k), v).map_err(|e| value_err(e.to_string()));
     d.set_item("quat", arr2(o.quat, 4)?.into_pyarray(py))?;
     d.set_item("euler_deg", arr2(o.euler_deg, 3)?.into_pyarray(py))?;
-    d.set_item("bias", o.bias.map(|b| arr2(b, 3)).transpose()?.map(|b| b.into_pyarray(py)))?;
-    d.set_item("sigma_deg", o.sigma_deg.map(|s| arr2(s, 3)).transpose()?.map(|s| s.into_pyarray(py)))?;
+    d.set_item(
+        "bias",
+        o.bias.map(|b| arr2(b, 3)).transpose()?.map(|b| b.into_pyarray(py)),
+    )?;
+    d.set_item(
+        "sigma_deg",
+        o.sigma_deg.map(|s| arr2(s, 3)).transpose()?.map(|s| s.into_pyarray(py)),
+    )?;
     let flags = PyDict::new(py);
     let col = |f: fn(&hoverlab_flight::EstimateFlags) -> bool| Array1::from_iter(o.flags.iter().map(f));
     flags.set_item("acc_rejected", col(|f| f.acc_rejected).into_pyarray(py))?;
@@ -294,8 +300,8 @@ fn _estimate<'py>(
     let out = py.detach(move || -> Result<Outputs, String> {
         let rec = recording_of(s, has_mag);
         let (start, _) = start_for(&rec, init);
-        let mut est = AnyEstimator::new(kind, &params)
-            .ok_or_else(|| format!("filter: {} is not in this build", kind.name()))?;
+        let mut est =
+            AnyEstimator::new(kind, &params).ok_or_else(|| format!("filter: {} is not in this build", kind.name()))?;
         if let Start::At(q, b) = start {
             est.initialize(q, b);
         }
