@@ -36,18 +36,8 @@ __all__ = [
     "FILTERS",
 ]
 
-#: The estimators, by the names ``filter=`` takes.
-FILTERS = (
-    "dcm-complementary",
-    "passive-complementary",
-    "passive-complementary-bias",
-    "linear-kf",
-    "ekf",
-    "ekf-bias",
-    "mekf",
-    "madgwick",
-    "mahony",
-)
+#: The estimators, by the names ``filter=`` takes (from the Rust crate: one list).
+FILTERS = tuple(_hoverlab._filters())
 
 
 def _rows(x: Any, name: str, k: int, n: Optional[int] = None) -> np.ndarray:

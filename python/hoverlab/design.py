@@ -37,24 +37,24 @@ def _m(x: Any, name: str) -> np.ndarray:
 
 def care(A: Any, B: Any, Q: Any, R: Any) -> np.ndarray:
     """The stabilizing solution X of AᵀX + XA − XBR⁻¹BᵀX + Q = 0 (scipy's ``solve_continuous_are``)."""
-    return _hoverlab._care(_m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
+    return _hoverlab._riccati(False, _m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
 
 
 def dare(A: Any, B: Any, Q: Any, R: Any) -> np.ndarray:
     """The stabilizing solution X of AᵀXA − X − AᵀXB(R + BᵀXB)⁻¹BᵀXA + Q = 0 (scipy's ``solve_discrete_are``)."""
-    return _hoverlab._dare(_m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
+    return _hoverlab._riccati(True, _m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
 
 
 def lqr(A: Any, B: Any, Q: Any, R: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Continuous LQR for u = −Kx: ``(K, X, E)`` with K = R⁻¹BᵀX, X the CARE solution and E the
     closed-loop eigenvalues of A − BK (as python-control's ``lqr``)."""
-    return _hoverlab._lqr(_m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
+    return _hoverlab._lqr(False, _m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
 
 
 def dlqr(A: Any, B: Any, Q: Any, R: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Discrete LQR for u = −Kx: ``(K, X, E)`` with K = (R + BᵀXB)⁻¹BᵀXA, X the DARE solution and
     E the eigenvalues of A − BK."""
-    return _hoverlab._dlqr(_m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
+    return _hoverlab._lqr(True, _m(A, "A"), _m(B, "B"), _m(Q, "Q"), _m(R, "R"))
 
 
 def c2d(A: Any, B: Any, dt: float) -> Tuple[np.ndarray, np.ndarray]:

@@ -310,6 +310,12 @@ fn _estimate<'py>(
     outputs_dict(py, out.map_err(value_err)?)
 }
 
+/// The estimators' names, as `filter=` takes them.
+#[pyfunction]
+fn _filters() -> Vec<&'static str> {
+    FilterKind::ALL.iter().map(|k| k.name()).collect()
+}
+
 /// A stateful estimator fed sample by sample or batch by batch (like vqf's `VQF`).
 #[pyclass(module = "hoverlab._hoverlab", name = "_Estimator")]
 struct PyEstimator {
@@ -663,33 +669,24 @@ fn abqr(
     Ok((dmatrix(a, "A")?, dmatrix(b, "B")?, dmatrix(q, "Q")?, dmatrix(r, "R")?))
 }
 
+/// The stabilizing Riccati solution: continuous (`discrete = false`, CARE) or discrete (DARE).
 #[pyfunction]
-fn _care<'py>(
+fn _riccati<'py>(
     py: Python<'py>,
+    discrete: bool,
     a: PyReadonlyArray2<'py, f64>,
     b: PyReadonlyArray2<'py, f64>,
     q: PyReadonlyArray2<'py, f64>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
     let (a, b, q, r) = abqr(&a, &b, &q, &r)?;
-    let s = py
-        .detach(|| hoverlab_design::care(&a, &b, &q, &r, &hoverlab_design::RiccatiOptions::default()))
-        .map_err(design_err)?;
-    Ok(to_np(py, &s.x))
-}
-
-#[pyfunction]
-fn _dare<'py>(
-    py: Python<'py>,
-    a: PyReadonlyArray2<'py, f64>,
-    b: PyReadonlyArray2<'py, f64>,
-    q: PyReadonlyArray2<'py, f64>,
-    r: PyReadonlyArray2<'py, f64>,
-) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
-    let (a, b, q, r) = abqr(&a, &b, &q, &r)?;
-    let s = py
-        .detach(|| hoverlab_design::dare(&a, &b, &q, &r, &hoverlab_design::RiccatiOptions::default()))
-        .map_err(design_err)?;
+    let opts = hoverlab_design::RiccatiOptions::default();
+    let solve = if discrete {
+        hoverlab_design::dare
+    } else {
+        hoverlab_design::care
+    };
+    let s = py.detach(|| solve(&a, &b, &q, &r, &opts)).map_err(design_err)?;
     Ok(to_np(py, &s.x))
 }
 
@@ -708,31 +705,23 @@ fn lqr_out<'py>(py: Python<'py>, s: &hoverlab_design::LqrSolution) -> LqrOut<'py
     (to_np(py, &s.k), to_np(py, &s.p), e.into_pyarray(py))
 }
 
+/// LQR: continuous (`discrete = false`) or discrete.
 #[pyfunction]
 fn _lqr<'py>(
     py: Python<'py>,
+    discrete: bool,
     a: PyReadonlyArray2<'py, f64>,
     b: PyReadonlyArray2<'py, f64>,
     q: PyReadonlyArray2<'py, f64>,
     r: PyReadonlyArray2<'py, f64>,
 ) -> PyResult<LqrOut<'py>> {
     let (a, b, q, r) = abqr(&a, &b, &q, &r)?;
-    let s = py.detach(|| hoverlab_design::lqr(&a, &b, &q, &r)).map_err(design_err)?;
-    Ok(lqr_out(py, &s))
-}
-
-#[pyfunction]
-fn _dlqr<'py>(
-    py: Python<'py>,
-    a: PyReadonlyArray2<'py, f64>,
-    b: PyReadonlyArray2<'py, f64>,
-    q: PyReadonlyArray2<'py, f64>,
-    r: PyReadonlyArray2<'py, f64>,
-) -> PyResult<LqrOut<'py>> {
-    let (a, b, q, r) = abqr(&a, &b, &q, &r)?;
-    let s = py
-        .detach(|| hoverlab_design::dlqr(&a, &b, &q, &r))
-        .map_err(design_err)?;
+    let design = if discrete {
+        hoverlab_design::dlqr
+    } else {
+        hoverlab_design::lqr
+    };
+    let s = py.detach(|| design(&a, &b, &q, &r)).map_err(design_err)?;
     Ok(lqr_out(py, &s))
 }
 
@@ -864,10 +853,9 @@ fn _hoverlab(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_estimate, m)?)?;
     m.add_function(wrap_pyfunction!(_read, m)?)?;
     m.add_function(wrap_pyfunction!(_broad_metric, m)?)?;
-    m.add_function(wrap_pyfunction!(_care, m)?)?;
-    m.add_function(wrap_pyfunction!(_dare, m)?)?;
+    m.add_function(wrap_pyfunction!(_riccati, m)?)?;
     m.add_function(wrap_pyfunction!(_lqr, m)?)?;
-    m.add_function(wrap_pyfunction!(_dlqr, m)?)?;
+    m.add_function(wrap_pyfunction!(_filters, m)?)?;
     m.add_function(wrap_pyfunction!(_c2d, m)?)?;
     m.add_function(wrap_pyfunction!(_paper_model, m)?)?;
     m.add_function(wrap_pyfunction!(_simulate, m)?)?;
