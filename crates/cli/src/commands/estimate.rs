@@ -52,7 +52,7 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
 /// Arguments of `hoverlab estimate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`) or BROAD's HDF5 (`.hdf5`, `.h5`).
+    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`) or BROAD's HDF5 (`.hdf5`, `.h5`); `-` reads standard input.
     #[arg(long, value_name = "FILE")]
     pub input: PathBuf,
     /// Frames of a CSV or HDF5 input (default: ENU for BROAD files and HDF5, else NED).
