@@ -43,7 +43,9 @@ pub fn estimate_mekf(input: &str, extra: &[&str]) -> Run {
 
 /// A file of the committed test data.
 pub fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../replay/tests/data")
+        .join(rel)
 }
 
 pub const BROAD_EXCERPT: &str = "broad/07_undisturbed_fast_rotation_B_excerpt_std.csv";
@@ -173,6 +175,21 @@ pub fn ulog_records(buf: &[u8]) -> Vec<(usize, usize, u8)> {
         pos = end;
     }
     out
+}
+
+/// The `sensor_combined` data records that end at or before byte `cut` (an independent count
+/// from the record headers and the subscriptions).
+pub fn imu_records_before(bytes: &[u8], cut: usize) -> usize {
+    let records = ulog_records(bytes);
+    let id = records
+        .iter()
+        .find(|&&(s, e, k)| k == b'A' && &bytes[s + 6..e] == b"sensor_combined")
+        .map(|&(s, _, _)| u16::from_le_bytes([bytes[s + 4], bytes[s + 5]]))
+        .unwrap();
+    records
+        .iter()
+        .filter(|&&(s, e, k)| k == b'D' && e <= cut && u16::from_le_bytes([bytes[s + 3], bytes[s + 4]]) == id)
+        .count()
 }
 
 /// The ULog without topic `name`: its subscription and data records removed (still a valid ULog).
