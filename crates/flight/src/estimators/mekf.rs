@@ -159,7 +159,9 @@
 //!   [`MAG_DELAY_VAR_MIN`]. Both `y` and `s` are high-passed first (time constant
 //!   [`MAG_DELAY_HIGHPASS_TIME`]): a slow heading error during a steady turn (constant `s`)
 //!   looks like a delay, and only the rate's changes tell them apart. [`Mekf::mag_delay`]
-//!   reports the estimate. The attitude's own update does not know the delay's error
+//!   reports the estimate. It is learned only from fields undisturbed for [`MAG_DELAY_TRUST_TIME`]:
+//!   the delay is the sensor's and constant, and a disturbed field's innovations (BROAD's trial 35,
+//!   a magnet attached to the IMU) had pulled the estimate to −45 ms. The attitude's own update does not know the delay's error
 //!   (the two are fused apart, the heading innovation feeds both).
 //! * **2-axis compass** (paper eq. 10: a body-fixed sensor reading the body
 //!   x, y components of a horizontal north `N^I = e_N`). Predicted reading
@@ -243,6 +245,8 @@ pub const MAG_DELAY_MAX: f64 = 0.1;
 /// Time constant of the high-pass applied to the heading innovation and its delay
 /// sensitivity before they update the delay (s).
 pub const MAG_DELAY_HIGHPASS_TIME: f64 = 1.0;
+/// The magnetometer delay is learned only from fields undisturbed for this long (s).
+pub const MAG_DELAY_TRUST_TIME: f64 = 5.0;
 /// Smallest variance of the delay estimate (s²): (0.1 ms)², so it keeps following slowly.
 pub const MAG_DELAY_VAR_MIN: f64 = 1e-8;
 /// Time constant of the low-pass of the current field's norm and dip that the gates judge (s), as VQF.
@@ -1179,7 +1183,10 @@ impl<T: Float> Mekf<T> {
         // s = ∂α/∂δ̂ with d = R̂ (ω × m) (module docs)
         let d = mul3v(r_bw, &wxm);
         let sens = (w.y * d.x - w.x * d.y) * inv_n;
-        st.mag_delay.update(y, sens, r, st.dtc.mag_delay_alpha);
+        // the delay is the sensor's, constant: it is learned only from a field undisturbed for a while
+        if st.mag.undisturbed_time >= c(MAG_DELAY_TRUST_TIME) {
+            st.mag_delay.update(y, sens, r, st.dtc.mag_delay_alpha);
+        }
         true
     }
 
