@@ -1,0 +1,242 @@
+//! The accelerometer update: gravity's direction, low-passed in the estimated world frame,
+//! with its consistency, gates and measured vibration (parent module docs, "Accelerometer",
+//! "Vibration").
+
+use super::*;
+
+/// The accelerometer noise is inflated when the mean normalized innovation squared
+/// per degree of freedom exceeds this (a consistent filter has 1; a 1-s mean of
+/// 100 samples stays below 1.5 but for a 4σ fluctuation).
+pub const ACC_NIS_NOMINAL: f64 = 1.5;
+
+/// Largest normalized innovation squared per degree of freedom one accelerometer
+/// sample adds to the mean (an outlier must not blind the filter for seconds).
+pub const ACC_NIS_SAMPLE_MAX: f64 = 100.0;
+
+/// The white-noise level of a 3-axis sensor measured from successive samples (module docs,
+/// "Vibration"): for white noise of per-axis variance `σ²`, `E|a_k − a_{k−1}|² = 6 σ²`, while a
+/// smooth motion changes the reading little from one sample to the next. The mean is a low-pass of
+/// time constant [`NOISE_METER_TIME`]; the density is `σ² dt`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct NoiseMeter<T: Float> {
+    pub(super) prev: Vector3<T>,
+    /// low-pass mean of `|Δa|²/6 · dt` (unit²/Hz)
+    pub(super) psd: T,
+    /// samples seen, saturating at 2
+    pub(super) primed: u8,
+}
+
+impl<T: Float> NoiseMeter<T> {
+    pub(super) fn new() -> Self {
+        Self {
+            prev: Vector3::zeros(),
+            psd: T::zero(),
+            primed: 0,
+        }
+    }
+
+    /// Feed one valid reading.
+    pub(super) fn push(&mut self, v: &Vector3<T>, dt: T) {
+        if self.primed > 0 {
+            let x = (v - self.prev).norm_squared() * dt * c::<T>(1.0 / 6.0);
+            if self.primed == 1 {
+                self.psd = x;
+                self.primed = 2;
+            } else {
+                self.psd += (x - self.psd) * (dt / (c::<T>(NOISE_METER_TIME) + dt));
+            }
+        } else {
+            self.primed = 1;
+        }
+        self.prev = *v;
+    }
+
+    /// The measured noise PSD (unit²/Hz; 0 before two samples).
+    pub(super) fn psd(&self) -> T {
+        if self.primed == 2 { self.psd } else { T::zero() }
+    }
+}
+
+/// The low-passed specific force is fused (instead of the raw sample) while the variance about
+/// the low-pass exceeds this many times the white noise's: there is linear acceleration to average.
+pub const ACC_MOTION_RATIO: f64 = 1.5;
+
+/// Time constant of that variance's mean (s).
+pub const ACC_MOTION_TIME: f64 = 1.0;
+
+/// Time constant of the accelerometer's measured white-noise level (s).
+pub const NOISE_METER_TIME: f64 = 10.0;
+
+/// Coefficients `(τ, dt, b₀, a₁, a₂)` of the second-order Butterworth low-pass filter of
+/// time constant `τ` at step `dt` (bilinear transform, cut-off `√2/(2π τ)`, as VQF's);
+/// `b₁ = 2 b₀`, `b₂ = b₀`.
+pub(super) fn butterworth2<T: Float>(tau: T, dt: T) -> [T; 5] {
+    let sqrt2 = c::<T>(core::f64::consts::SQRT_2);
+    let fc = sqrt2 / (c::<T>(2.0) * T::pi() * tau);
+    let cc = (T::pi() * fc * dt).tan();
+    let d = cc * cc + sqrt2 * cc + T::one();
+    let b0 = cc * cc / d;
+    let a1 = c::<T>(2.0) * (cc * cc - T::one()) / d;
+    let a2 = (T::one() - sqrt2 * cc + cc * cc) / d;
+    [tau, dt, b0, a1, a2]
+}
+
+/// The predicted unit specific force in the body frame, `−R(q)ᵀ e_D` (level: `(0, 0, −1)`).
+pub fn specific_force_direction<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
+    -q.inverse_transform_vector(&Vector3::z())
+}
+
+/// An orthonormal basis `(e₁, e₂)` of the plane normal to the unit vector `h`, `e₂ = h × e₁`.
+/// `e₁` is built from the body axis least aligned with `h`, so it is well conditioned at every attitude.
+pub fn tangent_basis<T: Float>(h: &Vector3<T>) -> (Vector3<T>, Vector3<T>) {
+    let (ax, ay, az) = (h.x.abs(), h.y.abs(), h.z.abs());
+    let axis = if ax <= ay && ax <= az {
+        Vector3::x()
+    } else if ay <= az {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let c = h.cross(&axis);
+    let e1 = c * (T::one() / c.norm());
+    let e2 = h.cross(&e1);
+    (e1, e2)
+}
+
+/// The accelerometer's measurement Jacobian on δθ, `H_θ = [−e₂ᵀ; e₁ᵀ]` (module docs).
+pub fn acc_jacobian<T: Float>(e1: &Vector3<T>, e2: &Vector3<T>) -> nalgebra::Matrix2x3<T> {
+    nalgebra::Matrix2x3::from_rows(&[(-e2).transpose(), e1.transpose()])
+}
+
+/// The accelerometer model projected on the tangent basis: `(e₁·h, e₂·h)` with `h = −R(q)ᵀ e_D`.
+pub fn acc_model<T: Float>(q: &UnitQuaternion<T>, e1: &Vector3<T>, e2: &Vector3<T>) -> Vector2<T> {
+    let h = specific_force_direction(q);
+    Vector2::new(e1.dot(&h), e2.dot(&h))
+}
+
+impl<T: Float> Mekf<T> {
+    /// The accelerometer update (module docs); returns whether it was fused.
+    pub(super) fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
+        self.state.tilt_consistent = false;
+        let nrm2 = acc.norm_squared();
+        let nrm = nrm2.sqrt();
+        // τ changes only with the gyro PSD (learned at rest): computed again only then
+        if self.state.acc_tau_psd != self.state.gyr_psd {
+            self.state.acc_tau_psd = self.state.gyr_psd;
+            self.state.acc_tau = self
+                .params
+                .acc_lowpass_time
+                .min(self.params.acc_lowpass_fraction * (self.coef.acc_dir_psd / self.state.gyr_psd).sqrt());
+        }
+        let tau = self.state.acc_tau;
+        // the low-pass output is used once it has seen a time constant of samples, and not at rest
+        let mut lowpassed = tau > T::zero() && !self.state.flags.at_rest && self.state.acc_lp_age >= tau;
+        // the specific force in the estimated world frame, R̂ a
+        let w = mul3v(r_bw, acc);
+        // the measured direction in the world frame is R̂ z = v/|v|, v = R̂ a or its low-pass;
+        // y = (e₁·z, e₂·z) with e₁ = R̂ᵀ e_N, e₂ = −R̂ᵀ e_E (module docs) is the north and minus
+        // the east component of v/|v|. Kept as v_h = (v_N, −v_E) and 1/|v|² (y = v_h/|v|):
+        // the innovation consistency below needs no square root
+        let (v_h, inv_v2) = if tau > T::zero() {
+            let st = &mut self.state;
+            if st.acc_lp_coef[0] != tau || st.acc_lp_coef[1] != dt {
+                st.acc_lp_coef = butterworth2(tau, dt);
+                st.acc_lp_kappa = (dt / (tau + tau)).sqrt();
+            }
+            let [_, _, b0, a1, a2] = st.acc_lp_coef;
+            st.acc_lp_age += dt;
+            let lp = if st.acc_lp_primed {
+                let out = w * b0 + st.acc_lp_s[0];
+                st.acc_lp_s[0] = w * (b0 + b0) - out * a1 + st.acc_lp_s[1];
+                st.acc_lp_s[1] = w * b0 - out * a2;
+                out
+            } else {
+                st.acc_lp_s = [w * (T::one() - b0), w * (b0 - a2)];
+                st.acc_lp_primed = true;
+                w
+            };
+            // linear acceleration shows as more variance about the low-pass than the white noise
+            // measured from successive samples has; without it the raw sample is the better
+            // measurement (white noise is what the Kalman update is optimal for)
+            let hp = (w - lp).norm_squared() * c::<T>(1.0 / 3.0);
+            st.acc_motion_var += (hp - st.acc_motion_var) * (dt / (c::<T>(ACC_MOTION_TIME) + dt));
+            let noise_var = st.acc_noise.psd().max(self.coef.acc_psd) / dt;
+            lowpassed = lowpassed && st.acc_motion_var > c::<T>(ACC_MOTION_RATIO) * noise_var;
+            if !lowpassed {
+                // no linear acceleration to average out (at rest, or only white noise): the raw sample, without lag
+                (Vector2::new(w.x, -w.y), T::one() / nrm2)
+            } else {
+                (Vector2::new(lp.x, -lp.y), T::one() / lp.norm_squared())
+            }
+        } else {
+            (Vector2::new(w.x, -w.y), T::one() / nrm2)
+        };
+        if (nrm - self.params.gravity).abs() > self.params.acc_norm_gate {
+            self.state.health.gated_acc += 1;
+            return false;
+        }
+        // the tangent basis of ĥ = −R̂ᵀ e_D in the world's horizontal axes: e₁ = R̂ᵀ e_N and
+        // −e₂ = R̂ᵀ e_E are the first two rows of R̂ (orthonormal at every attitude); H_θ = [−e₂ᵀ; e₁ᵀ]
+        let e1 = r_bw.row(0).transpose();
+        let e2 = -r_bw.row(1).transpose();
+        // the accelerometer's white noise: the parameter's, or more as measured (vibration)
+        let r0 = self
+            .state
+            .dtc
+            .acc_r0
+            .max(self.state.acc_noise.psd() * self.coef.inv_g2 / dt);
+        // H Pθθ Hᵀ (2×2)
+        let p = &self.state.p;
+        let pe = |e: &Vector3<T>| -> Vector3<T> {
+            Vector3::from_fn(|i, _| p[(ATT + i, ATT)] * e.x + p[(ATT + i, ATT + 1)] * e.y + p[(ATT + i, ATT + 2)] * e.z)
+        };
+        let (pe1, pe2) = (pe(&e1), pe(&e2));
+        let (c00, c01, c11) = (e2.dot(&pe2), -e2.dot(&pe1), e1.dot(&pe1));
+        // yᵀ S⁻¹ y for S = H Pθθ Hᵀ + r I, as the numerator v_hᵀ adj(S) v_h (y = v_h/|v|) and
+        // the denominator det S
+        let mahalanobis2 = |r: T| -> (T, T) {
+            let (s00, s11) = (c00 + r, c11 + r);
+            (
+                s11 * v_h.x * v_h.x - (c01 + c01) * v_h.x * v_h.y + s00 * v_h.y * v_h.y,
+                s00 * s11 - c01 * c01,
+            )
+        };
+        // innovation consistency with the white-noise model → noise inflation λ
+        // of the low-passed innovation: white noise of variance r₀ comes out of the
+        // low-pass with variance r₀·dt/(2τ) but correlated over τ; its consistency is
+        // judged against the geometric mean of the two, r₀·√(dt/(2τ))
+        let kappa = if lowpassed { self.state.acc_lp_kappa } else { T::one() };
+        let (num, det) = mahalanobis2(r0 * kappa);
+        let nis = (num * inv_v2 * (c::<T>(0.5) / det)).min(c(ACC_NIS_SAMPLE_MAX));
+        if self.state.flags.at_rest {
+            // at rest there is no linear acceleration: an inconsistent innovation is the
+            // filter's own error, which the accelerometer must correct at full gain
+            self.state.acc_nis = T::one();
+        } else if nis.is_finite() {
+            let alpha = self.state.dtc.acc_nis_alpha;
+            self.state.acc_nis += (nis - self.state.acc_nis) * alpha;
+        }
+        // λ = max(1, ν̄/ACC_NIS_NOMINAL)², by a branch: the usual λ = 1 then waits for nothing
+        let inflated = self.state.acc_nis > c::<T>(ACC_NIS_NOMINAL);
+        let lambda = if inflated {
+            let excess = (self.state.acc_nis * c::<T>(1.0 / ACC_NIS_NOMINAL)).max(T::one());
+            excess * excess
+        } else {
+            T::one()
+        };
+        self.state.tilt_consistent = nis <= c::<T>(MAG_LEARN_NIS_MAX) && lambda <= T::one();
+        let r = r0 * lambda;
+        // d² ≤ gate² as num/|v|² ≤ gate² det (det S > 0), without a division; written so that
+        // a NaN (or a det S ≤ 0, impossible for r > 0) fails the gate
+        let (num, det) = mahalanobis2(r);
+        let passes = (num * inv_v2 <= self.coef.acc_gate2 * det && det > T::zero()) || self.state.flags.at_rest;
+        if !passes {
+            self.state.health.gated_acc += 1;
+            return false;
+        }
+        let y = v_h * inv_v2.sqrt();
+        rows.push(-e2, y.x, r);
+        rows.push(e1, y.y, r);
+        true
+    }
+}

@@ -1,0 +1,356 @@
+//! The 3-axis magnetometer's heading update, its magnetic reference and disturbance test, and
+//! the 2-axis compass (parent module docs, "3-axis magnetometer", "2-axis compass"; the compass
+//! is the paper's eq. (10)).
+
+use super::*;
+
+/// The magnetic reference is learned only from samples whose accelerometer agrees
+/// with the tilt: normalized innovation squared per degree of freedom at most this
+/// (`d² ≤ 9`, 99 % of consistent samples) and no noise inflation.
+pub const MAG_LEARN_NIS_MAX: f64 = 4.5;
+
+/// A compass (2 axes) is rejected when the horizontal field fraction it sees,
+/// `n_x² + n_y²`, is below this (tilt beyond 60°).
+pub const COMPASS_HORIZONTAL_MIN: f64 = 0.25;
+
+/// Time constant of the low-pass of the current field's norm and dip that the gates judge (s), as VQF.
+pub const MAG_CURRENT_TIME: f64 = 0.05;
+
+/// The candidate reference counts time only while the body turns faster than this (rad/s, 20 °/s
+/// as VQF): a new field seen from one attitude only may be a disturbance that moves with the body.
+pub const MAG_NEW_MIN_RATE: f64 = 0.349;
+
+/// A magnetometer is rejected when the horizontal fraction of the field, `n/|w|²`,
+/// is below this (field within ~6° of vertical: no heading).
+pub const MAG_HORIZONTAL_MIN: f64 = 0.01;
+
+/// The learned magnetic reference and its gating state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct MagReference<T: Float> {
+    /// running sum of unit field directions in the world frame
+    pub(super) dir_sum_world: Vector3<T>,
+    /// running sum of field norms
+    pub(super) norm_sum: T,
+    /// number of samples in the sums
+    pub(super) count: T,
+    /// time spent learning (s)
+    pub(super) learn_time: T,
+    /// mean norm (any unit)
+    pub(super) norm: T,
+    /// sin of the dip (positive: field points down)
+    pub(super) sin_dip: T,
+    /// cos of the dip
+    pub(super) cos_dip: T,
+    /// cos and sin of the heading of the horizontal field in the world frame
+    pub(super) heading_cos: T,
+    pub(super) heading_sin: T,
+    /// continuous time the magnetometer has been gated out (s)
+    pub(super) rejected_time: T,
+    /// time the heading innovation gate has rejected fields that passed the other gates (s)
+    pub(super) inn_rejected_time: T,
+    /// low-pass norm and dip (rad) of the current field ([`MAG_CURRENT_TIME`])
+    pub(super) norm_lp: T,
+    pub(super) dip_lp: T,
+    /// the reference dip (rad)
+    pub(super) dip: T,
+    /// time the field has passed the gates without a break (s)
+    pub(super) undisturbed_time: T,
+    /// the candidate has agreed with the field this long, turning or not (s)
+    pub(super) cand_still_time: T,
+    /// the candidate's mean horizontal direction (world x, y of `w/|w|`)
+    pub(super) dir_lp: Vector2<T>,
+    /// candidate reference: norm, dip (rad), and the time the field has agreed with it while turning (s)
+    pub(super) cand_norm: T,
+    pub(super) cand_dip: T,
+    pub(super) cand_time: T,
+    /// time since the last fused magnetic reading (s)
+    pub(super) since_fused: T,
+    /// a magnetic reading was fused since the reset
+    pub(super) ever_fused: bool,
+    /// the reference heading is learned too (after a re-adoption, or when the filter started
+    /// without a magnetic reading); otherwise it is [`Params::mag_declination`]
+    pub(super) learn_heading: bool,
+}
+
+impl<T: Float> MagReference<T> {
+    pub(super) fn new(declination: T) -> Self {
+        let (heading_sin, heading_cos) = declination.sin_cos();
+        Self {
+            dir_sum_world: Vector3::zeros(),
+            norm_sum: T::zero(),
+            count: T::zero(),
+            learn_time: T::zero(),
+            norm: T::zero(),
+            sin_dip: T::zero(),
+            cos_dip: T::one(),
+            heading_cos,
+            heading_sin,
+            rejected_time: T::zero(),
+            inn_rejected_time: T::zero(),
+            norm_lp: T::zero(),
+            dip_lp: T::zero(),
+            dip: T::zero(),
+            undisturbed_time: T::zero(),
+            cand_still_time: T::zero(),
+            dir_lp: Vector2::zeros(),
+            cand_norm: T::zero(),
+            cand_dip: T::zero(),
+            cand_time: T::zero(),
+            since_fused: T::zero(),
+            ever_fused: false,
+            learn_heading: false,
+        }
+    }
+
+    pub(super) fn learning(&self, p: &Params<T>) -> bool {
+        self.learn_time < p.mag_ref_learn_time
+    }
+
+    /// Add one field sample (`w` = field in the world frame by the current estimate).
+    pub(super) fn learn(&mut self, w: &Vector3<T>, dt: T) {
+        let nrm = w.norm();
+        self.dir_sum_world += w / nrm;
+        self.norm_sum += nrm;
+        self.count += T::one();
+        self.learn_time += dt;
+        let d = self.dir_sum_world / self.count;
+        self.norm = self.norm_sum / self.count;
+        let dn = d.norm();
+        self.sin_dip = d.z / dn;
+        self.cos_dip = (d.x * d.x + d.y * d.y).sqrt() / dn;
+        self.dip = asin_fast(self.sin_dip);
+        self.norm_lp = self.norm;
+        self.dip_lp = self.dip;
+        self.undisturbed_time = T::zero();
+        if self.learn_heading {
+            let dh = (d.x * d.x + d.y * d.y).sqrt();
+            if dh > T::zero() {
+                self.heading_cos = d.x / dh;
+                self.heading_sin = d.y / dh;
+            }
+        }
+    }
+}
+
+/// Below this `|y/x|` [`atan2_near_zero`] uses its series (first dropped term `t¹¹/11 < 5e-16`).
+pub const ATAN_SERIES_MAX: f64 = 0.05;
+
+/// `atan2(y, x)`, by the series of `atan(y/x)` when the angle is small (`x > 0`,
+/// `|y| ≤ 0.05 x`: the usual case of an innovation), else by `atan2`.
+pub fn atan2_near_zero<T: Float>(y: T, x: T) -> T {
+    if x > T::zero() && y.abs() <= c::<T>(ATAN_SERIES_MAX) * x {
+        let t = y / x;
+        let t2 = t * t;
+        // atan t = t (1 − t²/3 + t⁴/5 − t⁶/7 + t⁸/9)
+        t * (T::one()
+            - t2 * (c::<T>(1.0 / 3.0) - t2 * (c::<T>(1.0 / 5.0) - t2 * (c::<T>(1.0 / 7.0) - t2 * c::<T>(1.0 / 9.0)))))
+    } else {
+        y.atan2(x)
+    }
+}
+
+/// The horizontal angle (rad) of the body-frame field `m_body` seen in the world
+/// frame through `q`: `α = atan2(w_y, w_x)`, `w = R(q) m`.
+pub fn mag_heading<T: Float>(q: &UnitQuaternion<T>, m_body: &Vector3<T>) -> T {
+    let w = q * m_body;
+    w.y.atan2(w.x)
+}
+
+/// `∂α/∂δθ` of [`mag_heading`] for `q ⊗ Exp(δθ)` (body-frame δθ): `(∂α/∂φ) R(q)` with
+/// `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²` (module docs).
+pub fn mag_heading_jacobian<T: Float>(q: &UnitQuaternion<T>, m_body: &Vector3<T>) -> Vector3<T> {
+    let w = q * m_body;
+    let n = w.x * w.x + w.y * w.y;
+    let g_world = Vector3::new(-w.z * w.x / n, -w.z * w.y / n, T::one());
+    // row vector g_worldᵀ R  ⇔  column Rᵀ g_world
+    q.inverse_transform_vector(&g_world)
+}
+
+/// The 2-axis compass model: the angle of the predicted reading `atan2(n_y, n_x)`, `n = R(q)ᵀ e_N`.
+pub fn compass_angle<T: Float>(q: &UnitQuaternion<T>) -> T {
+    let n = q.inverse_transform_vector(&Vector3::x());
+    n.y.atan2(n.x)
+}
+
+/// `∂h/∂δθ` of [`compass_angle`]: `(n_x n_z, n_y n_z, −(n_x² + n_y²)) / (n_x² + n_y²)` (module docs).
+pub fn compass_jacobian<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
+    compass_jacobian_of_north(&q.inverse_transform_vector(&Vector3::x()))
+}
+
+/// [`compass_jacobian`] from the predicted body-frame north `n = R(q)ᵀ e_N`.
+pub(super) fn compass_jacobian_of_north<T: Float>(n: &Vector3<T>) -> Vector3<T> {
+    let h2 = n.x * n.x + n.y * n.y;
+    Vector3::new(n.x * n.z / h2, n.y * n.z / h2, -T::one())
+}
+
+impl<T: Float> Mekf<T> {
+    /// The 3-axis magnetometer update (module docs); returns whether it was fused.
+    pub(super) fn fuse_mag3(
+        &mut self,
+        m: &Vector3<T>,
+        omega: &Vector3<T>,
+        r_bw: &Matrix3<T>,
+        dt: T,
+        mag: &mut Rows<T>,
+    ) -> bool {
+        // the field now, from the delayed reading: m(t) ≈ m(t − δ) − δ ω × m (module docs)
+        let wxm = omega.cross(m);
+        let w = r_bw * (m - wxm * self.state.mag_delay.delay);
+        let w2 = w.norm_squared();
+        let n = w.x * w.x + w.y * w.y;
+        if self.state.mag.learning(&self.params) {
+            if !self.state.tilt_consistent {
+                // the field seen through a wrong tilt would be learned wrong: wait
+                self.state.health.gated_mag += 1;
+                return false;
+            }
+            self.state.mag.learn(&w, dt);
+        } else if !self.gate_mag(&w, w2, dt) {
+            return false;
+        }
+        let st = &mut self.state;
+        let horizontal_enough = n > c::<T>(MAG_HORIZONTAL_MIN) * w2;
+        if !horizontal_enough {
+            st.health.gated_mag += 1;
+            return false;
+        }
+        // y = α_ref − α(w), wrapped: the signed angle from w's horizontal direction to the reference's
+        let (rc, rs) = (st.mag.heading_cos, st.mag.heading_sin);
+        let y = atan2_near_zero(w.x * rs - w.y * rc, w.x * rc + w.y * rs);
+        // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
+        let inv_n = T::one() / n;
+        let g_world = Vector3::new(-w.z * w.x * inv_n, -w.z * w.y * inv_n, T::one());
+        let h = r_bw.transpose() * g_world;
+        let ts = self.params.mag_timing_std;
+        let r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
+        // innovation gate: a field that passes the norm and dip tests but disagrees with the
+        // heading by more than the gate is a disturbance that mimics the earth's field — unless
+        // the disagreement lasts (then the heading is wrong, not the field)
+        let pt = st.p.fixed_view::<3, 3>(ATT, ATT);
+        let s_inn = (pt * h).dot(&h) + r;
+        let g = self.params.mag_innovation_gate;
+        if y * y > g * g * s_inn && st.mag.inn_rejected_time < self.params.mag_innovation_gate_time {
+            st.mag.inn_rejected_time += dt;
+            st.health.gated_mag += 1;
+            return false;
+        }
+        st.mag.inn_rejected_time = T::zero();
+        mag.push(h, y, r);
+        // s = ∂α/∂δ̂ with d = R̂ (ω × m) (module docs)
+        let d = mul3v(r_bw, &wxm);
+        let sens = (w.y * d.x - w.x * d.y) * inv_n;
+        // the delay is the sensor's, constant: it is learned only from a field undisturbed for a while
+        if st.mag.undisturbed_time >= c(MAG_DELAY_TRUST_TIME) {
+            st.mag_delay.update(y, sens, r, st.dtc.mag_delay_alpha);
+        }
+        true
+    }
+
+    /// The magnetic disturbance test (module docs): whether the field `w` (world frame by the
+    /// estimate, `w2 = |w|²`) may be fused; updates the reference, the candidate and the timers.
+    pub(super) fn gate_mag(&mut self, w: &Vector3<T>, w2: T, dt: T) -> bool {
+        let p = &self.params;
+        let st = &mut self.state;
+        let nrm = w2.sqrt();
+        let dip = asin_fast((w.z / nrm).max(-T::one()).min(T::one()));
+        let mr = &mut st.mag;
+        let a = dt / (c::<T>(MAG_CURRENT_TIME) + dt);
+        mr.norm_lp += (nrm - mr.norm_lp) * a;
+        mr.dip_lp += (dip - mr.dip_lp) * a;
+        // the norm gate is relative to the horizontal field (`|m| cos dip`): a disturbance of norm δ
+        // turns the horizontal field by up to δ/(|m| cos dip), the heading error it can cause
+        let consistent = |n: T, d: T| {
+            (mr.norm_lp - n).abs() <= p.mag_norm_gate * n * d.cos() && (mr.dip_lp - d).abs() <= p.mag_dip_gate
+        };
+        let undisturbed_now = consistent(mr.norm, mr.dip);
+        // a candidate for a new reference: the field consistent with itself while the body turns
+        if consistent(mr.cand_norm, mr.cand_dip) {
+            let rate = st.rest.gyr_mean - st.bias;
+            if rate.norm_squared() >= c::<T>(MAG_NEW_MIN_RATE * MAG_NEW_MIN_RATE) {
+                mr.cand_time += dt;
+            }
+            mr.cand_still_time += dt;
+            // the candidate's mean horizontal direction (the mean over its whole life, at most
+            // the last mag_ref_time)
+            let kd = dt / (mr.cand_still_time.min(p.mag_ref_time) + dt);
+            mr.dir_lp += (Vector2::new(w.x, w.y) / nrm - mr.dir_lp) * kd;
+            let k = dt / (p.mag_ref_time + dt);
+            mr.cand_norm += (mr.norm_lp - mr.cand_norm) * k;
+            mr.cand_dip += (mr.dip_lp - mr.cand_dip) * k;
+        } else {
+            mr.cand_time = T::zero();
+            mr.cand_still_time = T::zero();
+            mr.dir_lp = Vector2::new(w.x, w.y) / nrm;
+            mr.cand_norm = mr.norm_lp;
+            mr.cand_dip = mr.dip_lp;
+        }
+        if undisturbed_now {
+            mr.undisturbed_time += dt;
+        } else {
+            mr.undisturbed_time = T::zero();
+            // the environment changed: a field consistent with itself for mag_new_time while the
+            // body turned, or for as long after mag_max_rejection_time of rejection, gives the
+            // reference its norm and dip; the reference heading stays (module docs)
+            let long_rejected = mr.rejected_time >= p.mag_max_rejection_time && mr.cand_still_time >= p.mag_new_time;
+            if mr.cand_time >= p.mag_new_time || long_rejected {
+                mr.norm = mr.cand_norm;
+                mr.dip = mr.cand_dip;
+                let (sd, cd) = mr.dip.sin_cos();
+                mr.sin_dip = sd;
+                mr.cos_dip = cd;
+                mr.undisturbed_time = p.mag_min_undisturbed_time;
+                mr.rejected_time = T::zero();
+                mr.cand_time = T::zero();
+                mr.cand_still_time = T::zero();
+                // a new field that points further from the reference heading than a gated
+                // disturbance can turn it is a new place's field: its heading is taken from the
+                // estimate (no jump); closer, north stays where it was
+                let (dx, dy) = (mr.dir_lp.x, mr.dir_lp.y);
+                let dn = (dx * dx + dy * dy).sqrt();
+                if dn > T::zero() {
+                    let cos_off = (dx * mr.heading_cos + dy * mr.heading_sin) / dn;
+                    if cos_off < p.mag_norm_gate.cos() {
+                        mr.heading_cos = dx / dn;
+                        mr.heading_sin = dy / dn;
+                    }
+                }
+                st.health.mag_readoptions += 1;
+            }
+        }
+        if mr.undisturbed_time >= p.mag_min_undisturbed_time && consistent(mr.norm, mr.dip) {
+            // the reference follows the undisturbed field slowly
+            let k = dt / (p.mag_ref_time + dt);
+            mr.norm += (mr.norm_lp - mr.norm) * k;
+            mr.dip += (mr.dip_lp - mr.dip) * k;
+            let (sd, cd) = mr.dip.sin_cos();
+            mr.sin_dip = sd;
+            mr.cos_dip = cd;
+            mr.rejected_time = (mr.rejected_time - dt - dt).max(T::zero());
+            return true;
+        }
+        st.health.gated_mag += 1;
+        mr.rejected_time += dt;
+        false
+    }
+
+    /// The 2-axis compass update (module docs); returns whether it was fused.
+    pub(super) fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, rows: &mut Rows<T>) -> bool {
+        let st = &mut self.state;
+        let nb = r_bw.row(0).transpose();
+        let n2 = nb.x * nb.x + nb.y * nb.y;
+        let horizontal_enough = n2 >= c::<T>(COMPASS_HORIZONTAL_MIN);
+        if !horizontal_enough {
+            st.health.gated_mag += 1;
+            return false;
+        }
+        // wrap(atan2(y, x) − atan2(n_y, n_x)): the signed angle from the predicted to the measured reading
+        let innovation = atan2_near_zero(nb.x * y - nb.y * x, nb.x * x + nb.y * y);
+        let hj = compass_jacobian_of_north(&nb);
+        // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
+        let u = r_bw.row(2).transpose();
+        let h = u * hj.dot(&u);
+        let r = st.dtc.compass_r;
+        rows.push(h, innovation, r);
+        true
+    }
+}

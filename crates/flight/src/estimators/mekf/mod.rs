@@ -1,0 +1,555 @@
+//! Multiplicative (error-state) quaternion Kalman filter with gyro bias — valid
+//! at every attitude (no Euler angles inside), for f32 on a board and f64 in
+//! simulation.
+//!
+//! # State
+//! The nominal state is the attitude `q` (body-to-world, NED ← FRD) and the gyro
+//! bias `b` (rad/s, body). The filter's 6 error states ([`ATT`], [`BIAS`]) are
+//!
+//! ```text
+//! q_true = q ⊗ Exp(δθ)      δθ: body-frame rotation vector (rad), right-multiplicative
+//! b_true = b + δb           δb: rad/s
+//! ```
+//!
+//! with covariance `P` (6×6). After each step the error estimate is folded into
+//! `q` and `b` and reset to zero (the reset Jacobian `I − ½[δθ]×` is taken as `I`:
+//! `|δθ|` per step is a fraction of a degree).
+//!
+//! # Propagation (gyro)
+//! Gyro model `ω_m = ω + b + n_g`, bias random walk `ḃ = n_b`. With `ω = ω_m − b`
+//! held over the step and `φ = ω dt`:
+//!
+//! ```text
+//! q⁺ = q ⊗ Exp(φ)
+//! δθ⁺ = Log( Exp(−φ) Exp(δθ) Exp(φ − δb dt) ) ≈ R(φ)ᵀ δθ − J_r(φ) dt δb − J_r(φ) dt n_g
+//! δb⁺ = δb + n_b dt
+//! ```
+//!
+//! so `Φ = [[A, B], [0, I]]` with `A = R(φ)ᵀ = Exp(−[φ]×)` and `B = −J_r(φ) dt`, the right Jacobian of SO(3)
+//!
+//! ```text
+//! J_r(φ) = I − (1 − cos|φ|)/|φ|² [φ]× + (|φ| − sin|φ|)/|φ|³ [φ]×²
+//! ```
+//!
+//! and, with the white-noise densities `σ_g` (rad/s/√Hz) and `σ_b` (rad/s/√s),
+//! `Q = [[σ_g² dt + σ_b² dt³/3, −σ_b² dt²/2], [−σ_b² dt²/2, σ_b² dt]] ⊗ I₃` (the
+//! `J_r` factor on the noise is dropped: it is a rotation to first order and
+//! `σ_g² I` is isotropic). `P⁺ = Φ P Φᵀ + Q` is computed by 3×3 blocks
+//! (`Mekf::propagate`).
+//!
+//! A gyro's errors are not all white: its scale-factor and cross-axis errors grow with the rate.
+//! They enter `Q_θθ` as a white rate noise of density `s_g |ω| · √(1 s)`
+//! ([`Params::gyr_scale_error`] `= s_g`): `σ_g² dt` becomes `(σ_g² + s_g² |ω|² · 1 s) dt`. Without
+//! it the filter learns the gyro's white noise at rest (tiny on a good MEMS gyro), is certain of
+//! its attitude during a fast turn, and stops listening to the magnetometer: on BROAD's slow and
+//! fast rotations the heading drifted 4–8° with the reported 1σ at 0.1° (mean NEES in the hundreds).
+//!
+//! # Measurements
+//! The accelerometer's two rows and the magnetometer's (or compass's) row are
+//! fused together in one update, and the rest detector's three rows after them,
+//! in the Joseph form `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ` with `S` factored by
+//! Cholesky (`fuse_batch`); after all updates `P` is re-symmetrized and its
+//! variances clamped ([`ATT_VAR_MIN`], [`ATT_VAR_MAX`], [`BIAS_VAR_MIN`],
+//! [`BIAS_VAR_MAX`]).
+//!
+//! * **Accelerometer** — the direction of gravity. Predicted unit specific force
+//!   `ĥ = −R̂ᵀ e_D` ([`specific_force_direction`]); with `R = R̂ Exp(δθ)`,
+//!   `h(δθ) = Exp(−[δθ]×) ĥ ≈ ĥ + ĥ × δθ`. Projected on an orthonormal basis
+//!   `(e₁, e₂)` of the plane normal to `ĥ` (`e₂ = ĥ × e₁`), the
+//!   measurement `z = a/|a|` gives `y = (e₁·z, e₂·z)` and
+//!   `H_θ = [−e₂ᵀ; e₁ᵀ]` (because `e₁ × ĥ = −e₂`, `e₂ × ĥ = e₁`),
+//!   ([`acc_jacobian`]). The filter takes the world's horizontal axes seen in the body,
+//!   `e₁ = R̂ᵀ e_N` and `e₂ = −R̂ᵀ e_E` (the first two rows of `R̂`: orthonormal at every
+//!   attitude and free to compute), so `y = ((R̂ z)_N, −(R̂ z)_E)`; the noise being
+//!   isotropic, any other basis ([`tangent_basis`] builds one from body axes) rotates `y`
+//!   and `H_θ` alike and gives the same update. Noise `r = λ σ_a²/(dt g²)` per axis, `σ_a` the larger of
+//!   [`Params::acc_noise_density`] and the density measured from successive samples ("Vibration"). Linear
+//!   acceleration is not white noise, so `λ ≥ 1` adapts it:
+//!   `λ = max(1, ν̄/`[`ACC_NIS_NOMINAL`]`)²` with `ν̄` the low-pass mean (time constant [`Params::acc_adapt_time`]) of the
+//!   normalized innovation squared per degree of freedom `d²/2` computed with
+//!   `λ = 1` (each sample's clamped at [`ACC_NIS_SAMPLE_MAX`]). A consistent filter
+//!   has `ν̄ ≈ 1` (`λ = 1`, the optimal filter of the white-noise model); during
+//!   motion the accelerometer is trusted less. Gated when `| |a| − g |` exceeds
+//!   [`Params::acc_norm_gate`] and when the Mahalanobis distance of `y` (with the
+//!   inflated noise) exceeds [`Params::acc_innovation_gate`]. A diverged filter
+//!   needs no special recovery: its large innovations raise `λ` until they pass
+//!   the gate, and it converges at the inflated gain — at full gain and without
+//!   the innovation gate once the rest detector says the vehicle is still (`ν̄` is
+//!   reset to 1 there: at rest an inconsistent accelerometer means a wrong tilt,
+//!   not linear acceleration).
+//!
+//!   *Low-pass in the quasi-inertial frame* (as VQF): every sample's specific force
+//!   is rotated into the estimated world frame, `R̂ a`, and low-passed there by a
+//!   second-order Butterworth filter of time constant
+//!   `τ = min(`[`Params::acc_lowpass_time`]`, `[`Params::acc_lowpass_fraction`]` · (σ_a/g)/σ_g)`
+//!   (a fraction of the filter's own tilt time constant: short for a noisy gyro,
+//!   long for a good one). The filter's states turn with every correction (`v ← v + φ × v`,
+//!   `φ = R̂ δθ`), so they hold the past specific force as seen in the current
+//!   estimate: linear accelerations average out and only the gyro drift within `τ`
+//!   lags. The measurement `z` above is then the low-passed direction `R̂ᵀ lp/|lp|` —
+//!   except at rest (no linear acceleration to average) and during the first `τ`
+//!   after start-up, when it is the raw sample — and while the specific force shows no more
+//!   variance about its low-pass than [`ACC_MOTION_RATIO`] times the measured white noise (mean over
+//!   [`ACC_MOTION_TIME`]): without linear acceleration to average out the raw sample is the better
+//!   measurement, white noise being what the Kalman update is optimal for (a hovering vehicle's
+//!   vibration, the synthetic sequences). The consistency `ν̄` is then judged
+//!   against `r₀ √(dt/(2τ))` instead of `r₀`: the geometric mean of the white noise's
+//!   variance `r₀` and its variance after the low-pass, `r₀ dt/(2τ)` (the low-passed
+//!   noise is smaller but correlated over `τ`). The norm gate stays on the raw sample.
+//! * **Vibration** — the accelerometer's white noise is measured from successive samples: for white
+//!   noise of per-axis variance `σ²`, `E|a_k − a_{k−1}|² = 6σ²`, while a smooth motion moves the
+//!   reading little from one sample to the next (on BROAD's hand-held motions at 286 Hz the measured
+//!   density stays at 0.003–0.06 m/s²/√Hz; a hovering vehicle's vibration reads 0.27). The low-pass
+//!   mean (time constant [`NOISE_METER_TIME`]) gives `σ_a,meas² = mean · dt`, and the update uses the
+//!   larger of it and [`Params::acc_noise_density`]: a vibrating vehicle's accelerometer is trusted
+//!   as little as it deserves, a quiet one as much as the parameter allows.
+//! * **Gyro noise learned at rest** — with [`Params::gyr_noise_from_rest`], the gyro's
+//!   per-sample variance measured by the rest detector gives its white-noise density,
+//!   `σ_g² = var · dt / 3`; the smallest value seen is used, never above
+//!   [`Params::gyr_noise_density`] (which is the prior for a sensor never seen at rest).
+//! * **3-axis magnetometer** — heading only (it must never tilt the estimate:
+//!   magnetic disturbances are common, gravity is not). The reference field's
+//!   norm and dip are learned over the first [`Params::mag_ref_learn_time`] after
+//!   initialization, from samples whose accelerometer agrees with the tilt
+//!   ([`MAG_LEARN_NIS_MAX`]); its horizontal direction in the world frame is
+//!   [`Params::mag_declination`] (world x = magnetic north by default), and is learned
+//!   from the estimate only after a re-adoption or when the filter started without a
+//!   magnetic reading. (Learning it after every start would lock the start's heading
+//!   error in for good: on BROAD that was a 1–4° heading offset.) With
+//!   `w = R̂ m` the horizontal angle `α(w) = atan2(w_y, w_x)` and
+//!   `y = wrap(α_ref − α(w))`; with `φ = R̂ δθ` (world) and `dw = φ × w`,
+//!   `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`, `n = w_x² + w_y²`
+//!   ([`mag_heading_jacobian`]): `H_θ = (∂α/∂φ) R̂`, tilt part included, so the
+//!   innovation variance `s = H P Hᵀ + r` knows how much of `y` the tilt uncertainty
+//!   explains (`|w_z|/√n = tan(dip)`: 2.6 at a dip of 69°), and the gain uses the
+//!   tilt–heading covariance. The correction is heading only: the gain's attitude and
+//!   bias parts are projected on the rotation about world down, `K ← u uᵀ K` with
+//!   `u = R̂ᵀ e_D` (`fuse_heading`; the Joseph form holds for any gain).
+//!   Noise `r = (σ_m²/dt + σ_t² |ω|²)/(n/|w|²)`: white noise plus the turn of the field
+//!   during the magnetometer's timing uncertainty `σ_t` ([`Params::mag_timing_std`]).
+//!   *Magnetic disturbances* (after VQF, Laidig & Seel 2023, section 2.4): the norm and dip of the
+//!   current field, low-passed over [`MAG_CURRENT_TIME`], are compared with the reference's;
+//!   outside [`Params::mag_norm_gate`] (relative) or [`Params::mag_dip_gate`] the field is
+//!   disturbed, and it is fused again only after it has passed both for
+//!   [`Params::mag_min_undisturbed_time`] without a break (a disturbance's field wanders through the
+//!   gates now and then). While undisturbed the reference norm and dip follow the field with time
+//!   constant [`Params::mag_ref_time`] (the field differs a few percent between the places a body
+//!   moves through). A field consistent with itself for [`Params::mag_new_time`] while the body
+//!   turns faster than [`MAG_NEW_MIN_RATE`] gives the reference its norm and dip (the environment
+//!   changed; the reference heading is kept, as in VQF, unless the new field points further from
+//!   it than a gated disturbance can turn it, `mag_norm_gate` rad: then it is a new place's field
+//!   and its heading is taken from the estimate, without a jump), and so does one consistent for as long
+//!   after [`Params::mag_max_rejection_time`] of rejection, turning or not. (An earlier version
+//!   re-learned the whole reference, heading included, after 60 s of rejection: on BROAD's trial 33
+//!   the attached magnet's field became the reference, and the heading error reached 9°.) The norm
+//!   gate is relative to the horizontal field, `|m| cos dip` (a disturbance of norm δ turns the
+//!   heading by up to δ/(|m| cos dip)). A field
+//!   that passes these tests but whose heading innovation exceeds [`Params::mag_innovation_gate`]
+//!   standard deviations is not fused — a magnet attached to the body gives such fields at some
+//!   attitudes — unless such fields add up to [`Params::mag_innovation_gate_time`] (then the
+//!   heading, not the field, is wrong). Meanwhile the heading is the gyro's, with its bias.
+//! * **Magnetometer delay** — a magnetometer is often a separate chip, sampled and
+//!   filtered apart from the gyro, so its reading lags: on BROAD's IMU by 13 ms, which at
+//!   600 °/s is a 8° heading error. The filter estimates the delay `δ` online and reads the
+//!   field of now from the delayed sample, `m(t) ≈ m(t − δ̂) − δ̂ ω × m` (the body-frame field
+//!   turns by `−ω × m`). The heading innovation `y` then depends on the delay's error as
+//!   `y ≈ s (δ − δ̂)` with `s = ∂α/∂δ̂ = (w_y d_x − w_x d_y)/n`, `d = R̂ (ω × m)`: a scalar
+//!   Kalman filter with prior std [`Params::mag_delay_std`] updates `δ̂` from each fused
+//!   reading (noise `r` as above), clamped to ±[`MAG_DELAY_MAX`], its variance kept above
+//!   [`MAG_DELAY_VAR_MIN`]. Both `y` and `s` are high-passed first (time constant
+//!   [`MAG_DELAY_HIGHPASS_TIME`]): a slow heading error during a steady turn (constant `s`)
+//!   looks like a delay, and only the rate's changes tell them apart. [`Mekf::mag_delay`]
+//!   reports the estimate. It is learned only from fields undisturbed for [`MAG_DELAY_TRUST_TIME`]:
+//!   the delay is the sensor's and constant, and a disturbed field's innovations (BROAD's trial 35,
+//!   a magnet attached to the IMU) had pulled the estimate to −45 ms. The attitude's own update does not know the delay's error
+//!   (the two are fused apart, the heading innovation feeds both).
+//! * **2-axis compass** (paper eq. 10: a body-fixed sensor reading the body
+//!   x, y components of a horizontal north `N^I = e_N`). Predicted reading
+//!   `n̂ = R̂ᵀ e_N` ([`compass_angle`]), measured `z = atan2(y, x)`,
+//!   `h = atan2(n̂_y, n̂_x)`. With `dn = n̂ × δθ`,
+//!   `∂h/∂δθ = (n_x n_z, n_y n_z, −(n_x² + n_y²)) / (n_x² + n_y²)`
+//!   ([`compass_jacobian`]); level, this is `−ψ` of eq. (10). As for the
+//!   magnetometer only the heading component is fused. Rejected when
+//!   `n_x² + n_y² <` [`COMPASS_HORIZONTAL_MIN`] (the body is tilted so far that the
+//!   2 axes see little of the field).
+//! * **Rest** — a rest detector ([`RestDetector`]: low-pass mean and variance of
+//!   gyro and accelerometer over [`Params::rest_window`], held for
+//!   [`Params::rest_min_time`]) adds the zero-rate pseudo-measurement
+//!   `ω_m = b + n_g` (`H = [0, I]`), which learns the bias on all three axes,
+//!   heading included, even without a magnetometer.
+//!
+//! # Start-up
+//! On the first sample with a usable accelerometer the attitude is set by TRIAD
+//! (accelerometer + magnetometer/compass, [`crate::calibration::attitude_from_acc_mag`])
+//! and that sample's gyro is not integrated (it drives the step before t₀) —
+//! unless [`AttitudeEstimator::initialize`] was called first.
+//!
+//! # Example
+//! ```
+//! use hoverlab_flight::estimators::mekf::{Mekf, Params};
+//! use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
+//! use nalgebra::Vector3;
+//!
+//! let mut f = Mekf::new(Params::<f64>::default());
+//! let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
+//!     .with_mag(MagReading::Mag3(Vector3::new(0.5, 0.0, 0.8)));
+//! let mut est = f.update(&s);
+//! for _ in 0..100 {
+//!     est = f.update(&s);
+//! }
+//! assert!(est.q_body_to_world.angle() < 1e-6);
+//! assert!(est.heading_observable);
+//! ```
+
+use super::AttitudeEstimator;
+use crate::attitude::{asin_fast, atan2_fast};
+use crate::calibration::attitude_from_acc_mag;
+use crate::types::{
+    AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c,
+    usable_gyro_step, usable_vector,
+};
+use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
+
+mod accelerometer;
+mod fusion;
+mod mag_delay;
+mod magnetometer;
+mod output;
+mod params;
+mod propagation;
+mod rest;
+
+use accelerometer::NoiseMeter;
+pub use accelerometer::{
+    ACC_MOTION_RATIO, ACC_MOTION_TIME, ACC_NIS_NOMINAL, ACC_NIS_SAMPLE_MAX, NOISE_METER_TIME, acc_jacobian, acc_model,
+    specific_force_direction, tangent_basis,
+};
+pub use fusion::{ATT_VAR_MAX, ATT_VAR_MIN, BIAS_VAR_MAX, BIAS_VAR_MIN};
+use fusion::{Rows, condition_covariance, fuse_batch, fuse_heading, fuse_rows, mul3, mul3_bt, mul3v};
+use mag_delay::MagDelay;
+pub use mag_delay::{MAG_DELAY_HIGHPASS_TIME, MAG_DELAY_MAX, MAG_DELAY_TRUST_TIME, MAG_DELAY_VAR_MIN};
+use magnetometer::MagReference;
+pub use magnetometer::{
+    ATAN_SERIES_MAX, COMPASS_HORIZONTAL_MIN, MAG_CURRENT_TIME, MAG_HORIZONTAL_MIN, MAG_LEARN_NIS_MAX, MAG_NEW_MIN_RATE,
+    atan2_near_zero, compass_angle, compass_jacobian, mag_heading, mag_heading_jacobian,
+};
+pub use output::euler_zyx;
+use output::inv_norm_near_one;
+pub use params::Params;
+use params::{Coefficients, DtCache};
+pub use propagation::{EXP_SERIES_HALF_ANGLE, SERIES_ANGLE, error_transition, exp_rotation};
+pub use rest::RestDetector;
+
+/// First index of the attitude error δθ (body rotation vector, rad) in the error state.
+pub const ATT: usize = 0;
+
+/// First index of the gyro-bias error δb (rad/s) in the error state.
+pub const BIAS: usize = 3;
+
+/// Everything of [`Mekf`] that evolves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct State<T: Float> {
+    q: UnitQuaternion<T>,
+    bias: Vector3<T>,
+    p: Matrix6<T>,
+    initialized: bool,
+    /// low-pass mean of the accelerometer's normalized innovation squared per dof (–)
+    acc_nis: T,
+    /// low-pass mean of the per-axis variance of the specific force about its low-pass ((m/s²)²)
+    acc_motion_var: T,
+    /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
+    tilt_consistent: bool,
+    /// the two state vectors (transposed direct form II) of the low-pass filter of the
+    /// specific force in the estimated world frame (m/s²); its output is computed, and
+    /// used, in the same step
+    acc_lp_s: [Vector3<T>; 2],
+    /// the low-pass filter has been started
+    acc_lp_primed: bool,
+    /// the low-pass coefficients `(τ, dt, b₀, a₁, a₂)` they were computed for
+    acc_lp_coef: [T; 5],
+    /// `√(dt/(2τ))` for the `(τ, dt)` of `acc_lp_coef`
+    acc_lp_kappa: T,
+    /// time since the low-pass filter was started (s)
+    acc_lp_age: T,
+    /// the gyro PSD `acc_tau` was computed for (−1: none yet)
+    acc_tau_psd: T,
+    /// the low-pass time constant in use for `acc_tau_psd` (s)
+    acc_tau: T,
+    /// gyro white-noise PSD in use: the parameter's, or less as measured at rest ((rad/s)²/Hz)
+    gyr_psd: T,
+    /// the magnetometer's delay behind the gyro, as estimated
+    mag_delay: MagDelay<T>,
+    /// the accelerometer's white noise, measured from successive samples
+    acc_noise: NoiseMeter<T>,
+    /// the quantities that depend on `dt` only, for the last `dt`
+    dtc: DtCache<T>,
+    mag: MagReference<T>,
+    rest: RestDetector<T>,
+    flags: EstimateFlags,
+    health: Health,
+}
+
+/// The multiplicative quaternion Kalman filter (see the module docs for the model).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mekf<T: Float> {
+    params: Params<T>,
+    coef: Coefficients<T>,
+    state: State<T>,
+}
+
+impl<T: Float> Mekf<T> {
+    /// A filter with the given tuning; it initializes itself from its first sample.
+    pub fn new(params: Params<T>) -> Self {
+        let coef = Coefficients::new(&params);
+        let state = Self::initial_state(&params, UnitQuaternion::identity(), Vector3::zeros(), false);
+        Self { params, coef, state }
+    }
+
+    /// The tuning.
+    pub fn params(&self) -> &Params<T> {
+        &self.params
+    }
+
+    /// The error covariance `P` (6×6, indices [`ATT`], [`BIAS`]).
+    pub fn covariance(&self) -> &Matrix6<T> {
+        &self.state.p
+    }
+
+    /// The gyro white-noise density in use (rad/s/√Hz): [`Params::gyr_noise_density`], or
+    /// less once measured at rest.
+    pub fn gyr_noise_density(&self) -> T {
+        self.state.gyr_psd.sqrt()
+    }
+
+    /// The estimated delay of the magnetometer behind the gyro (s) and its std (module docs,
+    /// "Magnetometer delay").
+    pub fn mag_delay(&self) -> (T, T) {
+        (self.state.mag_delay.delay, self.state.mag_delay.var.sqrt())
+    }
+
+    /// The magnetic reference in use: norm (the magnetometer's unit) and dip (rad, positive
+    /// down), and whether the current field counts as disturbed; `None` before one was learned.
+    pub fn mag_reference(&self) -> Option<(T, T, bool)> {
+        let m = &self.state.mag;
+        (m.count > T::zero()).then_some((m.norm, m.dip, m.undisturbed_time < self.params.mag_min_undisturbed_time))
+    }
+
+    /// Whether the filter has an attitude yet (from TRIAD or [`AttitudeEstimator::initialize`]).
+    pub fn is_initialized(&self) -> bool {
+        self.state.initialized
+    }
+
+    fn initial_state(p: &Params<T>, q: UnitQuaternion<T>, bias: Vector3<T>, initialized: bool) -> State<T> {
+        let mut cov = Matrix6::zeros();
+        let att_var = p.attitude_init_std * p.attitude_init_std;
+        let bias_var = p.gyr_bias_init_std * p.gyr_bias_init_std;
+        for i in 0..3 {
+            cov[(ATT + i, ATT + i)] = att_var;
+            cov[(BIAS + i, BIAS + i)] = bias_var;
+        }
+        State {
+            q,
+            bias,
+            p: cov,
+            initialized,
+            tilt_consistent: false,
+            acc_nis: T::one(),
+            acc_motion_var: T::zero(),
+            acc_lp_s: [Vector3::zeros(); 2],
+            acc_lp_primed: false,
+            acc_lp_coef: [T::zero(); 5],
+            acc_lp_kappa: T::zero(),
+            acc_lp_age: T::zero(),
+            acc_tau_psd: -T::one(),
+            acc_tau: T::zero(),
+            gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
+            mag_delay: MagDelay::new(p.mag_delay_std),
+            acc_noise: NoiseMeter::new(),
+            dtc: DtCache::new(),
+            mag: MagReference::new(p.mag_declination),
+            rest: RestDetector::new(),
+            flags: EstimateFlags::default(),
+            health: Health::default(),
+        }
+    }
+
+    /// Fold the error estimate into `q`, `b`; re-symmetrize and clamp `P`.
+    /// `r_bw` is `R(q)` of the attitude before the correction.
+    fn apply_correction(&mut self, dx: &Vector6<T>, r_bw: &Matrix3<T>) {
+        let st = &mut self.state;
+        let dtheta = dx.fixed_rows::<3>(ATT).into_owned();
+        // the low-pass state lives in the estimated world frame: it turns with the correction
+        let phi = mul3v(r_bw, &dtheta);
+        for v in st.acc_lp_s.iter_mut() {
+            *v += phi.cross(v);
+        }
+        let q = st.q.into_inner() * exp_rotation(&dtheta).into_inner();
+        st.q = UnitQuaternion::new_unchecked(q * inv_norm_near_one(q.norm_squared()));
+        st.bias += dx.fixed_rows::<3>(BIAS);
+        condition_covariance(&mut st.p);
+    }
+
+    fn start(&mut self, sample: &ImuSample<T>) -> bool {
+        if !usable_vector(&sample.acc_body) {
+            return false;
+        }
+        let Some((q, heading_from_mag)) = attitude_from_acc_mag(&sample.acc_body, &sample.mag) else {
+            return false;
+        };
+        // TRIAD's x is the field's horizontal direction; the world's x is `mag_declination` west of it
+        let q = if heading_from_mag {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.params.mag_declination) * q
+        } else {
+            q
+        };
+        let health = self.state.health;
+        self.state = Self::initial_state(&self.params, q, Vector3::zeros(), true);
+        self.state.health = health;
+        // without a magnetic reading the heading is arbitrary: the first field seen defines it
+        self.state.mag.learn_heading = !heading_from_mag;
+        true
+    }
+
+    /// The output, from the state.
+    fn output(&self) -> AttitudeEstimate<T> {
+        let st = &self.state;
+        let p = &st.p;
+        let heading_observable = st.mag.ever_fused
+            && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
+        AttitudeEstimate {
+            q_body_to_world: st.q,
+            euler: euler_zyx(&st.q),
+            gyro_bias: Some(st.bias),
+            attitude_std: Some(Vector3::new(
+                p[(ATT, ATT)].sqrt(),
+                p[(ATT + 1, ATT + 1)].sqrt(),
+                p[(ATT + 2, ATT + 2)].sqrt(),
+            )),
+            rates_body: None,
+            heading_observable,
+            flags: st.flags,
+        }
+    }
+}
+
+impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
+    fn name(&self) -> &'static str {
+        "mekf"
+    }
+
+    fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
+        let mut flags = EstimateFlags::default();
+        let dt = sample.dt;
+        let gyr_ok = usable_gyro_step(sample);
+        let acc_ok = usable_vector(&sample.acc_body);
+        let mag_valid = match sample.mag {
+            MagReading::None => None,
+            MagReading::Compass2 { x, y } => Some(x.is_finite() && y.is_finite() && x * x + y * y > c(1e-20)),
+            MagReading::Mag3(m) => Some(usable_vector(&m)),
+        };
+        if !acc_ok {
+            self.state.health.skipped_acc += 1;
+        }
+        if mag_valid == Some(false) {
+            self.state.health.skipped_mag += 1;
+        }
+        if !gyr_ok {
+            // a bad gyro (or dt) holds the state
+            self.state.health.skipped_gyr += 1;
+            flags.gyr_rejected = true;
+            flags.acc_rejected = true;
+            flags.mag_rejected = true;
+            self.state.flags = flags;
+            return self.output();
+        }
+        if !self.state.initialized {
+            let started = self.start(sample);
+            flags.acc_rejected = !started;
+            flags.mag_rejected = true;
+            self.state.flags = flags;
+            return self.output();
+        }
+
+        self.state.dtc.refresh(&self.params, &self.coef, dt);
+        let omega = sample.gyr_body - self.state.bias;
+        self.propagate(&omega, dt);
+
+        let mut dx = Vector6::zeros();
+        let mut rows = Rows::new();
+        let r_bw = self.state.q.to_rotation_matrix().into_inner();
+        if acc_ok {
+            self.state.acc_noise.push(&sample.acc_body, dt);
+        }
+        let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
+        flags.acc_rejected = !acc_fused;
+
+        let mut mag_rows = Rows::new();
+        let mag_fused = match (sample.mag, mag_valid) {
+            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &omega, &r_bw, dt, &mut mag_rows),
+            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, &mut rows),
+            _ => false,
+        };
+        // accelerometer and magnetometer rows in one Joseph update
+        fuse_rows::<T, ATT>(&mut self.state.p, &mut dx, &rows);
+        if mag_rows.n == 1 {
+            let down_body = r_bw.row(2).transpose();
+            fuse_heading(
+                &mut self.state.p,
+                &mut dx,
+                &mag_rows.h[0],
+                mag_rows.y[0],
+                mag_rows.r[0],
+                &down_body,
+            );
+        }
+        flags.mag_rejected = !mag_fused;
+        if mag_fused {
+            self.state.mag.ever_fused = true;
+            self.state.mag.since_fused = T::zero();
+        } else {
+            self.state.mag.since_fused += dt;
+        }
+
+        if acc_ok {
+            let bias = self.state.bias;
+            let (p, k, dtc) = (&self.params, &self.coef, &self.state.dtc);
+            flags.at_rest = self
+                .state
+                .rest
+                .update(p, k, dtc, &sample.gyr_body, &sample.acc_body, &bias);
+            if flags.at_rest {
+                if self.params.gyr_noise_from_rest {
+                    let measured = self.state.rest.gyr_var * dt / c::<T>(3.0);
+                    self.state.gyr_psd = measured.min(self.state.gyr_psd);
+                }
+                self.fuse_zero_rate(&sample.gyr_body, &mut dx);
+            }
+        }
+        self.apply_correction(&dx, &r_bw);
+        self.state.flags = flags;
+        self.output()
+    }
+
+    fn estimate(&self) -> AttitudeEstimate<T> {
+        self.output()
+    }
+
+    fn initialize(&mut self, q_body_to_world: UnitQuaternion<T>, gyro_bias: Vector3<T>) {
+        let health = self.state.health;
+        self.state = Self::initial_state(&self.params, q_body_to_world, gyro_bias, true);
+        self.state.health = health;
+    }
+
+    fn reset(&mut self) {
+        self.state = Self::initial_state(&self.params, UnitQuaternion::identity(), Vector3::zeros(), false);
+    }
+
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        Some(AttitudeCovariance::BodyRotation(
+            self.state.p.fixed_view::<3, 3>(ATT, ATT).into_owned(),
+        ))
+    }
+    fn health(&self) -> Health {
+        self.state.health
+    }
+}
