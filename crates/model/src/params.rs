@@ -3,6 +3,24 @@
 //!
 //! Every value the paper does not give is marked *assumed* in its doc comment
 //! and in the printed TOML, so a user with a real vehicle knows what to replace.
+//!
+//! # Rotor numbering and spin directions (eq. 5)
+//!
+//! hoverlab keeps the paper's eq. (5): M1 front, M3 rear, M2 left, M4 right,
+//! `Mx = (F2 − F4) d`, `My = (F1 − F3) d`, `Mz = (F1 + F3 − F2 − F4) K`. The
+//! paper also says M1 and M3 spin clockwise seen from above; a clockwise rotor's
+//! reaction torque on the body points up, −z in NED, so with that spin eq. (5)'s
+//! sign of Mz is the opposite of the physics. The reproduction keeps eq. (5) (it
+//! is what the paper's B (13b) and its gains are built on). For a real vehicle,
+//! number the rotors so that eq. (5) holds: **M1 and M3 are the pair whose
+//! reaction torque yaws the nose right (+ψ, +z in NED), i.e. the pair that spins
+//! counter-clockwise seen from above**; M1 is the front one of that pair, M2 the
+//! left one of the other pair. If your front and rear rotors spin clockwise, take
+//! the body x axis (forward) through the counter-clockwise pair instead (the flight
+//! board turned 90° about z), so that the numbering above holds; there is no sign
+//! switch (`propeller.yaw_moment_coeff_m` must be positive). Check on the bench: a
+//! small PWM increase on M1 and M3 must yaw the nose right, as the sign of
+//! `hoverlab design`'s B row R' says.
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -37,8 +55,13 @@ pub struct RigidBody {
     pub g0_m_s2: f64,
     /// Principal moments of inertia Ixx, Iyy, Izz (kg·m²). *Assumed*: the paper
     /// gives none; its B matrix (eq. 13b) fixes d/Ixx ≈ d/Iyy ≈ 35.68 and K/Izz ≈ 1.604.
+    /// Each must be positive and at most the sum of the other two (the triangle
+    /// inequality every rigid body's principal moments obey); a file that breaks it
+    /// is refused.
     pub inertia_kg_m2: [f64; 3],
-    /// Distance d_cm from the centre of mass to each rotor (m). *Assumed*: 0.23.
+    /// Distance d_cm from the centre of mass to each rotor (m). *Assumed*: 0.30,
+    /// the smallest round arm for which the paper's ratios d/Ixx = 35.68 and
+    /// K/Izz = 1.604 (eq. 13b) give a rigid body (Izz ≤ Ixx + Iyy; DESIGN.md).
     pub arm_m: f64,
 }
 
@@ -158,7 +181,7 @@ pub struct RangeFinder {
 impl Default for Vehicle {
     /// The paper's prototype (DESIGN.md's table).
     fn default() -> Self {
-        let arm_m = 0.23;
+        let arm_m = 0.30;
         let d_over_i = 35.68;
         let k_over_izz = 1.604;
         let yaw_moment_coeff_m = 0.026;
@@ -266,6 +289,18 @@ impl Vehicle {
         for (i, x) in rb.inertia_kg_m2.iter().enumerate() {
             positive(&format!("rigid_body.inertia_kg_m2[{i}]"), *x)?;
         }
+        let inertia = rb.inertia_kg_m2;
+        for i in 0..3 {
+            let others = inertia[(i + 1) % 3] + inertia[(i + 2) % 3];
+            if inertia[i] > others * (1.0 + INERTIA_TRIANGLE_RTOL) {
+                return invalid(
+                    &format!("rigid_body.inertia_kg_m2[{i}]"),
+                    inertia[i],
+                    "non-physical inertia: each principal moment must be at most the sum of the other two \
+                     (Ixx ≤ Iyy + Izz, Iyy ≤ Ixx + Izz, Izz ≤ Ixx + Iyy)",
+                );
+            }
+        }
         positive("rigid_body.arm_m", rb.arm_m)?;
         positive("propeller.thrust_coeff", self.propeller.thrust_coeff)?;
         positive("propeller.yaw_moment_coeff_m", self.propeller.yaw_moment_coeff_m)?;
@@ -364,11 +399,15 @@ impl Vehicle {
     }
 }
 
+/// Relative slack of the inertia triangle inequality: a flat body (Izz = Ixx + Iyy
+/// exactly) written with rounded decimals must still load.
+pub const INERTIA_TRIANGLE_RTOL: f64 = 1e-9;
+
 fn assumed_note(line: &str) -> Option<&'static str> {
     let key = line.split('=').next()?.trim();
     Some(match key {
         "inertia_kg_m2" => "the paper gives no inertia; Ixx = Iyy = d / 35.68, Izz = K / 1.604 from eq. (13b)",
-        "arm_m" => "the paper gives no arm length",
+        "arm_m" => "the paper gives no arm length; 0.30 m is the smallest round arm giving a physical inertia",
         "omega_max_rad_s" => "vertex of the static curve",
         "bias_initial_std_deg_s" | "bias_random_walk_deg_s_sqrt_s" => "the paper gives the bias's form, not its size",
         "hard_iron_bias" => "constant, size not in the paper",
@@ -420,6 +459,16 @@ mod tests {
     }
 
     #[test]
+    fn prototype_follows_design_md() {
+        // DESIGN.md: d = 0.30 m, Ixx = Iyy = d / 35.68, K / Izz = 1.604, and a rigid body.
+        let rb = Vehicle::default().rigid_body;
+        assert_eq!(rb.arm_m, 0.30);
+        assert!((rb.arm_m / rb.inertia_kg_m2[0] - 35.68).abs() < 1e-12);
+        assert!((0.026 / rb.inertia_kg_m2[2] - 1.604).abs() < 1e-12);
+        assert!(rb.inertia_kg_m2[2] <= rb.inertia_kg_m2[0] + rb.inertia_kg_m2[1]);
+    }
+
+    #[test]
     fn hover_speed_is_the_square_root_form() {
         // sqrt(0.987 * 9.81 / (4 * 1.46e-5)) = 407.18 rad/s (DESIGN.md)
         assert!((Vehicle::default().hover_omega_rad_s() - 407.18).abs() < 0.01);
@@ -437,6 +486,11 @@ mod tests {
         assert!(e.contains("rigid_body.mass_kg") && e.contains("positive"), "{e}");
         let e = err_of(|v| v.rigid_body.inertia_kg_m2[1] = 0.0).to_string();
         assert!(e.contains("inertia_kg_m2[1]"), "{e}");
+        // The old assumed arm d = 0.23 m gave Izz = 0.0162 > Ixx + Iyy = 0.0129: no rigid body.
+        let e = err_of(|v| v.rigid_body.inertia_kg_m2 = [0.23 / 35.68, 0.23 / 35.68, 0.026 / 1.604]).to_string();
+        assert!(e.contains("inertia_kg_m2[2]") && e.contains("non-physical"), "{e}");
+        let e = err_of(|v| v.rigid_body.inertia_kg_m2 = [0.05, 0.01, 0.01]).to_string();
+        assert!(e.contains("inertia_kg_m2[0]") && e.contains("non-physical"), "{e}");
         let e = err_of(|v| v.motors.dead_zone_us[3] = 1400.0).to_string();
         assert!(e.contains("dead_zone_us[3]") && e.contains("below PWM_0"), "{e}");
     }

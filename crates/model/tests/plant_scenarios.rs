@@ -49,7 +49,7 @@ fn torque_free_spin_conserves_angular_momentum_over_10_s() {
     // An asymmetric body (all three inertias differ), rotors stopped: gravity acts at
     // the centre of mass, so the world-frame angular momentum is constant.
     let mut v = Vehicle::default();
-    v.rigid_body.inertia_kg_m2 = [0.0064, 0.0081, 0.0162];
+    v.rigid_body.inertia_kg_m2 = [0.0064, 0.0081, 0.0140]; // physical: 0.0140 ≤ 0.0064 + 0.0081
     let mut s = PlantState::hover(&v);
     s.motor_omega_rad_s = [0.0; 4];
     s.omega_body = Vector3::new(0.8, -0.5, 2.0);
