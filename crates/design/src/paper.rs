@@ -24,6 +24,12 @@
 //! ts_s = 0.02
 //! ```
 //! Every section and key is optional; a missing one takes the paper's value.
+//!
+//! A top-level `plant = "lag"` (default `"rigid"`, the paper's) designs both
+//! regulators on the plant with the motor lag of eq. (12) ([`design_lqr12_lag`],
+//! [`design_dlqr8_lag`]): the state grows by the four rotor-speed deviations,
+//! weighted by `motor_q` (default [`MOTOR_Q_DEFAULT`]) in Q, and the controller
+//! estimates them from the commands it sent ([`MotorLagModel`]).
 
 use crate::discretize::{check_sample_time, zoh};
 use crate::error::{DesignError, Result};
@@ -102,6 +108,22 @@ pub fn b8() -> DMatrix<f64> {
     b
 }
 
+/// The plant a design is made on (controller file `plant`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DesignPlant {
+    /// the paper's rigid-body model, eq. (13): the rotor speeds follow the PWM at once
+    #[default]
+    Rigid,
+    /// the rigid body with the first-order motor lag of eq. (12) (16 / 12 states)
+    Lag,
+}
+
+/// Default weight on each rotor-speed deviation (per (rad/s)²) of a lag-aware design.
+/// Small next to the attitude weights: it only keeps the motor states observable in
+/// the cost, it does not shape the response.
+pub const MOTOR_Q_DEFAULT: f64 = 1e-4;
+
 /// Weights of a regulator.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Weights {
@@ -127,6 +149,10 @@ pub struct ControllerConfig {
     pub lqr12: Weights,
     /// 8-state DLQR weights and sample time.
     pub dlqr8: DiscreteWeights,
+    /// the plant both are designed on
+    pub plant: DesignPlant,
+    /// weight on each rotor-speed deviation when `plant` is [`DesignPlant::Lag`]
+    pub motor_q: f64,
 }
 
 impl Default for ControllerConfig {
@@ -144,6 +170,8 @@ impl Default for ControllerConfig {
                 },
                 ts_s: TS_DEFAULT_S,
             },
+            plant: DesignPlant::Rigid,
+            motor_q: MOTOR_Q_DEFAULT,
         }
     }
 }
@@ -173,6 +201,12 @@ pub struct WeightsSection {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerFile {
+    /// `plant = "rigid"` (default, the paper's) or `"lag"` (design with the motor lag)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant: Option<DesignPlant>,
+    /// weight on each rotor-speed deviation for `plant = "lag"` (per (rad/s)²)
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor_q: Option<f64>,
     /// `[lqr12]`
     #[serde(default)]
     pub lqr12: WeightsSection,
@@ -185,6 +219,8 @@ impl ControllerFile {
     /// The paper's settings, written out in full.
     pub fn paper() -> Self {
         Self {
+            plant: Some(DesignPlant::Rigid),
+            motor_q: None,
             lqr12: WeightsSection {
                 q_diag: Some(Q12_DIAG.to_vec()),
                 r_diag: Some(R12_DIAG.to_vec()),
@@ -267,7 +303,18 @@ impl ControllerConfig {
             },
             ts_s,
         };
-        Ok(Self { lqr12, dlqr8 })
+        let motor_q = file.motor_q.unwrap_or(MOTOR_Q_DEFAULT);
+        if !(motor_q.is_finite() && motor_q >= 0.0) {
+            return Err(DesignError::Config(format!(
+                "motor_q = {motor_q}: must be a finite weight ≥ 0"
+            )));
+        }
+        Ok(Self {
+            lqr12,
+            dlqr8,
+            plant: file.plant.unwrap_or_default(),
+            motor_q,
+        })
     }
 
     /// Parse and resolve a controller file's TOML text.
@@ -342,4 +389,80 @@ pub fn lqr12_default() -> Result<LqrSolution> {
 /// None for the paper's data; the `Result` is that of [`design_dlqr8`].
 pub fn dlqr8_default() -> Result<DiscreteDesign> {
     design_dlqr8(&a8(), &b8(), &ControllerConfig::default().dlqr8)
+}
+
+/// The first-order motor lag of eq. (12) as the controller knows it, linearized
+/// at hover: `δω̇_i = (k_i δPWM_i − δω_i) / τ`. Discretized exactly over one control
+/// period Ts (the command is held): `δω_{k+1} = a δω_k + (1 − a) k_i δPWM_k`,
+/// `a = exp(−Ts / τ)`. A lag-aware controller runs it on the commands it sent to
+/// estimate the rotor speeds it cannot measure.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorLagModel {
+    /// `exp(−Ts / τ)`
+    pub a: f64,
+    /// static gains k_i ((rad/s)/µs)
+    pub gain_rad_s_per_us: [f64; 4],
+}
+
+impl MotorLagModel {
+    /// The model for time constant `tau_s`, static gains and control period `ts_s`.
+    ///
+    /// # Errors
+    /// [`DesignError::InvalidSampleTime`] for a bad `ts_s`, [`DesignError::Config`] for a bad `tau_s`.
+    pub fn new(tau_s: f64, gain_rad_s_per_us: [f64; 4], ts_s: f64) -> Result<Self> {
+        check_sample_time(ts_s)?;
+        if !(tau_s.is_finite() && tau_s > 0.0) {
+            return Err(DesignError::Config(format!("motor time constant τ = {tau_s} s must be > 0")));
+        }
+        Ok(Self {
+            a: (-ts_s / tau_s).exp(),
+            gain_rad_s_per_us,
+        })
+    }
+
+    /// One control period: the estimate after holding `delta_pwm_us` (deviation from PWM₀).
+    pub fn step(&self, delta_omega: &mut [f64; 4], delta_pwm_us: &[f64; 4]) {
+        for i in 0..4 {
+            delta_omega[i] = self.a * delta_omega[i] + (1.0 - self.a) * self.gain_rad_s_per_us[i] * delta_pwm_us[i];
+        }
+    }
+}
+
+/// Q of a lag-aware design: `diag(Q, motor_q I₄)`.
+fn with_motor_weights(w: &Weights, motor_q: f64) -> Weights {
+    let n = w.q.nrows();
+    let mut q = DMatrix::zeros(n + 4, n + 4);
+    q.view_mut((0, 0), (n, n)).copy_from(&w.q);
+    for i in 0..4 {
+        q[(n + i, n + i)] = motor_q;
+    }
+    Weights { q, r: w.r.clone() }
+}
+
+/// The 12-state LQR designed on the 16-state lagged plant (eq. 13 with eq. 12's
+/// lag: states `[x12, δω1..δω4]`): gain 4 × 16, `u = −K [x12; δω̂]`.
+///
+/// # Errors
+/// Every error of [`lqr`].
+pub fn design_lqr12_lag(a16: &DMatrix<f64>, b16: &DMatrix<f64>, weights: &Weights, motor_q: f64) -> Result<LqrSolution> {
+    crate::checks::expect_shape("A (16-state, lagged)", a16, 16, 16)?;
+    crate::checks::expect_shape("B (16-state, lagged)", b16, 16, 4)?;
+    let w = with_motor_weights(weights, motor_q);
+    lqr(a16, b16, &w.q, &w.r)
+}
+
+/// The 8-state DLQR designed on the 12-state lagged reduction (`[x8, δω1..δω4]`,
+/// the rows and columns of eq. 24's states and the rotor speeds of the 16-state
+/// model), discretized by zero-order hold at Ts: gain 4 × 12.
+///
+/// # Errors
+/// Every error of [`zoh`] and [`dlqr`].
+pub fn design_dlqr8_lag(a12l: &DMatrix<f64>, b12l: &DMatrix<f64>, weights: &DiscreteWeights, motor_q: f64) -> Result<DiscreteDesign> {
+    crate::checks::expect_shape("A (8-state + motors)", a12l, 12, 12)?;
+    crate::checks::expect_shape("B (8-state + motors)", b12l, 12, 4)?;
+    let w = DiscreteWeights {
+        weights: with_motor_weights(&weights.weights, motor_q),
+        ts_s: weights.ts_s,
+    };
+    design_discrete(a12l, b12l, &w)
 }

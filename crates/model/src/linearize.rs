@@ -214,6 +214,21 @@ pub fn reduce_to_8(m: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>) {
     (a8, b8)
 }
 
+/// The 8-state model of eq. (24) with the motor lag: `X = [W, P, Q, R, Z, φ, θ, ψ,
+/// δω1..δω4]`, the rows and columns of those states of [`linearize_with_motor_lag`]'s
+/// 16-state model. Returns `(A, B)` (12 × 12, 12 × 4).
+///
+/// A model that is not 16-state gives empty matrices.
+pub fn reduce_lagged_to_12(m: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>) {
+    if m.a.shape() != (x12::LEN + 4, x12::LEN + 4) || m.b.nrows() != x12::LEN + 4 {
+        return (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+    }
+    let idx: Vec<usize> = x8::IN_12.iter().copied().chain(x12::LEN..x12::LEN + 4).collect();
+    let a = DMatrix::from_fn(idx.len(), idx.len(), |i, j| m.a[(idx[i], idx[j])]);
+    let b = DMatrix::from_fn(idx.len(), m.b.ncols(), |i, j| m.b[(idx[i], j)]);
+    (a, b)
+}
+
 impl LinearModel {
     /// The same model with the accelerometer outputs as specific force `f = −ā`
     /// (DESIGN.md's convention): C and D rows ā_x, ā_y negated, renamed `f_x`, `f_y`.

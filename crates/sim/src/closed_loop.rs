@@ -3,6 +3,10 @@
 //! commands held between controller ticks (zero-order hold, as the 50 Hz PWM
 //! frame of section II-D does).
 //!
+//! A command reaches the motors `[actuators] latency_s` after the controller
+//! computed it (rounded to whole physics steps; default 0). The run's outcome is
+//! checked after every physics step ([`crate::outcome`]).
+//!
 //! Controllers:
 //! - `lqr12` (section III-A, eq. 14) on the true 12 states. The gain is designed
 //!   at ψ = 0, so the position error is applied in the yaw-aligned frame (world
@@ -13,9 +17,12 @@
 //!   calibration's bias when it has none), the height from the range finder and
 //!   the vertical speed from the high-pass filter of section IV-B (τ = 0.005 s).
 
-use crate::design::Designed;
+use crate::design::{ControllerState, Designed, state8_of};
+use crate::outcome::{Limits, Outcome, OutcomeKind, OutcomeMonitor};
 use crate::scenario::{AccelerometerModel, ControllerKind, RangeFinderChoice, Scenario};
-use crate::series::Series;
+use crate::series::{Row, Series};
+use hoverlab_flight::control::state12;
+use std::collections::VecDeque;
 use hoverlab_flight::attitude::{euler_from_quaternion, quaternion_from_euler, wrap_pi};
 use hoverlab_flight::calibration::StartupCalibration;
 use hoverlab_flight::estimators::any::{AnyEstimator, FilterParams};
@@ -72,9 +79,11 @@ pub struct RunOutput {
     pub filters: Vec<FilterTrace>,
     /// range-finder samples flagged saturated
     pub range_saturated_samples: usize,
-    /// the run ended early because the state left any sensible bound
+    /// the outcome was `diverged` (NaN or a state bound); kept for readers of `metrics.json`
     pub diverged: bool,
-    /// all recorded columns (empty unless `RunOptions::record`)
+    /// how the run ended (`ok`, `crashed`, `lost_control`, `diverged`), when and why
+    pub outcome: Outcome,
+    /// the recorded rows (empty unless `RunOptions::record`)
     pub series: Series,
 }
 
@@ -148,7 +157,11 @@ pub fn calibrate(
     Ok((c.q_body_to_world, c.gyro_bias))
 }
 
-/// Run one trial of a scenario.
+/// Run one trial of a scenario: after the start-up calibration, every physics
+/// step is `control` (on a controller tick), `actuate` (the command that has
+/// served its latency reaches the motors, RK4 step), the outcome check, and on a
+/// sensor tick `sense`, `estimate` and `record`. The run stops at the first
+/// outcome that is not `ok` (see [`crate::outcome`]).
 pub fn run(
     sc: &Scenario,
     vehicle: &Vehicle,
@@ -156,217 +169,317 @@ pub fn run(
     trial: u64,
     opts: RunOptions,
 ) -> Result<RunOutput, RunError> {
-    let mut vehicle = vehicle.clone();
-    match sc.controller.range_finder {
-        RangeFinderChoice::Vehicle => {}
-        RangeFinderChoice::Real => vehicle.range_finder.mode = RangeFinderMode::Real,
-        RangeFinderChoice::Ideal => vehicle.range_finder.mode = RangeFinderMode::Ideal,
-    }
+    let mut lp = Loop::new(sc, vehicle, designed, trial, opts)?;
     let r = sc.rates;
-    let dt = 1.0 / r.physics_hz;
-    let dt_sensor = 1.0 / r.sensor_hz;
     let n_sensor = (r.physics_hz / r.sensor_hz).round() as usize;
     let n_control = (r.physics_hz / r.control_hz).round() as usize;
     let n_steps = (sc.duration_s * r.physics_hz).round() as usize;
-
-    let init = &sc.initial;
-    let e0 = Euler {
-        roll: init.euler_deg[0].to_radians(),
-        pitch: init.euler_deg[1].to_radians(),
-        yaw: init.euler_deg[2].to_radians(),
-    };
-    let mut state = PlantState::hover(&vehicle);
-    state.pos_ned = Vector3::from(init.pos_ned_m);
-    state.vel_body = Vector3::from(init.vel_body_m_s);
-    state.q_body_to_world = quaternion_from_euler(&e0);
-    state.omega_body = Vector3::from(init.omega_body_deg_s.map(f64::to_radians));
-    let mut plant = Plant::new(vehicle.clone(), state);
-    let mut sensors = SensorSuite::new(
-        &vehicle,
-        SensorConfig {
-            noise: sc.noise.enabled,
-            rate_hz: r.sensor_hz,
-        },
-        sc.seed,
-        trial,
-    )
-    .with_noise_bandwidth_hz(sc.noise.bandwidth_hz.unwrap_or(r.sensor_hz))
-    .with_accel_model(match sc.accelerometer {
-        AccelerometerModel::Physical => AccelModel::Physical,
-        AccelerometerModel::QuasiStatic => AccelModel::QuasiStatic,
-    });
-
-    // The paper's initialization routine: the vehicle held still, motors on.
-    let (q0, bias0) = if sc.calibration_s > 0.0 {
-        calibrate(
-            &mut sensors,
-            &plant,
-            (sc.calibration_s * r.sensor_hz).round() as usize,
-            dt_sensor,
-        )?
-    } else {
-        (plant.state.q_body_to_world, Vector3::zeros())
-    };
-
-    // Estimators: the feedback one first.
-    let mut kinds: Vec<(FilterKind, bool)> = Vec::new();
-    let feedback = match sc.controller.kind {
-        ControllerKind::Dlqr8 => FilterKind::from_name(&sc.controller.feedback),
-        ControllerKind::Lqr12 => None,
-    };
-    if let Some(k) = feedback {
-        kinds.push((k, true));
-    }
-    for k in sc.alongside() {
-        kinds.push((k, false));
-    }
-    let mut filters: Vec<AnyEstimator<f64>> = kinds
-        .iter()
-        .map(|(k, in_loop)| {
-            let mut f = build_filter(*k, &filter_params(*in_loop));
-            f.initialize(q0, bias0);
-            f
-        })
-        .collect();
-    let mut traces: Vec<FilterTrace> = kinds
-        .iter()
-        .map(|(k, in_loop)| FilterTrace {
-            kind: *k,
-            in_loop: *in_loop,
-            error: Default::default(),
-            estimate: Default::default(),
-            skipped: 0,
-        })
-        .collect();
-
-    let mut vertical_speed = FirstOrderFilter::<f64>::vertical_speed();
-    let initial_ref = {
-        let mut x = [0.0; 12];
-        x[6..9].copy_from_slice(&init.pos_ned_m);
-        x
-    };
-
-    let mut series = Series::new(if opts.record { column_names(&kinds) } else { Vec::new() });
-    let mut out_t = Vec::new();
-    let mut truth_euler: [Vec<f64>; 3] = Default::default();
-    let mut truth_pos: [Vec<f64>; 3] = Default::default();
-    let mut range_saturated_samples = 0;
-    let mut diverged = false;
-
-    let pwm0 = designed.pwm0_us;
-    let mut pwm = pwm0;
-    // what dlqr8 sees: the latest estimate
-    let mut last_reading: Option<SensorReadings> = None;
-    let mut est_height = -init.pos_ned_m[2];
-    let mut est_w = 0.0;
-    let mut row = Vec::new();
-
+    let mut outcome = Outcome::ok(sc.duration_s);
     for i in 0..n_steps {
-        let t = i as f64 * dt;
         if i % n_control == 0 {
-            let x_ref = sc.reference_at(t, &initial_ref);
-            pwm = match sc.controller.kind {
-                ControllerKind::Lqr12 => designed.lqr12_command(&plant.state, &x_ref),
-                ControllerKind::Dlqr8 => {
-                    let est = filters[0].estimate();
-                    let bias = est.gyro_bias.unwrap_or(bias0);
-                    let rates = last_reading.as_ref().map_or(Vector3::zeros(), |s| s.gyr_body - bias);
-                    let x8 = [
-                        est_w,
-                        rates.x,
-                        rates.y,
-                        rates.z,
-                        -est_height,
-                        est.euler.roll,
-                        est.euler.pitch,
-                        est.euler.yaw,
-                    ];
-                    designed.dlqr8_command(&x8, &x_ref)
-                }
-            };
+            lp.control(i);
         }
-        plant.step(&pwm, dt);
-        if (i + 1) % n_sensor != 0 {
-            continue;
-        }
-        let ts = (i + 1) as f64 * dt;
-        let s = sensors.sample(&plant);
-        if s.range.saturated {
-            range_saturated_samples += 1;
-        }
-        if s.range.height_m.is_finite() {
-            est_height = s.range.height_m;
-        }
-        est_w = -vertical_speed.update(est_height, dt_sensor); // W ≈ Ż = −ḣ near hover
-        let sample = ImuSample::new(dt_sensor, s.gyr_body, s.acc_body)
-            .with_mag(s.mag)
-            .with_pwm_us(pwm);
-        let truth = plant.state.euler();
-        if !plant
-            .state
-            .pos_ned
-            .iter()
-            .chain(plant.state.vel_body.iter())
-            .all(|x| x.is_finite() && x.abs() < 1e4)
-        {
-            diverged = true;
+        lp.actuate(i);
+        let t_after = (i + 1) as f64 * lp.dt;
+        if let Some(o) = lp.monitor.check(&lp.plant.state, t_after) {
+            outcome = o;
             break;
         }
-        out_t.push(ts);
-        truth_euler[0].push(truth.roll);
-        truth_euler[1].push(truth.pitch);
-        truth_euler[2].push(truth.yaw);
-        for (column, x) in truth_pos.iter_mut().zip(plant.state.pos_ned.iter()) {
-            column.push(*x);
+        if (i + 1) % n_sensor == 0 {
+            let reading = lp.sense();
+            let estimates = lp.estimate(&reading, t_after);
+            lp.record(t_after, &reading, estimates);
+            lp.last_reading = Some(reading);
         }
-        if opts.record {
-            row.clear();
-            row.push(ts);
-            row.extend(plant.state.pos_ned.iter());
-            row.extend(plant.state.vel_body.iter());
-            row.extend([truth.roll, truth.pitch, truth.yaw].map(f64::to_degrees));
-            row.extend(plant.state.omega_body.iter().map(|w| w.to_degrees()));
-            row.extend(plant.state.motor_omega_rad_s);
-            row.extend(pwm);
-            row.extend(s.gyr_body.iter());
-            row.extend(s.acc_body.iter());
-            row.extend(mag_columns(&s.mag));
-            row.push(s.range.height_m);
-            row.push(if s.range.saturated { 1.0 } else { 0.0 });
-            let x_ref = sc.reference_at(ts, &initial_ref);
-            row.extend([x_ref[6], x_ref[7], x_ref[8], x_ref[11].to_degrees()]);
+    }
+    Ok(lp.finish(outcome))
+}
+
+/// Everything a run carries from one step to the next.
+struct Loop<'a> {
+    sc: &'a Scenario,
+    designed: &'a Designed,
+    trial: u64,
+    opts: RunOptions,
+    dt: f64,
+    dt_sensor: f64,
+    plant: Plant,
+    sensors: SensorSuite,
+    monitor: OutcomeMonitor,
+    /// feedback estimator first, then the ones alongside
+    filters: Vec<AnyEstimator<f64>>,
+    traces: Vec<FilterTrace>,
+    /// gyro bias from the start-up calibration
+    bias0: Vector3<f64>,
+    initial_ref: [f64; 12],
+    // what dlqr8 sees
+    last_reading: Option<SensorReadings>,
+    vertical_speed: FirstOrderFilter<f64>,
+    est_height: f64,
+    est_w: f64,
+    controller: ControllerState,
+    /// commands on their way to the motors: (physics step at which they arrive, PWM)
+    in_flight: VecDeque<(usize, [f64; 4])>,
+    latency_steps: usize,
+    /// PWM the motors receive (µs)
+    pwm_applied: [f64; 4],
+    // outputs
+    t: Vec<f64>,
+    truth_euler: [Vec<f64>; 3],
+    truth_pos: [Vec<f64>; 3],
+    range_saturated_samples: usize,
+    series: Series,
+}
+
+impl<'a> Loop<'a> {
+    fn new(
+        sc: &'a Scenario,
+        vehicle: &Vehicle,
+        designed: &'a Designed,
+        trial: u64,
+        opts: RunOptions,
+    ) -> Result<Self, RunError> {
+        let mut vehicle = vehicle.clone();
+        match sc.controller.range_finder {
+            RangeFinderChoice::Vehicle => {}
+            RangeFinderChoice::Real => vehicle.range_finder.mode = RangeFinderMode::Real,
+            RangeFinderChoice::Ideal => vehicle.range_finder.mode = RangeFinderMode::Ideal,
         }
-        for (f, tr) in filters.iter_mut().zip(traces.iter_mut()) {
+        let r = sc.rates;
+        let dt_sensor = 1.0 / r.sensor_hz;
+        let init = &sc.initial;
+        let e0 = Euler {
+            roll: init.euler_deg[0].to_radians(),
+            pitch: init.euler_deg[1].to_radians(),
+            yaw: init.euler_deg[2].to_radians(),
+        };
+        let mut state = PlantState::hover(&vehicle);
+        state.pos_ned = Vector3::from(init.pos_ned_m);
+        state.vel_body = Vector3::from(init.vel_body_m_s);
+        state.q_body_to_world = quaternion_from_euler(&e0);
+        state.omega_body = Vector3::from(init.omega_body_deg_s.map(f64::to_radians));
+        let monitor = OutcomeMonitor::new(
+            Limits {
+                ground_z_m: sc.limits.ground_z_m,
+                tilt_limit_rad: sc.limits.tilt_limit_deg.to_radians(),
+            },
+            &state,
+        );
+        let plant = Plant::new(vehicle.clone(), state);
+        let mut sensors = SensorSuite::new(
+            &vehicle,
+            SensorConfig {
+                noise: sc.noise.enabled,
+                rate_hz: r.sensor_hz,
+            },
+            sc.seed,
+            trial,
+        )
+        .with_noise_bandwidth_hz(sc.noise.bandwidth_hz.unwrap_or(r.sensor_hz))
+        .with_accel_model(match sc.accelerometer {
+            AccelerometerModel::Physical => AccelModel::Physical,
+            AccelerometerModel::QuasiStatic => AccelModel::QuasiStatic,
+        });
+
+        // The paper's initialization routine: the vehicle held still, motors on.
+        let (q0, bias0) = if sc.calibration_s > 0.0 {
+            calibrate(
+                &mut sensors,
+                &plant,
+                (sc.calibration_s * r.sensor_hz).round() as usize,
+                dt_sensor,
+            )?
+        } else {
+            (plant.state.q_body_to_world, Vector3::zeros())
+        };
+
+        // Estimators: the feedback one first.
+        let mut kinds: Vec<(FilterKind, bool)> = Vec::new();
+        let feedback = match sc.controller.kind {
+            ControllerKind::Dlqr8 => FilterKind::from_name(&sc.controller.feedback),
+            ControllerKind::Lqr12 => None,
+        };
+        if let Some(k) = feedback {
+            kinds.push((k, true));
+        }
+        for k in sc.alongside() {
+            kinds.push((k, false));
+        }
+        let filters = kinds
+            .iter()
+            .map(|(k, in_loop)| {
+                let mut f = build_filter(*k, &filter_params(*in_loop));
+                f.initialize(q0, bias0);
+                f
+            })
+            .collect();
+        let traces = kinds
+            .iter()
+            .map(|(k, in_loop)| FilterTrace {
+                kind: *k,
+                in_loop: *in_loop,
+                error: Default::default(),
+                estimate: Default::default(),
+                skipped: 0,
+            })
+            .collect();
+        let mut initial_ref = [0.0; 12];
+        initial_ref[state12::X..=state12::Z].copy_from_slice(&init.pos_ned_m);
+        Ok(Loop {
+            sc,
+            designed,
+            trial,
+            opts,
+            dt: 1.0 / r.physics_hz,
+            dt_sensor,
+            plant,
+            sensors,
+            monitor,
+            filters,
+            traces,
+            bias0,
+            initial_ref,
+            last_reading: None,
+            vertical_speed: FirstOrderFilter::<f64>::vertical_speed(),
+            est_height: -init.pos_ned_m[2],
+            est_w: 0.0,
+            controller: ControllerState::default(),
+            in_flight: VecDeque::new(),
+            latency_steps: (sc.actuators.latency_s * r.physics_hz).round() as usize,
+            pwm_applied: designed.pwm0_us,
+            t: Vec::new(),
+            truth_euler: Default::default(),
+            truth_pos: Default::default(),
+            range_saturated_samples: 0,
+            series: Series::new(if opts.record {
+                kinds.iter().map(|(k, _)| k.name().to_string()).collect()
+            } else {
+                Vec::new()
+            }),
+        })
+    }
+
+    /// Controller tick at physics step `i`: the command from the true state
+    /// (`lqr12`) or from the latest estimates (`dlqr8`), sent on its way to the motors.
+    fn control(&mut self, i: usize) {
+        let t = i as f64 * self.dt;
+        let x_ref = self.sc.reference_at(t, &self.initial_ref);
+        let pwm = match self.sc.controller.kind {
+            ControllerKind::Lqr12 => self.designed.lqr12_command(&self.plant.state, &x_ref, &mut self.controller),
+            ControllerKind::Dlqr8 => {
+                let est = self.filters[0].estimate();
+                let bias = est.gyro_bias.unwrap_or(self.bias0);
+                let rates = self
+                    .last_reading
+                    .as_ref()
+                    .map_or(Vector3::zeros(), |s| s.gyr_body - bias);
+                let x8 = state8_of(
+                    self.est_w,
+                    [rates.x, rates.y, rates.z],
+                    -self.est_height,
+                    [est.euler.roll, est.euler.pitch, est.euler.yaw],
+                );
+                self.designed.dlqr8_command(&x8, &x_ref, &mut self.controller)
+            }
+        };
+        self.in_flight.push_back((i + self.latency_steps, pwm));
+    }
+
+    /// Physics step `i`: the commands whose latency has run out reach the motors; RK4 step.
+    fn actuate(&mut self, i: usize) {
+        while let Some(&(arrives, pwm)) = self.in_flight.front() {
+            if arrives > i {
+                break;
+            }
+            self.pwm_applied = pwm;
+            self.in_flight.pop_front();
+        }
+        self.plant.step(&self.pwm_applied, self.dt);
+    }
+
+    /// Sensor tick: the readings, and the height and vertical speed dlqr8 uses.
+    fn sense(&mut self) -> SensorReadings {
+        let s = self.sensors.sample(&self.plant);
+        if s.range.saturated {
+            self.range_saturated_samples += 1;
+        }
+        if s.range.height_m.is_finite() {
+            self.est_height = s.range.height_m;
+        }
+        self.est_w = -self.vertical_speed.update(self.est_height, self.dt_sensor); // W ≈ Ż = −ḣ near hover
+        s
+    }
+
+    /// Every estimator's update on the readings; their errors against the truth.
+    /// Returns their Euler angles (rad), in order.
+    fn estimate(&mut self, s: &SensorReadings, t: f64) -> Vec<[f64; 3]> {
+        let sample = ImuSample::new(self.dt_sensor, s.gyr_body, s.acc_body)
+            .with_mag(s.mag)
+            .with_pwm_us(self.pwm_applied);
+        let truth = self.plant.state.euler();
+        let tru = [truth.roll, truth.pitch, truth.yaw];
+        self.t.push(t);
+        for k in 0..3 {
+            self.truth_euler[k].push(tru[k]);
+            self.truth_pos[k].push(self.plant.state.pos_ned[k]);
+        }
+        let mut out = Vec::with_capacity(self.filters.len());
+        for (f, tr) in self.filters.iter_mut().zip(self.traces.iter_mut()) {
             let e = f.update(&sample);
             let est = [e.euler.roll, e.euler.pitch, e.euler.yaw];
-            let tru = [truth.roll, truth.pitch, truth.yaw];
             for k in 0..3 {
                 tr.error[k].push(wrap_pi(est[k] - tru[k]));
                 tr.estimate[k].push(est[k]);
             }
-            if opts.record {
-                row.extend(est.map(f64::to_degrees));
-            }
+            out.push(est);
         }
-        if opts.record {
-            series.push(&row);
+        out
+    }
+
+    /// One row of the series (when recording).
+    fn record(&mut self, t: f64, s: &SensorReadings, estimates: Vec<[f64; 3]>) {
+        if !self.opts.record {
+            return;
         }
-        last_reading = Some(s);
+        let st = &self.plant.state;
+        let e = st.euler();
+        let x_ref = self.sc.reference_at(t, &self.initial_ref);
+        self.series.rows.push(Row {
+            t_s: t,
+            pos_ned_m: st.pos_ned.into(),
+            vel_body_m_s: st.vel_body.into(),
+            euler_deg: [e.roll, e.pitch, e.yaw].map(f64::to_degrees),
+            omega_body_deg_s: st.omega_body.map(f64::to_degrees).into(),
+            motor_omega_rad_s: st.motor_omega_rad_s,
+            pwm_us: self.pwm_applied,
+            gyr_body: s.gyr_body.into(),
+            acc_body: s.acc_body.into(),
+            mag: mag_columns(&s.mag),
+            range_height_m: s.range.height_m,
+            range_saturated: s.range.saturated,
+            ref_pos_ned_m: [x_ref[state12::X], x_ref[state12::Y], x_ref[state12::Z]],
+            ref_yaw_deg: x_ref[state12::PSI].to_degrees(),
+            estimates_deg: estimates.into_iter().map(|a| a.map(f64::to_degrees)).collect(),
+        });
     }
-    for (f, tr) in filters.iter().zip(traces.iter_mut()) {
-        tr.skipped = f.health().skipped_total();
+
+    fn finish(mut self, outcome: Outcome) -> RunOutput {
+        for (f, tr) in self.filters.iter().zip(self.traces.iter_mut()) {
+            tr.skipped = f.health().skipped_total();
+        }
+        RunOutput {
+            name: self.sc.name.clone(),
+            trial: self.trial,
+            t: self.t,
+            truth_euler: self.truth_euler,
+            truth_pos: self.truth_pos,
+            filters: self.traces,
+            range_saturated_samples: self.range_saturated_samples,
+            diverged: outcome.outcome == OutcomeKind::Diverged,
+            outcome,
+            series: self.series,
+        }
     }
-    Ok(RunOutput {
-        name: sc.name.clone(),
-        trial,
-        t: out_t,
-        truth_euler,
-        truth_pos,
-        filters: traces,
-        range_saturated_samples,
-        diverged,
-        series,
-    })
 }
 
 fn mag_columns(m: &hoverlab_flight::MagReading<f64>) -> [f64; 3] {
@@ -375,56 +488,6 @@ fn mag_columns(m: &hoverlab_flight::MagReading<f64>) -> [f64; 3] {
         hoverlab_flight::MagReading::Compass2 { x, y } => [*x, *y, f64::NAN],
         hoverlab_flight::MagReading::Mag3(v) => [v.x, v.y, v.z],
     }
-}
-
-fn column_names(kinds: &[(FilterKind, bool)]) -> Vec<String> {
-    let mut n: Vec<String> = [
-        "t_s",
-        "x_m",
-        "y_m",
-        "z_m",
-        "u_m_s",
-        "v_m_s",
-        "w_m_s",
-        "roll_deg",
-        "pitch_deg",
-        "yaw_deg",
-        "p_deg_s",
-        "q_deg_s",
-        "r_deg_s",
-        "omega1_rad_s",
-        "omega2_rad_s",
-        "omega3_rad_s",
-        "omega4_rad_s",
-        "pwm_1",
-        "pwm_2",
-        "pwm_3",
-        "pwm_4",
-        "gyr_x",
-        "gyr_y",
-        "gyr_z",
-        "acc_x",
-        "acc_y",
-        "acc_z",
-        "mag_x",
-        "mag_y",
-        "mag_z",
-        "range_height_m",
-        "range_saturated",
-        "ref_x_m",
-        "ref_y_m",
-        "ref_z_m",
-        "ref_yaw_deg",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for (k, _) in kinds {
-        for a in ["roll_deg", "pitch_deg", "yaw_deg"] {
-            n.push(format!("{}_{a}", k.name()));
-        }
-    }
-    n
 }
 
 /// The attitude of a quaternion as ZYX Euler angles (rad).

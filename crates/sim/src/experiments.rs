@@ -12,7 +12,7 @@ use crate::closed_loop::{RunError, RunOptions, RunOutput, build_filter, calibrat
 use crate::design::Designed;
 use crate::metrics::{ErrorStats, settling_time, wrap_pi};
 use crate::scenario::{
-    AccelerometerModel, ControllerConfig, ControllerKind, Estimators, Initial, Noise, RangeFinderChoice, Rates,
+    AccelerometerModel, ActuatorConfig, LimitsConfig, ControllerConfig, ControllerKind, Estimators, Initial, Noise, RangeFinderChoice, Rates,
     Scenario, Setpoint,
 };
 use hoverlab_flight::ImuSample;
@@ -63,6 +63,8 @@ pub fn fig7() -> Scenario {
             alongside: vec!["all".into()],
         },
         initial: Initial::default(),
+        actuators: ActuatorConfig::default(),
+        limits: LimitsConfig::default(),
         reference: vec![
             sp(0.0, |s| s.z_m = Some(-1.0)),
             sp(3.0, |s| s.x_m = Some(2.0)),
@@ -100,6 +102,8 @@ pub fn table7(feedback: FilterKind) -> Scenario {
         },
         estimators: Estimators::default(),
         initial: Initial::default(),
+        actuators: ActuatorConfig::default(),
+        limits: LimitsConfig::default(),
         reference: vec![sp(0.0, |s| s.z_m = Some(-1.0))],
     }
 }

@@ -6,6 +6,7 @@ use crate::closed_loop::{RunError, RunOptions, RunOutput};
 use crate::design::{DesignError, Designed};
 use crate::experiments::{self, HeldResult, euler_error_stats_deg, fig15_settling_time_s, held_still, run_trials};
 use crate::metrics::{ErrorStats, OverSeeds};
+use crate::outcome::Outcome;
 use hoverlab_flight::estimators::FilterKind;
 use hoverlab_model::Vehicle;
 use serde::Serialize;
@@ -110,6 +111,28 @@ pub struct Fig7Summary {
     pub final_position_error_m: [f64; 3],
 }
 
+/// How one trial of one experiment ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TrialOutcome {
+    /// experiment (scenario name)
+    pub experiment: String,
+    /// trial number
+    pub trial: u64,
+    /// the outcome
+    #[serde(flatten)]
+    pub outcome: Outcome,
+}
+
+fn outcomes_of(runs: &[RunOutput]) -> Vec<TrialOutcome> {
+    runs.iter()
+        .map(|r| TrialOutcome {
+            experiment: r.name.clone(),
+            trial: r.trial,
+            outcome: r.outcome.clone(),
+        })
+        .collect()
+}
+
 /// Fig. 15's facts for one range-finder model.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Fig15Summary {
@@ -143,9 +166,9 @@ pub struct Summary {
     /// Table III again with DESIGN's noise reading (variance = PSD · fs at 100 Hz)
     pub table3_design_noise: BTreeMap<String, EulerTable>,
     /// Table VII again with DESIGN's noise reading; a feedback estimator whose loop
-    /// diverged in any seed is listed in `table7_design_noise_diverged`
+    /// did not end `ok` in some seed is listed in `table7_design_noise_diverged`
     pub table7_design_noise: BTreeMap<String, EulerTable>,
-    /// feedback estimators whose DLQR loop left every sensible bound with DESIGN's noise
+    /// feedback estimators whose DLQR loop did not end `ok` with DESIGN's noise
     pub table7_design_noise_diverged: Vec<String>,
     /// Fig. 7
     pub fig7: Fig7Summary,
@@ -153,6 +176,13 @@ pub struct Summary {
     pub fig15: Fig15Summary,
     /// Fig. 15 with the paper's idealized range finder
     pub fig15_ideal: Fig15Summary,
+    /// how every closed-loop trial of the paper's experiments ended (Fig. 7, Table VII,
+    /// Fig. 15; the design-noise variants are in `design_noise_outcomes`)
+    pub outcomes: Vec<TrialOutcome>,
+    /// every entry of `outcomes` is `ok`
+    pub all_ok: bool,
+    /// how the design-noise variants ended (not held to `ok`: they show what the noise does)
+    pub design_noise_outcomes: Vec<TrialOutcome>,
     /// number of seeds
     pub seeds: u64,
     /// wall-clock time of the whole job (s) — the only field that varies between runs
@@ -200,6 +230,8 @@ pub fn run_paper(
 
     // Fig. 7 and Table III
     let fig7_runs = run_trials(&fig7_sc, vehicle, &designed, seeds, rec, progress)?;
+    let mut outcomes = outcomes_of(&fig7_runs);
+    let mut design_noise_outcomes = Vec::new();
     let mut table3 = BTreeMap::new();
     for k in FilterKind::ALL {
         let per: Vec<[ErrorStats; 3]> = fig7_runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
@@ -218,7 +250,7 @@ pub fn run_paper(
     let last = r0.t.len().saturating_sub(1);
     let final_ref = fig7_sc.reference_at(fig7_sc.duration_s, &[0.0; 12]);
     let fig7 = Fig7Summary {
-        closed_loop_stable: max_real < 0.0 && !fig7_runs.iter().any(|r| r.diverged),
+        closed_loop_stable: max_real < 0.0 && fig7_runs.iter().all(|r| r.outcome.is_ok()),
         max_real_eigenvalue: max_real,
         closed_loop_eigenvalues: designed.eig12.iter().map(|e| [e.0, e.1]).collect(),
         final_position_error_m: [0, 1, 2].map(|k| (r0.truth_pos[k][last] - final_ref[6 + k]).abs()),
@@ -233,6 +265,7 @@ pub fn run_paper(
         RunOptions { record: false },
         progress,
     )?;
+    design_noise_outcomes.extend(outcomes_of(&runs));
     let mut table3_design_noise = BTreeMap::new();
     for k in FilterKind::ALL {
         let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
@@ -270,6 +303,7 @@ pub fn run_paper(
     let mut table7_runs = Vec::new();
     for k in [FilterKind::Ekf, FilterKind::Mekf] {
         let runs = run_trials(&experiments::table7(k), vehicle, &designed, seeds, rec, progress)?;
+        outcomes.extend(outcomes_of(&runs));
         let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
         table7.insert(k.name().to_string(), reduce(&per));
         table7_runs.push(runs.into_iter().next().expect("at least one seed"));
@@ -280,7 +314,8 @@ pub fn run_paper(
     for k in [FilterKind::Ekf, FilterKind::Mekf] {
         let sc = experiments::with_design_noise(experiments::table7(k));
         let runs = run_trials(&sc, vehicle, &designed, seeds, RunOptions { record: false }, progress)?;
-        if runs.iter().any(|r| r.diverged) {
+        design_noise_outcomes.extend(outcomes_of(&runs));
+        if runs.iter().any(|r| !r.outcome.is_ok()) {
             table7_design_noise_diverged.push(k.name().to_string());
         }
         let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
@@ -292,6 +327,7 @@ pub fn run_paper(
     let mut fig15_runs = Vec::new();
     for ideal in [false, true] {
         let runs = run_trials(&experiments::fig15(ideal), vehicle, &designed, seeds, rec, progress)?;
+        outcomes.extend(outcomes_of(&runs));
         let times: Vec<f64> = runs.iter().filter_map(fig15_settling_time_s).collect();
         fig15s.push(Fig15Summary {
             settling_time_s: if times.is_empty() {
@@ -320,6 +356,9 @@ pub fn run_paper(
         fig7,
         fig15: fig15s[0],
         fig15_ideal: fig15s[1],
+        all_ok: outcomes.iter().all(|o| o.outcome.is_ok()),
+        outcomes,
+        design_noise_outcomes,
         seeds,
         elapsed_s: start.elapsed().as_secs_f64(),
     };

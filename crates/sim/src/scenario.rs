@@ -20,6 +20,11 @@
 //! [initial]
 //! pos_ned_m = [0.0, 0.0, -1.0]
 //! euler_deg = [0.0, 0.0, 0.0]
+//! [actuators]
+//! latency_s = 0.0              # compute + ESC delay of every command (s); default 0, the paper's
+//! [limits]
+//! ground_z_m = 0.0             # ground plane (NED z, m): contact = crashed (see `outcome`)
+//! tilt_limit_deg = 60.0        # tilt beyond it = lost_control; in (0, 180]
 //! [[reference]]
 //! t_s = 0.0
 //! z_m = -1.0
@@ -67,6 +72,12 @@ pub struct Scenario {
     /// Initial condition.
     #[serde(default)]
     pub initial: Initial,
+    /// Actuator delay.
+    #[serde(default)]
+    pub actuators: ActuatorConfig,
+    /// The limits that decide the run's outcome (`crate::outcome`).
+    #[serde(default)]
+    pub limits: LimitsConfig,
     /// Timed set-points; each holds until the next, and a field left out keeps its previous value.
     #[serde(default)]
     pub reference: Vec<Setpoint>,
@@ -133,6 +144,39 @@ pub enum AccelerometerModel {
     Physical,
     /// gravity only, `−S g` (paper eq. 8 near hover, as the paper simulates it)
     QuasiStatic,
+}
+
+/// Actuator delay (scenario `[actuators]`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorConfig {
+    /// Input latency (s): each command reaches the motors this long after the
+    /// controller computed it (compute + ESC). Applied at the physics step, so it is
+    /// rounded to a whole number of physics periods. Default 0 (the paper's).
+    pub latency_s: f64,
+}
+
+/// The limits of a run (scenario `[limits]`; see `crate::outcome`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LimitsConfig {
+    /// Ground plane (NED z, m); default 0 (height 0).
+    pub ground_z_m: f64,
+    /// Tilt limit (deg), in (0, 180]; default 60.
+    pub tilt_limit_deg: f64,
+}
+
+/// Default tilt limit (deg): beyond 60° a quadrotor's vertical thrust is below half
+/// its thrust and the near-hover controllers of the paper have no model of it.
+pub const TILT_LIMIT_DEFAULT_DEG: f64 = 60.0;
+
+impl Default for LimitsConfig {
+    fn default() -> Self {
+        LimitsConfig {
+            ground_z_m: 0.0,
+            tilt_limit_deg: TILT_LIMIT_DEFAULT_DEG,
+        }
+    }
 }
 
 /// Which controller closes the loop.
@@ -380,6 +424,23 @@ impl Scenario {
                 return Err(invalid(&format!("reference[{i}]"), "set-point values must be finite"));
             }
         }
+        let lat = self.actuators.latency_s;
+        if !(lat.is_finite() && lat >= 0.0) {
+            return Err(invalid(
+                "actuators.latency_s",
+                format!("must be a finite number of seconds ≥ 0 (got {lat})"),
+            ));
+        }
+        let tilt = self.limits.tilt_limit_deg;
+        if !(tilt.is_finite() && tilt > 0.0 && tilt <= 180.0) {
+            return Err(invalid(
+                "limits.tilt_limit_deg",
+                format!("must lie in (0, 180] degrees (got {tilt})"),
+            ));
+        }
+        if !self.limits.ground_z_m.is_finite() {
+            return Err(invalid("limits.ground_z_m", "must be a finite NED z in metres"));
+        }
         let i = &self.initial;
         if i.pos_ned_m
             .iter()
@@ -470,6 +531,15 @@ yaw_deg = 90.0
         assert!(e.to_string().contains("kalman"), "{e}");
         let e = Scenario::from_toml(&EXAMPLE.replace("t_s = 2.0", "t_s = -2.0")).unwrap_err();
         assert!(e.to_string().contains("reference[1].t_s"), "{e}");
+        for bad in ["-0.01", "nan"] {
+            let e = Scenario::from_toml(&format!("{EXAMPLE}\n[actuators]\nlatency_s = {bad}\n")).unwrap_err();
+            assert!(e.to_string().contains("actuators.latency_s"), "{e}");
+        }
+        for bad in ["0.0", "-5.0", "180.5", "nan"] {
+            let e = Scenario::from_toml(&format!("{EXAMPLE}\n[limits]\ntilt_limit_deg = {bad}\n")).unwrap_err();
+            assert!(e.to_string().contains("limits.tilt_limit_deg"), "{e}");
+        }
+        assert!(Scenario::from_toml(&format!("{EXAMPLE}\n[limits]\ntilt_limit_deg = 180.0\n")).is_ok());
         let e = Scenario::from_toml(&EXAMPLE.replace("kind = \"lqr12\"", "kind = \"pid\"")).unwrap_err();
         assert!(e.to_string().contains("pid"), "{e}");
     }

@@ -16,6 +16,11 @@ fn within_factor_2(ours: f64, paper: f64) -> bool {
 #[test]
 fn tables_iii_and_vii_match_the_paper_within_a_factor_of_2() {
     let s = paper(2, 2);
+    // every closed-loop trial of every experiment ends `ok` (no ground contact, no tilt
+    // beyond 60°, no NaN), and every trial is listed
+    let not_ok: Vec<_> = s.outcomes.iter().filter(|o| !o.outcome.is_ok()).collect();
+    assert!(s.all_ok && not_ok.is_empty(), "{not_ok:?}");
+    assert_eq!(s.outcomes.len(), 2 * 5, "fig7, table7 ekf/mekf, fig15 real/ideal × 2 seeds");
     let ekf = &s.table3["ekf"];
     let lkf = &s.table3["linear-kf"];
     // Table III, EKF: φ 2.02°, θ 1.78° (std)

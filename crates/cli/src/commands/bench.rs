@@ -49,18 +49,18 @@ pub fn run(args: Args) -> Result<()> {
     // Estimators: the sensor data of Fig. 7's flight (9 filters × 4500 samples).
     let fig7 = hoverlab_sim::experiments::fig7();
     let run = hoverlab_sim::run(&fig7, &vehicle, &designed, 0, RunOptions { record: true })?;
-    let col = |n: &str| run.series.column(n).unwrap_or(&[]).to_vec();
+    let col = |f: fn(&hoverlab_sim::series::Row) -> f64| run.series.map(f);
     let (gx, gy, gz, ax, ay, az, mx, my) = (
-        col("gyr_x"),
-        col("gyr_y"),
-        col("gyr_z"),
-        col("acc_x"),
-        col("acc_y"),
-        col("acc_z"),
-        col("mag_x"),
-        col("mag_y"),
+        col(|r| r.gyr_body[0]),
+        col(|r| r.gyr_body[1]),
+        col(|r| r.gyr_body[2]),
+        col(|r| r.acc_body[0]),
+        col(|r| r.acc_body[1]),
+        col(|r| r.acc_body[2]),
+        col(|r| r.mag[0]),
+        col(|r| r.mag[1]),
     );
-    let pwm: Vec<Vec<f64>> = (1..=4).map(|i| col(&format!("pwm_{i}"))).collect();
+    let pwm: Vec<Vec<f64>> = (0..4).map(|i| run.series.map(|r| r.pwm_us[i])).collect();
     let samples: Vec<ImuSample<f64>> = (0..gx.len())
         .map(|i| {
             ImuSample::new(

@@ -22,6 +22,10 @@ pub struct Args {
     /// Print the metrics as JSON.
     #[arg(long)]
     json: bool,
+    /// Controller file (TOML, as `hoverlab design --controller`: weights, and
+    /// `plant = "lag"` for the lag-aware design); default: the paper's.
+    #[arg(long, value_name = "FILE")]
+    controller: Option<PathBuf>,
 }
 
 /// Run the scenario.
@@ -41,7 +45,16 @@ pub fn run(args: Args) -> Result<()> {
             load_vehicle(&p)?
         }
     };
-    let designed = Designed::paper(&vehicle, sc.rates.control_hz)?;
+    let config = match &args.controller {
+        None => hoverlab_design::paper::ControllerConfig::default(),
+        Some(p) => {
+            let text =
+                std::fs::read_to_string(p).with_context(|| format!("cannot read controller file {}", p.display()))?;
+            hoverlab_design::paper::ControllerConfig::from_toml(&text)
+                .with_context(|| format!("in controller file {}", p.display()))?
+        }
+    };
+    let designed = Designed::with_config(&vehicle, &config, sc.rates.control_hz)?;
     let runs = run_trials(
         &sc,
         &vehicle,
@@ -67,6 +80,9 @@ pub fn run(args: Args) -> Result<()> {
         let last = r.t.len().saturating_sub(1);
         trials.push(json!({
             "trial": r.trial,
+            "outcome": r.outcome.outcome.name(),
+            "outcome_t_s": r.outcome.t_s,
+            "outcome_reason": r.outcome.reason,
             "diverged": r.diverged,
             "range_saturated_samples": r.range_saturated_samples,
             "final_position_ned_m": [r.truth_pos[0].get(last), r.truth_pos[1].get(last), r.truth_pos[2].get(last)],
@@ -91,8 +107,8 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         for (r, t) in runs.iter().zip(&trials) {
             println!(
-                "{} trial {}: diverged {}, range finder saturated {} samples",
-                sc.name, r.trial, r.diverged, r.range_saturated_samples
+                "{} trial {}: {}; range finder saturated {} samples",
+                sc.name, r.trial, r.outcome, r.range_saturated_samples
             );
             for f in t["filters"].as_array().into_iter().flatten() {
                 let e = &f["euler_error_deg"];

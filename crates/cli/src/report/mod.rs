@@ -10,6 +10,7 @@ use anyhow::Result;
 use doc::{Block, Doc};
 use hoverlab_model::Vehicle;
 use hoverlab_sim::closed_loop::RunOutput;
+use hoverlab_sim::series::Row;
 use hoverlab_sim::paper::{EulerTable, FigureRuns, HeldRow, Summary};
 use plot::{Line, Plot};
 use std::path::Path;
@@ -86,29 +87,35 @@ fn euler_header() -> Vec<String> {
     .collect()
 }
 
-fn col<'a>(run: &'a RunOutput, name: &str) -> &'a [f64] {
-    run.series.column(name).unwrap_or(&[])
+/// One recorded field of trial 0 over time (typed: `Row`'s fields, no column names).
+fn field(run: &RunOutput, f: impl Fn(&Row) -> f64) -> Vec<f64> {
+    run.series.map(f)
 }
 
-fn line<'a>(run: &'a RunOutput, label: &str, name: &str) -> Line<'a> {
+fn line<'a>(run: &RunOutput, label: &str, f: impl Fn(&Row) -> f64) -> Line<'a> {
     Line {
         label: label.to_string(),
-        x: col(run, "t_s"),
-        y: col(run, name).to_vec(),
+        x: run.series.t_s().into(),
+        y: field(run, f),
     }
 }
 
-fn neg_line<'a>(run: &'a RunOutput, label: &str, name: &str) -> Line<'a> {
+fn neg_line<'a>(run: &RunOutput, label: &str, f: impl Fn(&Row) -> f64) -> Line<'a> {
+    line(run, label, move |r| -f(r))
+}
+
+/// One estimator's angle (deg; axis 0 roll, 1 pitch, 2 yaw); empty if it did not run.
+fn estimate_line<'a>(run: &RunOutput, label: &str, filter: &str, axis: usize) -> Line<'a> {
     Line {
         label: label.to_string(),
-        x: col(run, "t_s"),
-        y: col(run, name).iter().map(|v| -v).collect(),
+        x: run.series.t_s().into(),
+        y: run.series.estimate_deg(filter, axis).unwrap_or_default(),
     }
 }
 
-fn error_line<'a>(run: &'a RunOutput, filter: &str, axis: &str) -> Line<'a> {
-    let est = col(run, &format!("{filter}_{axis}_deg"));
-    let tru = col(run, &format!("{axis}_deg"));
+fn error_line<'a>(run: &RunOutput, filter: &str, axis: usize) -> Line<'a> {
+    let est = run.series.estimate_deg(filter, axis).unwrap_or_default();
+    let tru = field(run, |r| r.euler_deg[axis]);
     let y = est
         .iter()
         .zip(tru)
@@ -116,7 +123,7 @@ fn error_line<'a>(run: &'a RunOutput, filter: &str, axis: &str) -> Line<'a> {
         .collect();
     Line {
         label: filter.to_string(),
-        x: col(run, "t_s"),
+        x: run.series.t_s().into(),
         y,
     }
 }
@@ -223,12 +230,12 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 7: position and references",
             "position (m), height = −Z",
             vec![
-                line(r7, "X", "x_m"),
-                line(r7, "X ref", "ref_x_m"),
-                line(r7, "Y", "y_m"),
-                line(r7, "Y ref", "ref_y_m"),
-                neg_line(r7, "height", "z_m"),
-                neg_line(r7, "height ref", "ref_z_m"),
+                line(r7, "X", |r| r.pos_ned_m[0]),
+                line(r7, "X ref", |r| r.ref_pos_ned_m[0]),
+                line(r7, "Y", |r| r.pos_ned_m[1]),
+                line(r7, "Y ref", |r| r.ref_pos_ned_m[1]),
+                neg_line(r7, "height", |r| r.pos_ned_m[2]),
+                neg_line(r7, "height ref", |r| r.ref_pos_ned_m[2]),
             ],
         ),
         "Fig. 7: X, Y and height following their references (m).",
@@ -239,10 +246,10 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 7: attitude",
             "angle (deg)",
             vec![
-                line(r7, "φ", "roll_deg"),
-                line(r7, "θ", "pitch_deg"),
-                line(r7, "ψ", "yaw_deg"),
-                line(r7, "ψ ref", "ref_yaw_deg"),
+                line(r7, "φ", |r| r.euler_deg[0]),
+                line(r7, "θ", |r| r.euler_deg[1]),
+                line(r7, "ψ", |r| r.euler_deg[2]),
+                line(r7, "ψ ref", |r| r.ref_yaw_deg),
             ],
         ),
         "Fig. 7: roll, pitch and yaw (deg) with the yaw reference.",
@@ -253,7 +260,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 7: PWM commands",
             "PWM (µs)",
             (1..=4)
-                .map(|i| line(r7, &format!("PWM {i}"), &format!("pwm_{i}")))
+                .map(|i| line(r7, &format!("PWM {i}"), move |r| r.pwm_us[i - 1]))
                 .collect(),
         ),
         "Fig. 7: the four PWM commands (µs), quantized to integer µs.",
@@ -269,9 +276,9 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 8: complementary filters, yaw",
             "ψ (deg)",
             vec![
-                line(r7, "truth", "yaw_deg"),
-                line(r7, "dcm-complementary", "dcm-complementary_yaw_deg"),
-                line(r7, "passive-complementary", "passive-complementary_yaw_deg"),
+                line(r7, "truth", |r| r.euler_deg[2]),
+                estimate_line(r7, "dcm-complementary", "dcm-complementary", 2),
+                estimate_line(r7, "passive-complementary", "passive-complementary", 2),
             ],
         ),
         "Fig. 8: ψ of the two complementary filters without bias compensation against the truth (deg).",
@@ -283,8 +290,9 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "error (deg)",
             ["roll", "pitch", "yaw"]
                 .iter()
-                .map(|a| {
-                    let mut l = error_line(r7, "passive-complementary-bias", a);
+                .enumerate()
+                .map(|(k, a)| {
+                    let mut l = error_line(r7, "passive-complementary-bias", k);
                     l.label = format!("{a} error");
                     l
                 })
@@ -298,10 +306,10 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 12: Kalman filters, yaw",
             "ψ (deg)",
             vec![
-                line(r7, "truth", "yaw_deg"),
-                line(r7, "linear-kf", "linear-kf_yaw_deg"),
-                line(r7, "ekf", "ekf_yaw_deg"),
-                line(r7, "mekf", "mekf_yaw_deg"),
+                line(r7, "truth", |r| r.euler_deg[2]),
+                estimate_line(r7, "linear-kf", "linear-kf", 2),
+                estimate_line(r7, "ekf", "ekf", 2),
+                estimate_line(r7, "mekf", "mekf", 2),
             ],
         ),
         "Fig. 12: ψ of the linear KF (bounded near 57°), the EKF and the MEKF against the truth (deg).",
@@ -311,7 +319,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         plot(
             "Roll error of every estimator",
             "φ error (deg)",
-            s.table3.keys().map(|k| error_line(r7, k, "roll")).collect(),
+            s.table3.keys().map(|k| error_line(r7, k, 0)).collect(),
         ),
         "Roll error of every estimator on Fig. 7's flight (deg).",
     )?;
@@ -440,15 +448,15 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
                 &format!("Fig. 14: hover at 1 m with {fb} feedback"),
                 "angle (deg), height (m × 10)",
                 vec![
-                    line(r, "φ", "roll_deg"),
-                    line(r, &format!("φ̂ {fb}"), &format!("{fb}_roll_deg")),
-                    line(r, "θ", "pitch_deg"),
-                    line(r, &format!("θ̂ {fb}"), &format!("{fb}_pitch_deg")),
-                    line(r, "ψ", "yaw_deg"),
+                    line(r, "φ", |r| r.euler_deg[0]),
+                    estimate_line(r, &format!("φ̂ {fb}"), fb, 0),
+                    line(r, "θ", |r| r.euler_deg[1]),
+                    estimate_line(r, &format!("θ̂ {fb}"), fb, 1),
+                    line(r, "ψ", |r| r.euler_deg[2]),
                     Line {
                         label: "height × 10".into(),
-                        x: col(r, "t_s"),
-                        y: col(r, "z_m").iter().map(|z| -10.0 * z).collect(),
+                        x: r.series.t_s().into(),
+                        y: field(r, |row| -10.0 * row.pos_ned_m[2]),
                     },
                 ],
             ),
@@ -496,18 +504,18 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
                 &format!("Fig. 15 ({})", r.name),
                 "angle (deg), height (m × 10)",
                 vec![
-                    line(r, "φ", "roll_deg"),
-                    line(r, "θ", "pitch_deg"),
-                    line(r, "ψ", "yaw_deg"),
+                    line(r, "φ", |r| r.euler_deg[0]),
+                    line(r, "θ", |r| r.euler_deg[1]),
+                    line(r, "ψ", |r| r.euler_deg[2]),
                     Line {
                         label: "height × 10".into(),
-                        x: col(r, "t_s"),
-                        y: col(r, "z_m").iter().map(|z| -10.0 * z).collect(),
+                        x: r.series.t_s().into(),
+                        y: field(r, |row| -10.0 * row.pos_ned_m[2]),
                     },
                     Line {
                         label: "range finder × 10".into(),
-                        x: col(r, "t_s"),
-                        y: col(r, "range_height_m").iter().map(|z| 10.0 * z).collect(),
+                        x: r.series.t_s().into(),
+                        y: field(r, |row| 10.0 * row.range_height_m),
                     },
                 ],
             ),

@@ -8,7 +8,7 @@ pub struct Line<'a> {
     /// legend label
     pub label: String,
     /// x values
-    pub x: &'a [f64],
+    pub x: std::borrow::Cow<'a, [f64]>,
     /// y values (NaN breaks are skipped)
     pub y: Vec<f64>,
 }
