@@ -12,7 +12,9 @@ use crate::common::VehicleArg;
 use anyhow::{Context, Result};
 use hoverlab_design::LqrSolution;
 use hoverlab_design::paper::{self, ControllerConfig, ControllerFile, DiscreteDesign};
+use hoverlab_design::analysis::PlantAsFlown;
 use hoverlab_model::{LinearModel, reduce_to_8, try_linearize};
+use hoverlab_sim::analysis::{self, PlantAnalysis};
 use nalgebra::DMatrix;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -33,6 +35,15 @@ pub struct Args {
     /// Print the paper's controller file (TOML) and exit.
     #[arg(long)]
     print_controller: bool,
+    /// Input latency of the plant as flown (s): compute + ESC delay of every command.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    latency_s: f64,
+    /// Configured control rate (Hz) of the plant-as-flown analysis; default 1 / [dlqr8] ts_s.
+    #[arg(long, value_name = "HZ")]
+    control_hz: Option<f64>,
+    /// Write Bode, Nyquist, pole-map and step-response SVGs into DIR.
+    #[arg(long, value_name = "DIR")]
+    plots: Option<PathBuf>,
 }
 
 /// Everything `hoverlab design` computes.
@@ -42,6 +53,8 @@ struct Design {
     b8: DMatrix<f64>,
     lqr12: LqrSolution,
     dlqr8: DiscreteDesign,
+    as_flown: PlantAnalysis,
+    plant16: PlantAsFlown,
 }
 
 fn load_controller(path: &Option<PathBuf>) -> Result<ControllerConfig> {
@@ -64,12 +77,27 @@ fn design(args: &Args) -> Result<Design> {
         .context("12-state LQR (weights of [lqr12]) on the vehicle's linear model")?;
     let dlqr8 = paper::design_dlqr8(&a8, &b8, &config.dlqr8)
         .context("8-state discrete LQR (weights of [dlqr8]) on the vehicle's 8-state model")?;
+    anyhow::ensure!(
+        args.latency_s.is_finite() && args.latency_s >= 0.0,
+        "--latency-s = {}: the input latency must be a finite number of seconds ≥ 0",
+        args.latency_s
+    );
+    let control_hz = args.control_hz.unwrap_or(1.0 / config.dlqr8.ts_s);
+    anyhow::ensure!(
+        control_hz.is_finite() && control_hz > 0.0,
+        "--control-hz = {control_hz}: must be a positive rate"
+    );
+    let as_flown = analysis::analyze(&vehicle, &config, args.latency_s, control_hz)
+        .context("analysis on the plant as flown (motor lag, zero-order hold, latency)")?;
+    let (plant16, _) = analysis::plants_as_flown(&vehicle, args.latency_s);
     Ok(Design {
         model,
         a8,
         b8,
         lqr12,
         dlqr8,
+        as_flown,
+        plant16,
     })
 }
 
@@ -79,6 +107,10 @@ pub fn run(args: Args) -> Result<()> {
         return write_stdout(&ControllerFile::paper().to_toml());
     }
     let d = design(&args)?;
+    if let Some(dir) = &args.plots {
+        crate::report::analysis_plots::write_all(dir, &d.as_flown)
+            .with_context(|| format!("cannot write the plots into {}", dir.display()))?;
+    }
     let text = if args.json {
         serde_json::to_string_pretty(&to_json(&d))? + "\n"
     } else {
@@ -119,12 +151,24 @@ fn eigenvalues_json(s: &LqrSolution) -> Vec<EigenvalueJson> {
 
 /// The JSON document, fields in the order they are written.
 #[derive(Serialize)]
-struct DesignJson {
+struct DesignJson<'a> {
     operating_point: OperatingPointJson,
     linear_model: LinearModelJson,
     model8: Model8Json,
     lqr12: Lqr12Json,
     dlqr8: Dlqr8Json,
+    plant_as_flown: AsFlownJson<'a>,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct AsFlownJson<'a> {
+    /// the 16-state model (eq. 13 + eq. 12's lag), row-major
+    states: [&'static str; 16],
+    A: Vec<Vec<f64>>,
+    B: Vec<Vec<f64>>,
+    #[serde(flatten)]
+    analysis: &'a PlantAnalysis,
 }
 
 #[derive(Serialize)]
@@ -174,7 +218,7 @@ struct Dlqr8Json {
     riccati_residual: f64,
 }
 
-fn to_json(d: &Design) -> DesignJson {
+fn to_json(d: &Design) -> DesignJson<'_> {
     let m = &d.model;
     DesignJson {
         operating_point: OperatingPointJson {
@@ -209,6 +253,12 @@ fn to_json(d: &Design) -> DesignJson {
             P: rows(&d.dlqr8.lqr.p),
             closed_loop_eigenvalues: eigenvalues_json(&d.dlqr8.lqr),
             riccati_residual: d.dlqr8.lqr.riccati_residual,
+        },
+        plant_as_flown: AsFlownJson {
+            states: hoverlab_model::linearize::STATE_NAMES_WITH_LAG,
+            A: rows(&d.plant16.a),
+            B: rows(&d.plant16.b),
+            analysis: &d.as_flown,
         },
     }
 }
@@ -280,21 +330,6 @@ fn to_tables(d: &Design) -> String {
     table(&mut o, "K (us per state unit)", &d.lqr12.k, &m.inputs, &m.states);
     table(&mut o, "P", &d.lqr12.p, &m.states, &m.states);
     eigen_lines(&mut o, &d.lqr12, false);
-    for ts in [0.01, d.dlqr8.ts_s] {
-        if let Ok(eig) = hoverlab_design::sampled_closed_loop_eigenvalues(&m.a, &m.b, &d.lqr12.k, ts) {
-            let rho = hoverlab_design::spectral_radius(&eig);
-            let verdict = if rho < 1.0 {
-                "stable"
-            } else {
-                "UNSTABLE: run this gain faster"
-            };
-            let _ = writeln!(
-                o,
-                "applied through a zero-order hold at Ts = {ts} s: spectral radius {rho:.4} ({verdict})"
-            );
-        }
-    }
-    let _ = writeln!(o);
     let _ = writeln!(
         o,
         "== 8-state DLQR (discrete, zero-order hold, Ts = {} s), u = PWM0 - K (x - x_ref) ==\n",
@@ -311,7 +346,84 @@ fn to_tables(d: &Design) -> String {
     );
     table(&mut o, "P", &d.dlqr8.lqr.p, &paper::STATES8, &paper::STATES8);
     eigen_lines(&mut o, &d.dlqr8.lqr, true);
+    as_flown_text(&mut o, &d.as_flown);
     o
+}
+
+fn opt(x: Option<f64>, digits: usize) -> String {
+    x.map_or("none".into(), |v| format!("{v:.digits$}"))
+}
+
+fn margins_text(o: &mut String, m: &hoverlab_design::analysis::LoopMargins) {
+    let _ = writeln!(
+        o,
+        "  {:>8} {:>9} {:>9} {:>9} {:>10} {:>8} {:>17} {:>8}",
+        "loop", "GM upper", "GM lower", "PM (deg)", "DM (ms)", "disk α", "disk gain range", "disk PM"
+    );
+    let names = ["PWM1", "PWM2", "PWM3", "PWM4", "all four"];
+    for (name, x) in names.iter().zip(m.per_input.iter().chain(std::iter::once(&m.all_inputs))) {
+        let _ = writeln!(
+            o,
+            "  {:>8} {:>9} {:>9} {:>9} {:>10} {:>8.4} {:>8.3}–{:<8.3} {:>7.2}°",
+            name,
+            opt(x.gain_margin_upper, 3),
+            opt(x.gain_margin_lower, 3),
+            opt(x.phase_margin_deg, 2),
+            opt(x.delay_margin_s.map(|d| d * 1e3), 2),
+            x.disk_margin,
+            x.disk_gain_range[0],
+            x.disk_gain_range[1],
+            x.disk_phase_margin_deg
+        );
+    }
+}
+
+fn as_flown_text(o: &mut String, a: &PlantAnalysis) {
+    let _ = writeln!(
+        o,
+        "== on the plant as flown: rigid body + motor lag (tau = {} s, 16 states), zero-order hold, latency {} s ==\n",
+        a.motor_tau_s, a.latency_s
+    );
+    let verdict = |stable: bool| if stable { "stable" } else { "UNSTABLE" };
+    for (name, c) in [("12-state LQR", &a.lqr12), ("8-state DLQR", &a.dlqr8)] {
+        let _ = writeln!(o, "{name} (designed on the {:?} plant):", c.design_plant);
+        if let Some(cl) = &c.continuous {
+            let _ = writeln!(
+                o,
+                "  continuous loop: max Re = {:.4} ({}), least damping {:.3} at {:.2} Hz",
+                cl.stability_measure,
+                verdict(cl.stable),
+                cl.min_damping,
+                cl.min_damping_frequency_hz
+            );
+            let _ = writeln!(o, "  closed-loop eigenvalues:");
+            for e in &cl.eigenvalues {
+                let _ = writeln!(o, "    {:>14.6} {:+.6}i", e[0], e[1]);
+            }
+        }
+        for r in &c.sampled {
+            let cl = &r.closed_loop;
+            let _ = writeln!(
+                o,
+                "  sampled at {:>6.1} Hz: spectral radius {:.4} ({}), least damping {:.3} at {:.2} Hz",
+                r.rate_hz,
+                cl.stability_measure,
+                verdict(cl.stable),
+                cl.min_damping,
+                cl.min_damping_frequency_hz
+            );
+        }
+        match c.margins_ts_s {
+            None => {
+                let _ = writeln!(o, "  margins of the continuous loop (loop broken at each PWM input, then all four):");
+            }
+            Some(ts) => {
+                let _ = writeln!(o, "  margins of the loop sampled at Ts = {ts} s (loop broken at each PWM input, then all four):");
+            }
+        }
+        margins_text(o, &c.margins);
+        let _ = writeln!(o);
+    }
 }
 
 #[cfg(test)]
@@ -325,6 +437,9 @@ mod tests {
             controller,
             json: true,
             print_controller: false,
+            latency_s: 0.0,
+            control_hz: None,
+            plots: None,
         }
     }
 

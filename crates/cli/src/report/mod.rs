@@ -2,6 +2,7 @@
 //! plots inline), one SVG per figure, `summary.json` with every table number and
 //! the CSV of every series. Every file is written atomically.
 
+pub mod analysis_plots;
 pub mod doc;
 pub mod plot;
 
@@ -152,6 +153,7 @@ fn plot<'a>(title: &str, y_label: &str, lines: Vec<Line<'a>>) -> Plot<'a> {
         x_label: "time (s)".to_string(),
         y_label: y_label.to_string(),
         lines,
+        points: Vec::new(),
     }
 }
 

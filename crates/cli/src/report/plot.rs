@@ -23,6 +23,8 @@ pub struct Plot<'a> {
     pub y_label: String,
     /// the lines
     pub lines: Vec<Line<'a>>,
+    /// point sets drawn as markers (pole maps, crossover marks)
+    pub points: Vec<Line<'a>>,
 }
 
 const PALETTE: [RGBColor; 10] = [
@@ -60,8 +62,9 @@ pub fn render_svg(p: &Plot) -> Result<String> {
     {
         let root = SVGBackend::with_string(&mut out, (900, 420)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot {}: {e}", p.title))?;
-        let (x0, x1) = range_of(p.lines.iter().flat_map(|l| l.x.iter())).unwrap_or((0.0, 1.0));
-        let (y0, y1) = range_of(p.lines.iter().flat_map(|l| l.y.iter())).unwrap_or((-1.0, 1.0));
+        let all = || p.lines.iter().chain(p.points.iter());
+        let (x0, x1) = range_of(all().flat_map(|l| l.x.iter())).unwrap_or((0.0, 1.0));
+        let (y0, y1) = range_of(all().flat_map(|l| l.y.iter())).unwrap_or((-1.0, 1.0));
         let mut chart = ChartBuilder::on(&root)
             .caption(&p.title, ("sans-serif", 18))
             .margin(10)
@@ -89,6 +92,20 @@ pub fn render_svg(p: &Plot) -> Result<String> {
                 .map_err(|e| anyhow!("plot {}: {e}", p.title))?
                 .label(l.label.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+        }
+        for (i, l) in p.points.iter().enumerate() {
+            let color = PALETTE[(i + 1) % PALETTE.len()];
+            let pts: Vec<(f64, f64)> =
+                l.x.iter()
+                    .copied()
+                    .zip(l.y.iter().copied())
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .collect();
+            chart
+                .draw_series(pts.into_iter().map(move |xy| Cross::new(xy, 4, color.stroke_width(2))))
+                .map_err(|e| anyhow!("plot {}: {e}", p.title))?
+                .label(l.label.as_str())
+                .legend(move |(x, y)| Cross::new((x + 9, y), 4, color.stroke_width(2)));
         }
         chart
             .configure_series_labels()
