@@ -121,7 +121,9 @@ impl Feedback {
         checks::expect_shape("K", &self.k, 4, ns + nxi)?;
         checks::expect_finite("K", &self.k)?;
         if let Some(&bad) = self.select.iter().find(|&&i| i >= n) {
-            return Err(DesignError::Config(format!("feedback selects state {bad} of a {n}-state plant")));
+            return Err(DesignError::Config(format!(
+                "feedback selects state {bad} of a {n}-state plant"
+            )));
         }
         // K_x S: the gain on the plant state
         let mut kx = DMatrix::zeros(4, n);
@@ -225,7 +227,8 @@ impl PlantAsFlown {
             a.view_mut((0, slot(d)), (n, 4)).copy_from(&gamma1);
         }
         if nslot > 0 {
-            b.view_mut((slot(0), 0), (4, 4)).copy_from(&DMatrix::<f64>::identity(4, 4));
+            b.view_mut((slot(0), 0), (4, 4))
+                .copy_from(&DMatrix::<f64>::identity(4, 4));
             for j in 1..nslot {
                 a.view_mut((slot(j), slot(j - 1)), (4, 4))
                     .copy_from(&DMatrix::<f64>::identity(4, 4));
@@ -377,7 +380,9 @@ impl LoopSystem {
     pub fn sweep(&self) -> Vec<f64> {
         let (lo, hi) = (OMEGA_MIN_RAD_S.log10(), self.omega_max().log10());
         let n = ((hi - lo) * POINTS_PER_DECADE as f64).ceil() as usize;
-        (0..=n).map(|i| 10f64.powf(lo + (hi - lo) * i as f64 / n as f64)).collect()
+        (0..=n)
+            .map(|i| 10f64.powf(lo + (hi - lo) * i as f64 / n as f64))
+            .collect()
     }
 }
 
@@ -491,7 +496,11 @@ fn with_disk(mut m: Margins, alpha: f64) -> Margins {
     m.disk_margin = alpha;
     m.disk_gain_range = [
         ((2.0 - alpha) / (2.0 + alpha)).max(0.0),
-        if alpha < 2.0 { (2.0 + alpha) / (2.0 - alpha) } else { f64::INFINITY },
+        if alpha < 2.0 {
+            (2.0 + alpha) / (2.0 - alpha)
+        } else {
+            f64::INFINITY
+        },
     ];
     m.disk_phase_margin_deg = (2.0 * (alpha / 2.0).atan()).to_degrees();
     m
@@ -510,11 +519,9 @@ fn summarize(mut m: Margins) -> Margins {
         .map(|p| p[1])
         .filter(|g| *g < 1.0)
         .fold(None, |a: Option<f64>, g| Some(a.map_or(g, |a| a.max(g))));
-    m.phase_margin_deg = m
-        .gain_crossovers
-        .iter()
-        .map(|p| p[1])
-        .fold(None, |a: Option<f64>, p| Some(a.map_or(p, |a: f64| if p.abs() < a.abs() { p } else { a })));
+    m.phase_margin_deg = m.gain_crossovers.iter().map(|p| p[1]).fold(None, |a: Option<f64>, p| {
+        Some(a.map_or(p, |a: f64| if p.abs() < a.abs() { p } else { a }))
+    });
     m.delay_margin_s = m
         .gain_crossovers
         .iter()
@@ -557,7 +564,9 @@ pub fn siso_margins(l: &LoopSystem) -> Margins {
     let (ws, neg_sm) = sweep_max(&sweep, &|w| -(Complex::new(1.0, 0.0) + f(w)).norm());
     m.stability_margin = -neg_sm;
     m.stability_margin_omega_rad_s = ws;
-    let (_, peak) = sweep_max(&sweep, &|w| (Complex::new(1.0, 0.0) / (Complex::new(1.0, 0.0) + f(w)) - 0.5).norm());
+    let (_, peak) = sweep_max(&sweep, &|w| {
+        (Complex::new(1.0, 0.0) / (Complex::new(1.0, 0.0) + f(w)) - 0.5).norm()
+    });
     with_disk(summarize(m), 1.0 / peak)
 }
 
@@ -710,7 +719,11 @@ mod tests {
         let wc = wc.sqrt();
         let pm = 90.0 - wc.atan().to_degrees();
         assert_eq!(m.gain_crossovers.len(), 1);
-        assert!((m.gain_crossovers[0][0] - wc).abs() < 1e-10 * wc, "{:?}", m.gain_crossovers);
+        assert!(
+            (m.gain_crossovers[0][0] - wc).abs() < 1e-10 * wc,
+            "{:?}",
+            m.gain_crossovers
+        );
         assert!((m.phase_margin_deg.unwrap() - pm).abs() < 1e-9);
         assert!((m.delay_margin_s.unwrap() - pm.to_radians() / wc).abs() < 1e-10);
         assert_eq!(m.gain_margin_upper, None);
@@ -727,7 +740,11 @@ mod tests {
             ts_s: None,
         };
         let m = siso_margins(&l);
-        assert!((m.gain_margin_upper.unwrap() - 4.0).abs() < 1e-9, "{:?}", m.phase_crossovers);
+        assert!(
+            (m.gain_margin_upper.unwrap() - 4.0).abs() < 1e-9,
+            "{:?}",
+            m.phase_crossovers
+        );
         assert!((m.phase_crossovers[0][0] - 3f64.sqrt()).abs() < 1e-9);
         // the uniform margin of a one-input loop is the same number, by eigenvalues
         let u = uniform_margins(&l).unwrap();
@@ -747,7 +764,11 @@ mod tests {
         };
         let m = siso_margins(&l);
         // 1 + k L = 0 at z = −1: k Ts = 2 → GM = 20
-        assert!((m.gain_margin_upper.unwrap() - 20.0).abs() < 1e-8, "{:?}", m.phase_crossovers);
+        assert!(
+            (m.gain_margin_upper.unwrap() - 20.0).abs() < 1e-8,
+            "{:?}",
+            m.phase_crossovers
+        );
         let cl = l.closed_loop().unwrap();
         assert!((cl.stability_measure - 0.9).abs() < 1e-12);
     }
@@ -774,7 +795,10 @@ mod tests {
             // roots of z² + c1 z + c0 (plus zeros of the unused command slots)
             let disc = Complex::new(c1 * c1 - 4.0 * c0, 0.0).sqrt();
             for r in [(-c1 + disc) / 2.0, (-c1 - disc) / 2.0] {
-                assert!(eig.iter().any(|e| (e - r).norm() < 1e-12), "{latency}: {r} not in {eig:?}");
+                assert!(
+                    eig.iter().any(|e| (e - r).norm() < 1e-12),
+                    "{latency}: {r} not in {eig:?}"
+                );
             }
         }
         let bad = PlantAsFlown {

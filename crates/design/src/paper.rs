@@ -412,7 +412,9 @@ impl MotorLagModel {
     pub fn new(tau_s: f64, gain_rad_s_per_us: [f64; 4], ts_s: f64) -> Result<Self> {
         check_sample_time(ts_s)?;
         if !(tau_s.is_finite() && tau_s > 0.0) {
-            return Err(DesignError::Config(format!("motor time constant τ = {tau_s} s must be > 0")));
+            return Err(DesignError::Config(format!(
+                "motor time constant τ = {tau_s} s must be > 0"
+            )));
         }
         Ok(Self {
             a: (-ts_s / tau_s).exp(),
@@ -444,7 +446,12 @@ fn with_motor_weights(w: &Weights, motor_q: f64) -> Weights {
 ///
 /// # Errors
 /// Every error of [`lqr`].
-pub fn design_lqr12_lag(a16: &DMatrix<f64>, b16: &DMatrix<f64>, weights: &Weights, motor_q: f64) -> Result<LqrSolution> {
+pub fn design_lqr12_lag(
+    a16: &DMatrix<f64>,
+    b16: &DMatrix<f64>,
+    weights: &Weights,
+    motor_q: f64,
+) -> Result<LqrSolution> {
     crate::checks::expect_shape("A (16-state, lagged)", a16, 16, 16)?;
     crate::checks::expect_shape("B (16-state, lagged)", b16, 16, 4)?;
     let w = with_motor_weights(weights, motor_q);
@@ -457,7 +464,12 @@ pub fn design_lqr12_lag(a16: &DMatrix<f64>, b16: &DMatrix<f64>, weights: &Weight
 ///
 /// # Errors
 /// Every error of [`zoh`] and [`dlqr`].
-pub fn design_dlqr8_lag(a12l: &DMatrix<f64>, b12l: &DMatrix<f64>, weights: &DiscreteWeights, motor_q: f64) -> Result<DiscreteDesign> {
+pub fn design_dlqr8_lag(
+    a12l: &DMatrix<f64>,
+    b12l: &DMatrix<f64>,
+    weights: &DiscreteWeights,
+    motor_q: f64,
+) -> Result<DiscreteDesign> {
     crate::checks::expect_shape("A (8-state + motors)", a12l, 12, 12)?;
     crate::checks::expect_shape("B (8-state + motors)", b12l, 12, 4)?;
     let w = DiscreteWeights {

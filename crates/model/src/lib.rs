@@ -35,7 +35,9 @@ pub mod state;
 
 pub use actuators::{Actuators, MotorCurve};
 pub use error::ModelError;
-pub use linearize::{LinearModel, linearize, linearize_with_motor_lag, reduce_lagged_to_12, reduce_to_8, try_linearize};
+pub use linearize::{
+    LinearModel, linearize, linearize_with_motor_lag, reduce_lagged_to_12, reduce_to_8, try_linearize,
+};
 pub use params::{Vehicle, VehicleError};
 pub use plant::{Kinematics, Plant};
 pub use sensors::{RangeReading, SensorConfig, SensorReadings, SensorSuite};

@@ -15,7 +15,9 @@
 //! flies on estimates, whose dynamics are not in this analysis).
 
 use crate::design::{DesignError, Designed};
-use hoverlab_design::analysis::{ClosedLoop, Feedback, LoopMargins, LoopSystem, MotorEstimator, PlantAsFlown, loop_margins};
+use hoverlab_design::analysis::{
+    ClosedLoop, Feedback, LoopMargins, LoopSystem, MotorEstimator, PlantAsFlown, loop_margins,
+};
 use hoverlab_design::paper::{ControllerConfig, DesignPlant};
 use hoverlab_flight::control::state8;
 use hoverlab_model::Vehicle;
@@ -102,7 +104,11 @@ pub fn plants_as_flown(vehicle: &Vehicle, latency_s: f64) -> (PlantAsFlown, Plan
 
 /// The feedback of a designed law as the analysis takes it: K on the selected plant
 /// states, and the rotor-speed estimator for a lag-aware law.
-pub fn feedback_of<const N: usize>(k: &nalgebra::SMatrix<f64, 4, N>, n_states: usize, motor: Option<MotorEstimator>) -> Feedback {
+pub fn feedback_of<const N: usize>(
+    k: &nalgebra::SMatrix<f64, 4, N>,
+    n_states: usize,
+    motor: Option<MotorEstimator>,
+) -> Feedback {
     Feedback {
         k: DMatrix::from_fn(4, N, |i, j| k[(i, j)]),
         select: (0..n_states).collect(),
@@ -115,7 +121,12 @@ pub fn feedback_of<const N: usize>(k: &nalgebra::SMatrix<f64, 4, N>, n_states: u
 ///
 /// # Errors
 /// A design that fails, a bad latency or rate.
-pub fn analyze(vehicle: &Vehicle, config: &ControllerConfig, latency_s: f64, control_hz: f64) -> Result<PlantAnalysis, DesignError> {
+pub fn analyze(
+    vehicle: &Vehicle,
+    config: &ControllerConfig,
+    latency_s: f64,
+    control_hz: f64,
+) -> Result<PlantAnalysis, DesignError> {
     if !(control_hz.is_finite() && control_hz > 0.0) {
         return Err(DesignError(format!("control rate {control_hz} Hz must be > 0")));
     }
@@ -156,7 +167,11 @@ pub fn analyze(vehicle: &Vehicle, config: &ControllerConfig, latency_s: f64, con
     let mut sampled8 = Vec::new();
     let mut margin_loop = None;
     for hz in rates(control_hz) {
-        let d = if hz == control_hz { d0.clone() } else { Designed::with_config(vehicle, config, hz)? };
+        let d = if hz == control_hz {
+            d0.clone()
+        } else {
+            Designed::with_config(vehicle, config, hz)?
+        };
         let l = p12.sampled_loop(&fb8(&d), 1.0 / hz).map_err(err)?;
         sampled8.push(AtRate {
             rate_hz: hz,

@@ -21,10 +21,9 @@ use crate::design::{ControllerState, Designed, state8_of};
 use crate::outcome::{Limits, Outcome, OutcomeKind, OutcomeMonitor};
 use crate::scenario::{AccelerometerModel, ControllerKind, RangeFinderChoice, Scenario};
 use crate::series::{Row, Series};
-use hoverlab_flight::control::state12;
-use std::collections::VecDeque;
 use hoverlab_flight::attitude::{euler_from_quaternion, quaternion_from_euler, wrap_pi};
 use hoverlab_flight::calibration::StartupCalibration;
+use hoverlab_flight::control::state12;
 use hoverlab_flight::estimators::any::{AnyEstimator, FilterParams};
 use hoverlab_flight::estimators::{AttitudeEstimator, FilterKind};
 use hoverlab_flight::filters::FirstOrderFilter;
@@ -33,6 +32,7 @@ use hoverlab_model::params::RangeFinderMode;
 use hoverlab_model::sensors::accelerometer::AccelModel;
 use hoverlab_model::{Kinematics, Plant, PlantState, SensorConfig, SensorReadings, SensorSuite, Vehicle};
 use nalgebra::{UnitQuaternion, Vector3};
+use std::collections::VecDeque;
 
 /// What to keep from a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -365,7 +365,9 @@ impl<'a> Loop<'a> {
         let t = i as f64 * self.dt;
         let x_ref = self.sc.reference_at(t, &self.initial_ref);
         let pwm = match self.sc.controller.kind {
-            ControllerKind::Lqr12 => self.designed.lqr12_command(&self.plant.state, &x_ref, &mut self.controller),
+            ControllerKind::Lqr12 => self
+                .designed
+                .lqr12_command(&self.plant.state, &x_ref, &mut self.controller),
             ControllerKind::Dlqr8 => {
                 let est = self.filters[0].estimate();
                 let bias = est.gyro_bias.unwrap_or(self.bias0);

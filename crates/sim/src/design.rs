@@ -55,7 +55,11 @@ pub struct ControllerState {
 #[error("control design: {0}")]
 pub struct DesignError(pub String);
 
-fn law<const N: usize>(s: &hoverlab_design::LqrSolution, pwm0: [f64; 4], limits: PwmLimits<f64>) -> Result<LqrLaw<f64, N>, DesignError> {
+fn law<const N: usize>(
+    s: &hoverlab_design::LqrSolution,
+    pwm0: [f64; 4],
+    limits: PwmLimits<f64>,
+) -> Result<LqrLaw<f64, N>, DesignError> {
     let fixed = FixedLqr::<N, 4>::try_from(s).map_err(|e| DesignError(e.to_string()))?;
     LqrLaw::new(fixed.k, pwm0, limits).map_err(|e| DesignError(format!("{e}")))
 }
@@ -89,8 +93,8 @@ impl Designed {
                 let (a12l, b12l) = hoverlab_model::reduce_lagged_to_12(&m16);
                 let l16 = design_lqr12_lag(&m16.a, &m16.b, &config.lqr12, config.motor_q).map_err(err)?;
                 let l8 = design_dlqr8_lag(&a12l, &b12l, &w8, config.motor_q).map_err(err)?;
-                let motor = MotorLagModel::new(vehicle.motors.tau_s, vehicle.motors.gain_rad_s_per_us, w8.ts_s)
-                    .map_err(err)?;
+                let motor =
+                    MotorLagModel::new(vehicle.motors.tau_s, vehicle.motors.gain_rad_s_per_us, w8.ts_s).map_err(err)?;
                 let laws = LagLaws {
                     law16: law(&l16, pwm0, limits)?,
                     law8: law(&l8.lqr, pwm0, limits)?,

@@ -12,8 +12,8 @@ use crate::closed_loop::{RunError, RunOptions, RunOutput, build_filter, calibrat
 use crate::design::Designed;
 use crate::metrics::{ErrorStats, settling_time, wrap_pi};
 use crate::scenario::{
-    AccelerometerModel, ActuatorConfig, LimitsConfig, ControllerConfig, ControllerKind, Estimators, Initial, Noise, RangeFinderChoice, Rates,
-    Scenario, Setpoint,
+    AccelerometerModel, ActuatorConfig, ControllerConfig, ControllerKind, Estimators, Initial, LimitsConfig, Noise,
+    RangeFinderChoice, Rates, Scenario, Setpoint,
 };
 use hoverlab_flight::ImuSample;
 use hoverlab_flight::estimators::{AttitudeEstimator, FilterKind};

@@ -134,13 +134,7 @@ impl OutcomeMonitor {
 
     /// `None` while within every limit, else the outcome at time `t_s`.
     pub fn check(&mut self, s: &PlantState, t_s: f64) -> Option<Outcome> {
-        let end = |outcome, reason: String| {
-            Some(Outcome {
-                outcome,
-                t_s,
-                reason,
-            })
-        };
+        let end = |outcome, reason: String| Some(Outcome { outcome, t_s, reason });
         let finite = s.pos_ned.iter().all(|x| x.is_finite())
             && s.vel_body.iter().all(|x| x.is_finite())
             && s.omega_body.iter().all(|x| x.is_finite())
@@ -155,7 +149,10 @@ impl OutcomeMonitor {
             ("body rate", s.omega_body.amax(), RATE_BOUND_RAD_S, "rad/s"),
         ] {
             if v > bound {
-                return end(OutcomeKind::Diverged, format!("{name} {v:.3e} {unit} beyond the bound {bound:e} {unit}"));
+                return end(
+                    OutcomeKind::Diverged,
+                    format!("{name} {v:.3e} {unit} beyond the bound {bound:e} {unit}"),
+                );
             }
         }
         let z = s.pos_ned.z;
@@ -248,7 +245,8 @@ mod tests {
         let mut s = at(-1.0);
         s.q_body_to_world = UnitQuaternion::from_euler_angles(0.0, 59f64.to_radians(), 0.0);
         assert_eq!(m.check(&s, 0.0), None);
-        s.q_body_to_world = UnitQuaternion::from_euler_angles(1.0, 0.0, 0.0) * UnitQuaternion::from_euler_angles(0.0, 0.6, 0.0);
+        s.q_body_to_world =
+            UnitQuaternion::from_euler_angles(1.0, 0.0, 0.0) * UnitQuaternion::from_euler_angles(0.0, 0.6, 0.0);
         // tilt of roll 1.0 then pitch 0.6: cos(tilt) = cos 1.0 cos 0.6 (63.5°)
         let o = m.check(&s, 1.0).unwrap();
         assert_eq!(o.outcome, OutcomeKind::LostControl);

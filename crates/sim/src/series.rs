@@ -195,7 +195,13 @@ mod tests {
         });
         let text = s.to_csv();
         let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-        let row: Vec<f64> = text.lines().nth(1).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+        let row: Vec<f64> = text
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
         assert_eq!(header.len(), row.len());
         let at = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
         assert_eq!((at("t_s"), at("pwm_3")), (0.01, 1254.0));

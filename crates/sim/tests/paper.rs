@@ -20,7 +20,11 @@ fn tables_iii_and_vii_match_the_paper_within_a_factor_of_2() {
     // beyond 60°, no NaN), and every trial is listed
     let not_ok: Vec<_> = s.outcomes.iter().filter(|o| !o.outcome.is_ok()).collect();
     assert!(s.all_ok && not_ok.is_empty(), "{not_ok:?}");
-    assert_eq!(s.outcomes.len(), 2 * 5, "fig7, table7 ekf/mekf, fig15 real/ideal × 2 seeds");
+    assert_eq!(
+        s.outcomes.len(),
+        2 * 5,
+        "fig7, table7 ekf/mekf, fig15 real/ideal × 2 seeds"
+    );
     let ekf = &s.table3["ekf"];
     let lkf = &s.table3["linear-kf"];
     // Table III, EKF: φ 2.02°, θ 1.78° (std)

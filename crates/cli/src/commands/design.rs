@@ -11,8 +11,8 @@
 use crate::common::VehicleArg;
 use anyhow::{Context, Result};
 use hoverlab_design::LqrSolution;
-use hoverlab_design::paper::{self, ControllerConfig, ControllerFile, DiscreteDesign};
 use hoverlab_design::analysis::PlantAsFlown;
+use hoverlab_design::paper::{self, ControllerConfig, ControllerFile, DiscreteDesign};
 use hoverlab_model::{LinearModel, reduce_to_8, try_linearize};
 use hoverlab_sim::analysis::{self, PlantAnalysis};
 use nalgebra::DMatrix;
@@ -361,7 +361,10 @@ fn margins_text(o: &mut String, m: &hoverlab_design::analysis::LoopMargins) {
         "loop", "GM upper", "GM lower", "PM (deg)", "DM (ms)", "disk α", "disk gain range", "disk PM"
     );
     let names = ["PWM1", "PWM2", "PWM3", "PWM4", "all four"];
-    for (name, x) in names.iter().zip(m.per_input.iter().chain(std::iter::once(&m.all_inputs))) {
+    for (name, x) in names
+        .iter()
+        .zip(m.per_input.iter().chain(std::iter::once(&m.all_inputs)))
+    {
         let _ = writeln!(
             o,
             "  {:>8} {:>9} {:>9} {:>9} {:>10} {:>8.4} {:>8.3}–{:<8.3} {:>7.2}°",
@@ -415,10 +418,16 @@ fn as_flown_text(o: &mut String, a: &PlantAnalysis) {
         }
         match c.margins_ts_s {
             None => {
-                let _ = writeln!(o, "  margins of the continuous loop (loop broken at each PWM input, then all four):");
+                let _ = writeln!(
+                    o,
+                    "  margins of the continuous loop (loop broken at each PWM input, then all four):"
+                );
             }
             Some(ts) => {
-                let _ = writeln!(o, "  margins of the loop sampled at Ts = {ts} s (loop broken at each PWM input, then all four):");
+                let _ = writeln!(
+                    o,
+                    "  margins of the loop sampled at Ts = {ts} s (loop broken at each PWM input, then all four):"
+                );
             }
         }
         margins_text(o, &c.margins);

@@ -53,8 +53,16 @@ fn unwrapped_phase_deg(v: &[nalgebra::Complex<f64>]) -> Vec<f64> {
 /// Bode magnitude and phase of each input's loop; the crossovers marked.
 fn bode(name: &str, c: &ControllerAnalysis) -> (Plot<'static>, Plot<'static>) {
     let l = &c.margin_loop;
-    let mut mag = empty_plot(format!("{name}: Bode magnitude of L at each PWM input"), "log10 ω (rad/s)", "|L| (dB)");
-    let mut ph = empty_plot(format!("{name}: Bode phase of L at each PWM input"), "log10 ω (rad/s)", "∠L (deg)");
+    let mut mag = empty_plot(
+        format!("{name}: Bode magnitude of L at each PWM input"),
+        "log10 ω (rad/s)",
+        "|L| (dB)",
+    );
+    let mut ph = empty_plot(
+        format!("{name}: Bode phase of L at each PWM input"),
+        "log10 ω (rad/s)",
+        "∠L (deg)",
+    );
     let mut gm_x = Vec::new();
     let mut gm_y = Vec::new();
     let mut pm_x = Vec::new();
@@ -98,7 +106,11 @@ fn bode(name: &str, c: &ControllerAnalysis) -> (Plot<'static>, Plot<'static>) {
 
 fn nyquist(name: &str, c: &ControllerAnalysis) -> Plot<'static> {
     let l = &c.margin_loop;
-    let mut p = empty_plot(format!("{name}: Nyquist of L at each PWM input (clipped to |L| ≤ 4)"), "Re L", "Im L");
+    let mut p = empty_plot(
+        format!("{name}: Nyquist of L at each PWM input (clipped to |L| ≤ 4)"),
+        "Re L",
+        "Im L",
+    );
     for j in 0..4 {
         let siso = l.siso(j);
         let resp: Vec<_> = curve_omegas(&siso)
@@ -161,7 +173,14 @@ fn pole_map(name: &str, c: &ControllerAnalysis) -> Plot<'static> {
 
 /// The linear closed loop's response to a unit step of the reference of plant
 /// state `r_index` (u_c = −K (x − r)): `z' = (A − B C) z + B C_x r`.
-fn step(l: &LoopSystem, n_plant: usize, r_index: usize, outputs: &[(usize, &str, f64)], seconds: f64, title: &str) -> Result<Plot<'static>> {
+fn step(
+    l: &LoopSystem,
+    n_plant: usize,
+    r_index: usize,
+    outputs: &[(usize, &str, f64)],
+    seconds: f64,
+    title: &str,
+) -> Result<Plot<'static>> {
     let a_cl = l.closed_loop_matrix(1.0);
     let nz = a_cl.nrows();
     let mut r = DMatrix::zeros(nz, 1);
@@ -209,23 +228,63 @@ pub fn write_all(dir: &Path, a: &PlantAnalysis) -> Result<Vec<(PathBuf, String)>
         Ok(())
     };
     let deg = 1f64.to_degrees();
-    for (key, name, c) in [("lqr12", "12-state LQR (continuous)", &a.lqr12), ("dlqr8", "8-state DLQR (sampled)", &a.dlqr8)] {
+    for (key, name, c) in [
+        ("lqr12", "12-state LQR (continuous)", &a.lqr12),
+        ("dlqr8", "8-state DLQR (sampled)", &a.dlqr8),
+    ] {
         let (mag, ph) = bode(name, c);
-        put(&format!("{key}_bode_magnitude.svg"), mag, format!("{name}: |L| at each PWM input, crossovers marked ({}).", margin_words(&c.margins.all_inputs)))?;
-        put(&format!("{key}_bode_phase.svg"), ph, format!("{name}: phase of L at each PWM input."))?;
-        put(&format!("{key}_nyquist.svg"), nyquist(name, c), format!("{name}: Nyquist of L at each PWM input against −1."))?;
-        put(&format!("{key}_poles.svg"), pole_map(name, c), format!("{name}: closed-loop poles on the plant as flown, continuous and sampled at each rate."))?;
+        put(
+            &format!("{key}_bode_magnitude.svg"),
+            mag,
+            format!(
+                "{name}: |L| at each PWM input, crossovers marked ({}).",
+                margin_words(&c.margins.all_inputs)
+            ),
+        )?;
+        put(
+            &format!("{key}_bode_phase.svg"),
+            ph,
+            format!("{name}: phase of L at each PWM input."),
+        )?;
+        put(
+            &format!("{key}_nyquist.svg"),
+            nyquist(name, c),
+            format!("{name}: Nyquist of L at each PWM input against −1."),
+        )?;
+        put(
+            &format!("{key}_poles.svg"),
+            pole_map(name, c),
+            format!("{name}: closed-loop poles on the plant as flown, continuous and sampled at each rate."),
+        )?;
     }
     // steps: lqr12, 1 m in X (states of the 16-state plant: X = 6, θ = 10, Q = 4)
     put(
         "lqr12_step_x.svg",
-        step(&a.lqr12.margin_loop, 16, 6, &[(6, "X (m)", 1.0), (10, "θ (deg)", deg), (4, "Q (deg/s / 10)", deg / 10.0)], 10.0, "12-state LQR on the plant as flown: 1 m step in X")?,
+        step(
+            &a.lqr12.margin_loop,
+            16,
+            6,
+            &[
+                (6, "X (m)", 1.0),
+                (10, "θ (deg)", deg),
+                (4, "Q (deg/s / 10)", deg / 10.0),
+            ],
+            10.0,
+            "12-state LQR on the plant as flown: 1 m step in X",
+        )?,
         "12-state LQR, linear loop on the plant as flown: response to a 1 m step of X_ref.".into(),
     )?;
     // dlqr8: 1 m in Z (state 4 of the 12-state lagged plant), and 10° in ψ (state 7)
     put(
         "dlqr8_step_z.svg",
-        step(&a.dlqr8.margin_loop, 12, 4, &[(4, "Z (m)", 1.0), (0, "W (m/s)", 1.0)], 10.0, "8-state DLQR on the plant as flown: 1 m step in Z")?,
+        step(
+            &a.dlqr8.margin_loop,
+            12,
+            4,
+            &[(4, "Z (m)", 1.0), (0, "W (m/s)", 1.0)],
+            10.0,
+            "8-state DLQR on the plant as flown: 1 m step in Z",
+        )?,
         "8-state DLQR, sampled linear loop on the plant as flown: response to a 1 m step of Z_ref.".into(),
     )?;
     Ok(out)

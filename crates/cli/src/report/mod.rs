@@ -11,8 +11,8 @@ use anyhow::Result;
 use doc::{Block, Doc};
 use hoverlab_model::Vehicle;
 use hoverlab_sim::closed_loop::RunOutput;
-use hoverlab_sim::series::Row;
 use hoverlab_sim::paper::{EulerTable, FigureRuns, HeldRow, Summary};
+use hoverlab_sim::series::Row;
 use plot::{Line, Plot};
 use std::path::Path;
 
