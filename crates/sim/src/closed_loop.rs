@@ -19,11 +19,11 @@
 
 use crate::design::{ControllerState, Designed, state8_of};
 use crate::outcome::{Limits, Outcome, OutcomeKind, OutcomeMonitor};
-use crate::scenario::{AccelerometerModel, ControllerKind, RangeFinderChoice, Scenario};
+use crate::scenario::{AccelerometerModel, ControllerKind, RangeFinderChoice, Scenario, TRUTH_FEEDBACK};
 use crate::series::{Row, Series};
 use hoverlab_flight::attitude::{euler_from_quaternion, quaternion_from_euler, wrap_pi};
 use hoverlab_flight::calibration::StartupCalibration;
-use hoverlab_flight::control::state12;
+use hoverlab_flight::control::{select8, state12};
 use hoverlab_flight::estimators::any::{AnyEstimator, FilterParams};
 use hoverlab_flight::estimators::{AttitudeEstimator, FilterKind};
 use hoverlab_flight::filters::FirstOrderFilter;
@@ -368,6 +368,10 @@ impl<'a> Loop<'a> {
             ControllerKind::Lqr12 => self
                 .designed
                 .lqr12_command(&self.plant.state, &x_ref, &mut self.controller),
+            ControllerKind::Dlqr8 if self.sc.controller.feedback == TRUTH_FEEDBACK => {
+                let x8 = select8(&Designed::state12(&self.plant.state));
+                self.designed.dlqr8_command(&x8, &x_ref, &mut self.controller)
+            }
             ControllerKind::Dlqr8 => {
                 let est = self.filters[0].estimate();
                 let bias = est.gyro_bias.unwrap_or(self.bias0);

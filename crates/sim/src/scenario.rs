@@ -13,7 +13,8 @@
 //! enabled = true
 //! [controller]
 //! kind = "dlqr8"               # or "lqr12" (ideal states)
-//! feedback = "ekf"             # the estimator that feeds dlqr8
+//! feedback = "ekf"             # the estimator that feeds dlqr8, or "truth" (the true states,
+//!                              # as the linear analysis of `hoverlab design` assumes)
 //! range_finder = "real"        # or "ideal" (the paper's idealized sensor)
 //! [estimators]
 //! alongside = ["mekf", "madgwick"]   # scored only
@@ -208,13 +209,17 @@ pub struct ControllerConfig {
     /// `lqr12` or `dlqr8`
     pub kind: ControllerKind,
     /// Estimator feeding `dlqr8` (attitude and bias-corrected rates). Default: `ekf`
-    /// with the paper's feedback tuning, eq. (26).
+    /// with the paper's feedback tuning, eq. (26). [`TRUTH_FEEDBACK`] feeds the true
+    /// states instead (no estimator in the loop).
     #[serde(default = "default_feedback")]
     pub feedback: String,
     /// Range finder feeding the height for `dlqr8`.
     #[serde(default = "default_range_finder")]
     pub range_finder: RangeFinderChoice,
 }
+
+/// `controller.feedback` value that feeds `dlqr8` the true 8 states.
+pub const TRUTH_FEEDBACK: &str = "truth";
 
 fn default_feedback() -> String {
     "ekf".into()
@@ -385,13 +390,13 @@ impl Scenario {
                 ));
             }
         }
-        if self.controller.kind == ControllerKind::Dlqr8 {
+        if self.controller.kind == ControllerKind::Dlqr8 && self.controller.feedback != TRUTH_FEEDBACK {
             match FilterKind::from_name(&self.controller.feedback) {
                 None => {
                     return Err(invalid(
                         "controller.feedback",
                         format!(
-                            "unknown estimator `{}` (known: {})",
+                            "unknown estimator `{}` (known: {}, or `{TRUTH_FEEDBACK}`)",
                             self.controller.feedback,
                             filter_names()
                         ),

@@ -492,6 +492,45 @@ mod tests {
     }
 
     #[test]
+    fn the_paper_12_state_lqr_is_unstable_at_100_and_50_hz_on_the_plant_as_flown() {
+        let d = design(&args(None)).unwrap();
+        let text = to_tables(&d);
+        let section = &text[text.find("== on the plant as flown").unwrap()..];
+        let lqr12 = &section[..section.find("8-state DLQR").unwrap()];
+        for (hz, word) in [
+            ("1000.0", "stable"),
+            ("250.0", "stable"),
+            ("100.0", "UNSTABLE"),
+            ("50.0", "UNSTABLE"),
+        ] {
+            let line = lqr12
+                .lines()
+                .find(|l| l.contains(&format!("sampled at {hz:>6} Hz")))
+                .unwrap_or_else(|| panic!("no {hz} Hz line in\n{lqr12}"));
+            assert!(line.contains(&format!("({word})")), "{line}");
+        }
+        let j = serde_json::to_value(to_json(&d)).unwrap();
+        let a = &j["plant_as_flown"];
+        assert_eq!(shape(&a["A"]), (16, 16));
+        let sampled = a["lqr12"]["sampled"].as_array().unwrap();
+        let at = |hz: f64| sampled.iter().find(|s| s["rate_hz"].as_f64() == Some(hz)).unwrap();
+        assert_eq!(at(100.0)["closed_loop"]["stable"], Value::Bool(false));
+        assert_eq!(at(250.0)["closed_loop"]["stable"], Value::Bool(true));
+        assert_eq!(a["dlqr8"]["margins"]["per_input"].as_array().unwrap().len(), 4);
+        assert!(a["dlqr8"]["margins"]["all_inputs"]["delay_margin_s"].as_f64().unwrap() > 0.0);
+    }
+
+    #[test]
+    fn a_bad_latency_is_an_error_naming_the_flag() {
+        for bad in [-0.001, f64::NAN] {
+            let mut a = args(None);
+            a.latency_s = bad;
+            let msg = format!("{:#}", design(&a).err().expect("must fail"));
+            assert!(msg.contains("--latency-s"), "{msg}");
+        }
+    }
+
+    #[test]
     fn a_bad_controller_file_is_an_error_naming_the_file_and_the_reason() {
         let dir = std::env::temp_dir().join(format!("hoverlab-design-test-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
