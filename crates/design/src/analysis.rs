@@ -572,7 +572,8 @@ pub fn siso_margins(l: &LoopSystem) -> Margins {
 
 /// Eigenvalues of a small complex matrix (capped Schur).
 fn complex_eigenvalues(m: DMatrix<Complex<f64>>) -> Vec<Complex<f64>> {
-    Schur::try_new(m, f64::EPSILON, checks::EIG_MAX_ITER)
+    Schur::try_new(m.clone(), f64::EPSILON, checks::EIG_MAX_ITER)
+        .or_else(|| Schur::try_new(m, checks::EIG_RELAXED_EPS, checks::EIG_MAX_ITER))
         .and_then(|s| s.eigenvalues())
         .map(|v| v.iter().copied().collect())
         .unwrap_or_default()

@@ -135,11 +135,35 @@ pub fn check_input_weight(matrix: &'static str, r: &DMatrix<f64>, m: usize) -> R
 
 /// The eigenvalues of a general real square matrix, from `Schur::try_new`
 /// with an iteration cap, sorted by (re, im) as scipy's fixtures are.
+///
+/// nalgebra's QR iteration can fail to converge on matrices with exact block
+/// structure and repeated eigenvalues (a closed loop with a state estimator,
+/// whose error modes repeat the motor lag −1/τ four times). It then retries with
+/// the deflation threshold [`EIG_RELAXED_EPS`] (eigenvalue errors of order
+/// 1e-12 ‖M‖), and then on `H M H` for up to [`EIG_RETRIES`] fixed Householder
+/// reflectors H (orthogonal similarities: the spectrum is unchanged, the exact
+/// structure that stalls the shifts is not).
 pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>> {
     if m.nrows() == 0 {
         return Ok(Vec::new());
     }
-    let schur = Schur::try_new(m.clone(), f64::EPSILON, EIG_MAX_ITER).ok_or(DesignError::NoConvergence {
+    let n = m.nrows();
+    let attempt = |x: &DMatrix<f64>| {
+        Schur::try_new(x.clone(), f64::EPSILON, EIG_MAX_ITER)
+            .or_else(|| Schur::try_new(x.clone(), EIG_RELAXED_EPS, EIG_MAX_ITER))
+    };
+    let mut schur = attempt(m);
+    for k in 0..EIG_RETRIES {
+        if schur.is_some() {
+            break;
+        }
+        // v_i = 1 + frac((i + 1)(k + 1) φ): fixed directions with no structure
+        let phi = (5f64.sqrt() - 1.0) / 2.0;
+        let v = nalgebra::DVector::from_fn(n, |i, _| 1.0 + (((i + 1) * (k + 1)) as f64 * phi).fract());
+        let h = DMatrix::<f64>::identity(n, n) - (&v * v.transpose()) * (2.0 / v.norm_squared());
+        schur = attempt(&(&h * m * &h));
+    }
+    let schur = schur.ok_or(DesignError::NoConvergence {
         algorithm: "Schur",
         iterations: EIG_MAX_ITER,
         last_change: f64::NAN,
@@ -148,6 +172,11 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>> {
     v.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
     Ok(v)
 }
+
+/// Deflation threshold of [`eigenvalues`]'s second attempt.
+pub const EIG_RELAXED_EPS: f64 = 1e-12;
+/// Orthogonal similarities [`eigenvalues`] tries after a failed QR iteration.
+pub const EIG_RETRIES: usize = 3;
 
 /// Continuous (Re λ < 0) or discrete (|λ| < 1) time.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
