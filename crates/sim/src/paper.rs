@@ -6,7 +6,9 @@ use crate::closed_loop::{RunError, RunOptions, RunOutput};
 use crate::design::{DesignError, Designed};
 use crate::experiments::{self, HeldResult, euler_error_stats_deg, fig15_settling_time_s, held_still, run_trials};
 use crate::metrics::{ErrorStats, OverSeeds};
+use crate::analysis::{PlantAnalysis, analyze};
 use crate::outcome::Outcome;
+use hoverlab_design::paper::{ControllerConfig, DesignPlant};
 use hoverlab_flight::estimators::FilterKind;
 use hoverlab_model::Vehicle;
 use serde::Serialize;
@@ -109,6 +111,13 @@ pub struct Fig7Summary {
     pub closed_loop_eigenvalues: Vec<[f64; 2]>,
     /// final |X − X_ref|, |Y − Y_ref|, |Z − Z_ref| of trial 0 (m)
     pub final_position_error_m: [f64; 3],
+    /// the same loop on the plant as flown (the motor lag of eq. 12 included), continuous:
+    /// closed-loop eigenvalues (re, im)
+    pub closed_loop_eigenvalues_as_flown: Vec<[f64; 2]>,
+    /// the least damping ratio of those eigenvalues' oscillatory pairs
+    pub min_damping_as_flown: f64,
+    /// its frequency (Hz): the ringing of Fig. 7
+    pub min_damping_frequency_hz_as_flown: f64,
 }
 
 /// How one trial of one experiment ended.
@@ -172,6 +181,11 @@ pub struct Summary {
     pub table7_design_noise_diverged: Vec<String>,
     /// Fig. 7
     pub fig7: Fig7Summary,
+    /// the paper's two controllers on the plant as flown (motor lag, zero-order hold at
+    /// 50 Hz and 1 kHz / 250 / 100 Hz, no latency): eigenvalues, spectral radii, margins
+    pub as_flown: PlantAnalysis,
+    /// the same for the lag-aware design (controller file `plant = "lag"`)
+    pub as_flown_lag: PlantAnalysis,
     /// Fig. 15 with the real range finder (primary) and the idealized one
     pub fig15: Fig15Summary,
     /// Fig. 15 with the paper's idealized range finder
@@ -249,7 +263,18 @@ pub fn run_paper(
     let r0 = &fig7_runs[0];
     let last = r0.t.len().saturating_sub(1);
     let final_ref = fig7_sc.reference_at(fig7_sc.duration_s, &[0.0; 12]);
+    let table7_hz = experiments::table7(FilterKind::Ekf).rates.control_hz;
+    let as_flown = analyze(vehicle, &ControllerConfig::default(), 0.0, table7_hz)?;
+    let lag_config = ControllerConfig {
+        plant: DesignPlant::Lag,
+        ..ControllerConfig::default()
+    };
+    let as_flown_lag = analyze(vehicle, &lag_config, 0.0, table7_hz)?;
+    let cont = as_flown.lqr12.continuous.clone().expect("the 12-state LQR has a continuous loop");
     let fig7 = Fig7Summary {
+        closed_loop_eigenvalues_as_flown: cont.eigenvalues.clone(),
+        min_damping_as_flown: cont.min_damping,
+        min_damping_frequency_hz_as_flown: cont.min_damping_frequency_hz,
         closed_loop_stable: max_real < 0.0 && fig7_runs.iter().all(|r| r.outcome.is_ok()),
         max_real_eigenvalue: max_real,
         closed_loop_eigenvalues: designed.eig12.iter().map(|e| [e.0, e.1]).collect(),
@@ -356,6 +381,8 @@ pub fn run_paper(
         fig7,
         fig15: fig15s[0],
         fig15_ideal: fig15s[1],
+        as_flown,
+        as_flown_lag,
         all_ok: outcomes.iter().all(|o| o.outcome.is_ok()),
         outcomes,
         design_noise_outcomes,

@@ -108,7 +108,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let d = design(&args)?;
     if let Some(dir) = &args.plots {
-        crate::report::analysis_plots::write_all(dir, &d.as_flown)
+        crate::report::analysis_plots::write_all(dir, &d.as_flown, "")
             .with_context(|| format!("cannot write the plots into {}", dir.display()))?;
     }
     let text = if args.json {

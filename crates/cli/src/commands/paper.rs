@@ -81,5 +81,18 @@ fn print_tables(s: &hoverlab_sim::paper::Summary) {
         "Fig. 15: settling {:?} s (real range finder, saturated: {}), {:?} s (idealized)",
         s.fig15.settling_time_s, s.fig15.range_finder_saturated, s.fig15_ideal.settling_time_s
     );
+    let ok = s.outcomes.iter().filter(|o| o.outcome.is_ok()).count();
+    println!("outcomes: {ok} of {} closed-loop trials ok", s.outcomes.len());
+    for o in s.outcomes.iter().filter(|o| !o.outcome.is_ok()) {
+        println!("  {} trial {}: {}", o.experiment, o.trial, o.outcome);
+    }
+    let c = s.as_flown.lqr12.continuous.as_ref();
+    println!(
+        "on the plant as flown (motor lag): Fig. 7's least damping {:.3} at {:.2} Hz; DLQR delay margin {:.1} ms (lag-aware design: {:.1} ms)",
+        c.map_or(f64::NAN, |c| c.min_damping),
+        c.map_or(f64::NAN, |c| c.min_damping_frequency_hz),
+        s.as_flown.dlqr8.margins.all_inputs.delay_margin_s.unwrap_or(f64::NAN) * 1e3,
+        s.as_flown_lag.dlqr8.margins.all_inputs.delay_margin_s.unwrap_or(f64::NAN) * 1e3
+    );
     println!("{} seed(s), {:.1} s", s.seeds, s.elapsed_s);
 }

@@ -9,7 +9,7 @@ use anyhow::Result;
 use hoverlab_design::analysis::{LoopSystem, Margins};
 use hoverlab_sim::analysis::{ControllerAnalysis, PlantAnalysis};
 use nalgebra::DMatrix;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Frequency points of a Bode or Nyquist curve.
 const CURVE_POINTS: usize = 600;
@@ -196,13 +196,17 @@ fn step(
         Some(_) => (a_cl, b_r),
     };
     let n = (seconds / dt).round() as usize;
+    // plot at most about CURVE_POINTS points per line
+    let every = (n / CURVE_POINTS).max(1);
     let mut z = DMatrix::zeros(nz, 1);
-    let mut t = Vec::with_capacity(n);
-    let mut ys: Vec<Vec<f64>> = vec![Vec::with_capacity(n); outputs.len()];
+    let mut t = Vec::new();
+    let mut ys: Vec<Vec<f64>> = vec![Vec::new(); outputs.len()];
     for k in 0..n {
-        t.push(k as f64 * dt);
-        for (y, (i, _, scale)) in ys.iter_mut().zip(outputs) {
-            y.push(z[(*i, 0)] * scale);
+        if k % every == 0 {
+            t.push(k as f64 * dt);
+            for (y, (i, _, scale)) in ys.iter_mut().zip(outputs) {
+                y.push(z[(*i, 0)] * scale);
+            }
         }
         z = &phi * &z + &gamma;
     }
@@ -217,14 +221,25 @@ fn step(
     Ok(p)
 }
 
-/// Every analysis plot, written as SVG into `dir`; returns (file, caption) pairs.
-pub fn write_all(dir: &Path, a: &PlantAnalysis) -> Result<Vec<(PathBuf, String)>> {
+/// One written plot.
+pub struct Written {
+    /// file name inside the directory
+    pub file: String,
+    /// the SVG text
+    pub svg: String,
+    /// caption
+    pub caption: String,
+}
+
+/// Every analysis plot, written as SVG into `dir`, each file name starting with `prefix`.
+pub fn write_all(dir: &Path, a: &PlantAnalysis, prefix: &str) -> Result<Vec<Written>> {
     std::fs::create_dir_all(dir)?;
     let mut out = Vec::new();
     let mut put = |file: &str, p: Plot, caption: String| -> Result<()> {
-        let path = dir.join(file);
-        write_atomic(&path, render_svg(&p)?.as_bytes())?;
-        out.push((path, caption));
+        let file = format!("{prefix}{file}");
+        let svg = render_svg(&p)?;
+        write_atomic(&dir.join(&file), svg.as_bytes())?;
+        out.push(Written { file, svg, caption });
         Ok(())
     };
     let deg = 1f64.to_degrees();

@@ -216,16 +216,40 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
     let mut figs = Figures { dir, doc: &mut doc };
     let r7 = &runs.fig7;
 
+    outcome_section(figs.doc, s);
     figs.doc
         .push(Block::Heading(2, "Fig. 7 — 12-state LQR with ideal sensors".into()));
     figs.doc.push(Block::Paragraph(format!(
-        "Closed-loop eigenvalues of A − B K: all in the left half-plane: **{}** (largest real part {:.4}). Final position error of trial 0: {:.3}, {:.3}, {:.3} m. The references excite X, Y, Z and ψ (to 120°), with translations while rotated.",
+        "Closed-loop eigenvalues of A − B K on the paper's rigid model (eq. 13): all in the left half-plane: **{}** (largest real part {:.4}). On the plant as flown — the same gain with the motor lag of eq. (12), τ = {} s — the loop is still stable but its least-damped pair has ζ = {:.3} at {:.2} Hz: the ringing after every step in the figures below (see the control analysis section). Final position error of trial 0: {:.3}, {:.3}, {:.3} m. The references excite X, Y, Z and ψ (to 120°), with translations while rotated. The loop runs at 1 kHz (sampled there, spectral radius {:.4}).",
         s.fig7.closed_loop_stable,
         s.fig7.max_real_eigenvalue,
+        s.as_flown.motor_tau_s,
+        s.fig7.min_damping_as_flown,
+        s.fig7.min_damping_frequency_hz_as_flown,
         s.fig7.final_position_error_m[0],
         s.fig7.final_position_error_m[1],
-        s.fig7.final_position_error_m[2]
+        s.fig7.final_position_error_m[2],
+        s.as_flown
+            .lqr12
+            .sampled
+            .iter()
+            .find(|r| r.rate_hz == 1000.0)
+            .map_or(f64::NAN, |r| r.closed_loop.stability_measure)
     )));
+    let poles: Vec<Vec<String>> = s
+        .fig7
+        .closed_loop_eigenvalues_as_flown
+        .iter()
+        .filter(|e| e[1] >= 0.0)
+        .map(|e| {
+            let zeta = -e[0] / e[0].hypot(e[1]);
+            vec![format!("{:.4}", e[0]), format!("{:.4}", e[1]), format!("{:.3}", zeta), format!("{:.2}", e[1] / std::f64::consts::TAU)]
+        })
+        .collect();
+    figs.doc.push(Block::Table(
+        vec!["Re (1/s)".into(), "Im (rad/s), ≥ 0".into(), "damping ζ".into(), "frequency (Hz)".into()],
+        poles,
+    ));
     figs.add(
         "fig7_position.svg",
         plot(
@@ -527,6 +551,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             ),
         )?;
     }
+    analysis_section(&mut figs, s)?;
     figs.doc.push(Block::Heading(2, "Files".into()));
     figs.doc.push(Block::Paragraph(
         "`summary.json` holds every table number; `fig7.csv`, `table7-*.csv` and `fig15-*.csv` hold every series of trial 0 (truth, estimates, sensor readings, commands, motor speeds).".into(),
@@ -542,5 +567,104 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         &dir.join("report.html"),
         doc.to_html("hoverlab paper report").as_bytes(),
     )?;
+    Ok(())
+}
+
+fn outcome_section(doc: &mut Doc, s: &Summary) {
+    doc.push(Block::Heading(2, "Outcomes".into()));
+    let not_ok: Vec<&hoverlab_sim::paper::TrialOutcome> = s.outcomes.iter().filter(|o| !o.outcome.is_ok()).collect();
+    doc.push(Block::Paragraph(format!(
+        "Every closed-loop trial is checked after each physics step for ground contact (crashed), tilt beyond 60° (lost control), NaN or a state bound (diverged). Paper experiments: {} of {} trials `ok`{}. Design-noise variants: {} of {} `ok`.",
+        s.outcomes.len() - not_ok.len(),
+        s.outcomes.len(),
+        if not_ok.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " — not ok: {}",
+                not_ok
+                    .iter()
+                    .map(|o| format!("{} trial {} {}", o.experiment, o.trial, o.outcome))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        },
+        s.design_noise_outcomes.iter().filter(|o| o.outcome.is_ok()).count(),
+        s.design_noise_outcomes.len()
+    )));
+}
+
+fn rate_row(design: &str, name: &str, c: &hoverlab_sim::analysis::ControllerAnalysis) -> Vec<String> {
+    let mut row = vec![design.to_string(), name.to_string()];
+    row.push(c.continuous.as_ref().map_or("—".into(), |cl| format!("{:.3} ({:.3} at {:.1} Hz)", cl.stability_measure, cl.min_damping, cl.min_damping_frequency_hz)));
+    for hz in [1000.0, 250.0, 100.0, 50.0] {
+        row.push(c.sampled.iter().find(|r| r.rate_hz == hz).map_or("—".into(), |r| {
+            format!("{:.4}{}", r.closed_loop.stability_measure, if r.closed_loop.stable { "" } else { " **unstable**" })
+        }));
+    }
+    row
+}
+
+fn margin_rows(design: &str, name: &str, m: &hoverlab_design::analysis::LoopMargins) -> Vec<Vec<String>> {
+    let f = |x: Option<f64>, k: f64, d: usize| x.map_or("none".into(), |v| format!("{:.d$}", v * k));
+    let names = ["PWM1", "PWM2", "PWM3", "PWM4", "all four"];
+    names
+        .iter()
+        .zip(m.per_input.iter().chain(std::iter::once(&m.all_inputs)))
+        .map(|(input, x)| {
+            vec![
+                design.to_string(),
+                name.to_string(),
+                input.to_string(),
+                f(x.gain_margin_upper, 1.0, 3),
+                f(x.gain_margin_lower, 1.0, 3),
+                f(x.phase_margin_deg, 1.0, 2),
+                f(x.delay_margin_s, 1e3, 2),
+                format!("{:.3}", x.disk_margin),
+            ]
+        })
+        .collect()
+}
+
+fn analysis_section(figs: &mut Figures, s: &Summary) -> Result<()> {
+    figs.doc.push(Block::Heading(2, "Control analysis on the plant as flown".into()));
+    figs.doc.push(Block::Paragraph(format!(
+        "The paper designs both controllers on its rigid model (eq. 13), in which the rotors follow the PWM at once. The vehicle it flies has the motor lag of eq. (12) (τ = {} s) and a zero-order hold at the control rate. Below, each controller on that plant (16 states: eq. 13 plus the four rotor speeds): the continuous loop's largest real part and least damping, the sampled loop's spectral radius at each rate (the 12-state gain as designed; the DLQR designed at each rate, on the 8-state loop), and the margins with the loop broken at each PWM input (the others closed) and at all four at once (the same gain, phase or delay on each). Latency {} s. The lag-aware design (controller file `plant = \"lag\"`) is designed on the lagged plant and estimates the rotor speeds from the commands it sends. Margins agree with python-control's to 1e-6 (`crates/design/tests/margins.rs`). The margin-vs-simulator and rate-vs-simulator tests are `crates/sim/tests/margins_predict.rs` and `sampling_predict.rs`.",
+        s.as_flown.motor_tau_s, s.as_flown.latency_s
+    )));
+    let mut rows = Vec::new();
+    for (design, a) in [("paper (rigid)", &s.as_flown), ("lag-aware", &s.as_flown_lag)] {
+        rows.push(rate_row(design, "12-state LQR", &a.lqr12));
+        rows.push(rate_row(design, "8-state DLQR", &a.dlqr8));
+    }
+    figs.doc.push(Block::Table(
+        ["design", "controller", "continuous max Re (least ζ)", "ρ 1 kHz", "ρ 250 Hz", "ρ 100 Hz", "ρ 50 Hz"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect(),
+        rows,
+    ));
+    let mut rows = Vec::new();
+    for (design, a) in [("paper (rigid)", &s.as_flown), ("lag-aware", &s.as_flown_lag)] {
+        rows.extend(margin_rows(design, "12-state LQR (continuous)", &a.lqr12.margins));
+        rows.extend(margin_rows(design, "8-state DLQR (50 Hz)", &a.dlqr8.margins));
+    }
+    figs.doc.push(Block::Table(
+        ["design", "loop", "broken at", "GM upper", "GM lower", "PM (deg)", "delay margin (ms)", "disk α"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect(),
+        rows,
+    ));
+    for (prefix, a) in [("analysis_", &s.as_flown), ("analysis_lag_", &s.as_flown_lag)] {
+        for w in analysis_plots::write_all(figs.dir, a, prefix)? {
+            let caption = if prefix == "analysis_lag_" { format!("Lag-aware design — {}", w.caption) } else { format!("Paper design — {}", w.caption) };
+            figs.doc.push(Block::Figure {
+                file: w.file,
+                svg: w.svg,
+                caption,
+            });
+        }
+    }
     Ok(())
 }
