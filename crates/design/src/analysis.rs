@@ -716,7 +716,7 @@ mod tests {
         // |L(jω)| = 1 at ω_c² = (√(1 + 4k²) − 1)/2; PM = 90° − atan(ω_c); no phase crossover.
         let k = 2.0;
         let m = siso_margins(&integrator_lag(k));
-        let wc = (((1.0 + 4.0 * k * k) as f64).sqrt() - 1.0) / 2.0;
+        let wc = ((1.0 + 4.0 * k * k).sqrt() - 1.0) / 2.0;
         let wc = wc.sqrt();
         let pm = 90.0 - wc.atan().to_degrees();
         assert_eq!(m.gain_crossovers.len(), 1);

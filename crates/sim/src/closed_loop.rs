@@ -425,9 +425,14 @@ impl<'a> Loop<'a> {
         let truth = self.plant.state.euler();
         let tru = [truth.roll, truth.pitch, truth.yaw];
         self.t.push(t);
-        for k in 0..3 {
-            self.truth_euler[k].push(tru[k]);
-            self.truth_pos[k].push(self.plant.state.pos_ned[k]);
+        for ((column, pos), (angle, x)) in self
+            .truth_euler
+            .iter_mut()
+            .zip(self.truth_pos.iter_mut())
+            .zip(tru.iter().zip(self.plant.state.pos_ned.iter()))
+        {
+            column.push(*angle);
+            pos.push(*x);
         }
         let mut out = Vec::with_capacity(self.filters.len());
         for (f, tr) in self.filters.iter_mut().zip(self.traces.iter_mut()) {

@@ -2,11 +2,11 @@
 //! the numbers of its tables (with mean ± std over seeds) and the runs of trial 0
 //! for the figures.
 
+use crate::analysis::{PlantAnalysis, analyze};
 use crate::closed_loop::{RunError, RunOptions, RunOutput};
 use crate::design::{DesignError, Designed};
 use crate::experiments::{self, HeldResult, euler_error_stats_deg, fig15_settling_time_s, held_still, run_trials};
 use crate::metrics::{ErrorStats, OverSeeds};
-use crate::analysis::{PlantAnalysis, analyze};
 use crate::outcome::Outcome;
 use hoverlab_design::paper::{ControllerConfig, DesignPlant};
 use hoverlab_flight::estimators::FilterKind;
@@ -270,7 +270,11 @@ pub fn run_paper(
         ..ControllerConfig::default()
     };
     let as_flown_lag = analyze(vehicle, &lag_config, 0.0, table7_hz)?;
-    let cont = as_flown.lqr12.continuous.clone().expect("the 12-state LQR has a continuous loop");
+    let cont = as_flown
+        .lqr12
+        .continuous
+        .clone()
+        .expect("the 12-state LQR has a continuous loop");
     let fig7 = Fig7Summary {
         closed_loop_eigenvalues_as_flown: cont.eigenvalues.clone(),
         min_damping_as_flown: cont.min_damping,

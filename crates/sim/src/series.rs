@@ -41,8 +41,11 @@ pub struct Row {
     pub estimates_deg: Vec<[f64; 3]>,
 }
 
-/// The fixed columns, in CSV order, with the field each reads.
-const FIXED: [(&str, fn(&Row) -> f64); 36] = [
+/// A CSV column: its name and the field it reads.
+type Column = (&'static str, fn(&Row) -> f64);
+
+/// The fixed columns, in CSV order.
+const FIXED: [Column; 36] = [
     ("t_s", |r| r.t_s),
     ("x_m", |r| r.pos_ned_m[0]),
     ("y_m", |r| r.pos_ned_m[1]),

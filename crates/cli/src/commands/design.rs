@@ -38,7 +38,7 @@ pub struct Args {
     /// Input latency of the plant as flown (s): compute + ESC delay of every command.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     latency_s: f64,
-    /// Configured control rate (Hz) of the plant-as-flown analysis; default 1 / [dlqr8] ts_s.
+    /// Configured control rate (Hz) of the plant-as-flown analysis; default 1 / `[dlqr8] ts_s`.
     #[arg(long, value_name = "HZ")]
     control_hz: Option<f64>,
     /// Write Bode, Nyquist, pole-map and step-response SVGs into DIR.

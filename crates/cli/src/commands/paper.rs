@@ -92,7 +92,13 @@ fn print_tables(s: &hoverlab_sim::paper::Summary) {
         c.map_or(f64::NAN, |c| c.min_damping),
         c.map_or(f64::NAN, |c| c.min_damping_frequency_hz),
         s.as_flown.dlqr8.margins.all_inputs.delay_margin_s.unwrap_or(f64::NAN) * 1e3,
-        s.as_flown_lag.dlqr8.margins.all_inputs.delay_margin_s.unwrap_or(f64::NAN) * 1e3
+        s.as_flown_lag
+            .dlqr8
+            .margins
+            .all_inputs
+            .delay_margin_s
+            .unwrap_or(f64::NAN)
+            * 1e3
     );
     println!("{} seed(s), {:.1} s", s.seeds, s.elapsed_s);
 }

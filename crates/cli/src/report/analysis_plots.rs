@@ -111,7 +111,7 @@ fn nyquist(name: &str, c: &ControllerAnalysis) -> Plot<'static> {
         "Re L",
         "Im L",
     );
-    for j in 0..4 {
+    for (j, input) in INPUTS.iter().enumerate() {
         let siso = l.siso(j);
         let resp: Vec<_> = curve_omegas(&siso)
             .iter()
@@ -119,7 +119,7 @@ fn nyquist(name: &str, c: &ControllerAnalysis) -> Plot<'static> {
             .filter(|z| z.norm() <= 4.0)
             .collect();
         p.lines.push(Line {
-            label: INPUTS[j].into(),
+            label: (*input).into(),
             x: resp.iter().map(|z| z.re).collect::<Vec<_>>().into(),
             y: resp.iter().map(|z| z.im).collect(),
         });

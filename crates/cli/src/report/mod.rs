@@ -243,11 +243,21 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         .filter(|e| e[1] >= 0.0)
         .map(|e| {
             let zeta = -e[0] / e[0].hypot(e[1]);
-            vec![format!("{:.4}", e[0]), format!("{:.4}", e[1]), format!("{:.3}", zeta), format!("{:.2}", e[1] / std::f64::consts::TAU)]
+            vec![
+                format!("{:.4}", e[0]),
+                format!("{:.4}", e[1]),
+                format!("{:.3}", zeta),
+                format!("{:.2}", e[1] / std::f64::consts::TAU),
+            ]
         })
         .collect();
     figs.doc.push(Block::Table(
-        vec!["Re (1/s)".into(), "Im (rad/s), ≥ 0".into(), "damping ζ".into(), "frequency (Hz)".into()],
+        vec![
+            "Re (1/s)".into(),
+            "Im (rad/s), ≥ 0".into(),
+            "damping ζ".into(),
+            "frequency (Hz)".into(),
+        ],
         poles,
     ));
     figs.add(
@@ -596,10 +606,19 @@ fn outcome_section(doc: &mut Doc, s: &Summary) {
 
 fn rate_row(design: &str, name: &str, c: &hoverlab_sim::analysis::ControllerAnalysis) -> Vec<String> {
     let mut row = vec![design.to_string(), name.to_string()];
-    row.push(c.continuous.as_ref().map_or("—".into(), |cl| format!("{:.3} ({:.3} at {:.1} Hz)", cl.stability_measure, cl.min_damping, cl.min_damping_frequency_hz)));
+    row.push(c.continuous.as_ref().map_or("—".into(), |cl| {
+        format!(
+            "{:.3} ({:.3} at {:.1} Hz)",
+            cl.stability_measure, cl.min_damping, cl.min_damping_frequency_hz
+        )
+    }));
     for hz in [1000.0, 250.0, 100.0, 50.0] {
         row.push(c.sampled.iter().find(|r| r.rate_hz == hz).map_or("—".into(), |r| {
-            format!("{:.4}{}", r.closed_loop.stability_measure, if r.closed_loop.stable { "" } else { " **unstable**" })
+            format!(
+                "{:.4}{}",
+                r.closed_loop.stability_measure,
+                if r.closed_loop.stable { "" } else { " **unstable**" }
+            )
         }));
     }
     row
@@ -627,7 +646,8 @@ fn margin_rows(design: &str, name: &str, m: &hoverlab_design::analysis::LoopMarg
 }
 
 fn analysis_section(figs: &mut Figures, s: &Summary) -> Result<()> {
-    figs.doc.push(Block::Heading(2, "Control analysis on the plant as flown".into()));
+    figs.doc
+        .push(Block::Heading(2, "Control analysis on the plant as flown".into()));
     figs.doc.push(Block::Paragraph(format!(
         "The paper designs both controllers on its rigid model (eq. 13), in which the rotors follow the PWM at once. The vehicle it flies has the motor lag of eq. (12) (τ = {} s) and a zero-order hold at the control rate. Below, each controller on that plant (16 states: eq. 13 plus the four rotor speeds): the continuous loop's largest real part and least damping, the sampled loop's spectral radius at each rate (the 12-state gain as designed; the DLQR designed at each rate, on the 8-state loop), and the margins with the loop broken at each PWM input (the others closed) and at all four at once (the same gain, phase or delay on each). Latency {} s. The lag-aware design (controller file `plant = \"lag\"`) is designed on the lagged plant and estimates the rotor speeds from the commands it sends. Margins agree with python-control's to 1e-6 (`crates/design/tests/margins.rs`). The margin-vs-simulator and rate-vs-simulator tests are `crates/sim/tests/margins_predict.rs` and `sampling_predict.rs`.",
         s.as_flown.motor_tau_s, s.as_flown.latency_s
@@ -638,10 +658,18 @@ fn analysis_section(figs: &mut Figures, s: &Summary) -> Result<()> {
         rows.push(rate_row(design, "8-state DLQR", &a.dlqr8));
     }
     figs.doc.push(Block::Table(
-        ["design", "controller", "continuous max Re (least ζ)", "ρ 1 kHz", "ρ 250 Hz", "ρ 100 Hz", "ρ 50 Hz"]
-            .iter()
-            .map(|x| x.to_string())
-            .collect(),
+        [
+            "design",
+            "controller",
+            "continuous max Re (least ζ)",
+            "ρ 1 kHz",
+            "ρ 250 Hz",
+            "ρ 100 Hz",
+            "ρ 50 Hz",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect(),
         rows,
     ));
     let mut rows = Vec::new();
@@ -650,15 +678,28 @@ fn analysis_section(figs: &mut Figures, s: &Summary) -> Result<()> {
         rows.extend(margin_rows(design, "8-state DLQR (50 Hz)", &a.dlqr8.margins));
     }
     figs.doc.push(Block::Table(
-        ["design", "loop", "broken at", "GM upper", "GM lower", "PM (deg)", "delay margin (ms)", "disk α"]
-            .iter()
-            .map(|x| x.to_string())
-            .collect(),
+        [
+            "design",
+            "loop",
+            "broken at",
+            "GM upper",
+            "GM lower",
+            "PM (deg)",
+            "delay margin (ms)",
+            "disk α",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect(),
         rows,
     ));
     for (prefix, a) in [("analysis_", &s.as_flown), ("analysis_lag_", &s.as_flown_lag)] {
         for w in analysis_plots::write_all(figs.dir, a, prefix)? {
-            let caption = if prefix == "analysis_lag_" { format!("Lag-aware design — {}", w.caption) } else { format!("Paper design — {}", w.caption) };
+            let caption = if prefix == "analysis_lag_" {
+                format!("Lag-aware design — {}", w.caption)
+            } else {
+                format!("Paper design — {}", w.caption)
+            };
             figs.doc.push(Block::Figure {
                 file: w.file,
                 svg: w.svg,
