@@ -579,6 +579,31 @@ fn complex_eigenvalues(m: DMatrix<Complex<f64>>) -> Vec<Complex<f64>> {
         .unwrap_or_default()
 }
 
+/// From k = 1 (stable), step k by `factor` (> 1 up, < 1 down) until `limit`; at the
+/// first k that is not stable, bisect between it and the last stable one. `None`
+/// when the loop stays stable to the limit.
+fn first_unstable_gain(stable: &dyn Fn(f64) -> Result<bool>, factor: f64, limit: f64) -> Result<Option<f64>> {
+    let (mut k_prev, mut k) = (1.0, factor);
+    while (factor > 1.0 && k < limit) || (factor < 1.0 && k > limit) {
+        if !stable(k)? {
+            // `good` is stable, `bad` is not
+            let (mut good, mut bad) = (k_prev, k);
+            for _ in 0..60 {
+                let mid = 0.5 * (good + bad);
+                if stable(mid)? {
+                    good = mid;
+                } else {
+                    bad = mid;
+                }
+            }
+            return Ok(Some(0.5 * (good + bad)));
+        }
+        k_prev = k;
+        k *= factor;
+    }
+    Ok(None)
+}
+
 /// The margins of the four loops broken at once, for the same perturbation on every
 /// channel (a uniform gain `k`, phase `e^{−jφ}`, delay, or disk perturbation `f`):
 /// the closed loop fails where `det(I + f L(jω)) = 0`, i.e. where `−1/f` is an
@@ -603,37 +628,8 @@ pub fn uniform_margins(l: &LoopSystem) -> Result<Margins> {
     };
     let mut m = Margins::default();
     if stable(1.0)? {
-        // upper: scan 1 → 1e3 by 1 %, then bisect
-        let mut k_prev = 1.0;
-        let mut k = 1.01;
-        while k < 1e3 {
-            if !stable(k)? {
-                let (mut a, mut b) = (k_prev, k);
-                for _ in 0..60 {
-                    let mid = 0.5 * (a + b);
-                    if stable(mid)? { a = mid } else { b = mid }
-                }
-                m.gain_margin_upper = Some(0.5 * (a + b));
-                break;
-            }
-            k_prev = k;
-            k *= 1.01;
-        }
-        let mut k_prev = 1.0;
-        let mut k = 1.0 / 1.01;
-        while k > 1e-3 {
-            if !stable(k)? {
-                let (mut a, mut b) = (k, k_prev);
-                for _ in 0..60 {
-                    let mid = 0.5 * (a + b);
-                    if stable(mid)? { b = mid } else { a = mid }
-                }
-                m.gain_margin_lower = Some(0.5 * (a + b));
-                break;
-            }
-            k_prev = k;
-            k /= 1.01;
-        }
+        m.gain_margin_upper = first_unstable_gain(&stable, 1.01, 1e3)?;
+        m.gain_margin_lower = first_unstable_gain(&stable, 1.0 / 1.01, 1e-3)?;
     }
     let sweep = l.sweep();
     let moduli = |w: f64| -> Vec<Complex<f64>> {

@@ -2,37 +2,16 @@
 //! results independent of the thread count).
 
 use hoverlab_model::Vehicle;
-use hoverlab_sim::scenario::Scenario;
 use hoverlab_sim::{Designed, RunOptions, run};
 
-fn scenario(text: &str) -> Scenario {
-    Scenario::from_toml(text).unwrap()
-}
+mod common;
 
 #[test]
 fn lqr12_tracks_a_1_m_x_step_within_5_percent() {
     // GIVEN the 12-state LQR on ideal states, hovering at 1 m, run as the
     // continuous controller it is designed as (at the physics rate; at 50 Hz the
     // zero-order hold destabilizes its fastest closed-loop poles, −182 rad/s)
-    let sc = scenario(
-        r#"
-name = "x-step"
-duration_s = 20.0
-calibration_s = 0.0
-[rates]
-control_hz = 1000.0
-[noise]
-enabled = false
-[controller]
-kind = "lqr12"
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-[[reference]]
-t_s = 1.0
-x_m = 1.0
-"#,
-    );
+    let sc = common::x_step_scenario(1000.0, 20.0);
     let v = Vehicle::default();
     let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
     // WHEN X steps by 1 m

@@ -7,37 +7,14 @@
 
 use hoverlab_design::paper::{ControllerConfig, DesignPlant};
 use hoverlab_model::Vehicle;
+use hoverlab_sim::RunOutput;
 use hoverlab_sim::analysis::analyze;
-use hoverlab_sim::{Designed, RunOptions, RunOutput, Scenario, run};
+
+mod common;
+use common::x_step;
 
 fn lag_config() -> ControllerConfig {
     ControllerConfig::from_toml("plant = \"lag\"\n").unwrap()
-}
-
-fn x_step(config: &ControllerConfig, control_hz: f64) -> RunOutput {
-    let sc = Scenario::from_toml(&format!(
-        r#"
-name = "x-step"
-duration_s = 15.0
-calibration_s = 0.0
-[rates]
-control_hz = {control_hz:.1}
-[noise]
-enabled = false
-[controller]
-kind = "lqr12"
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-[[reference]]
-t_s = 1.0
-x_m = 1.0
-"#
-    ))
-    .unwrap();
-    let v = Vehicle::default();
-    let d = Designed::with_config(&v, config, control_hz).unwrap();
-    run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap()
 }
 
 /// |DFT| of the pitch rate q (deg/s, mean removed) from 1 s to 7 s after the step, at `f_hz`.
@@ -91,8 +68,8 @@ fn the_lag_aware_12_state_lqr_damps_every_oscillatory_pole_to_0_3() {
 
 #[test]
 fn fig7_ringing_is_gone_with_the_lag_aware_design_and_it_flies_at_100_hz() {
-    let rigid = x_step(&ControllerConfig::default(), 1000.0);
-    let lag = x_step(&lag_config(), 1000.0);
+    let rigid = x_step(&ControllerConfig::default(), 1000.0, 15.0);
+    let lag = x_step(&lag_config(), 1000.0, 15.0);
     let (r_rigid, r_lag) = (peak_ratio(&rigid), peak_ratio(&lag));
     println!("q amplitude, max over 4–6 Hz / at 3 Hz: paper design {r_rigid:.3}, lag-aware {r_lag:.3}");
     // the paper's design rings at 5 Hz (so the check can fail: 5.0 today) ...
@@ -100,7 +77,7 @@ fn fig7_ringing_is_gone_with_the_lag_aware_design_and_it_flies_at_100_hz() {
     // ... the lag-aware one has no 5 Hz peak: its spectrum falls from 3 Hz on (0.69 today)
     assert!(r_lag < 1.0, "lag-aware 5 Hz peak ratio {r_lag}");
     // and at 100 Hz it settles (the paper's design limit-cycles there)
-    let r100 = x_step(&lag_config(), 100.0);
+    let r100 = x_step(&lag_config(), 100.0, 15.0);
     assert!(r100.outcome.is_ok(), "{}", r100.outcome);
     let tail = &r100.series.rows[r100.series.rows.len() - 500..];
     let q_max = tail.iter().map(|x| x.omega_body_deg_s[1].abs()).fold(0.0, f64::max);

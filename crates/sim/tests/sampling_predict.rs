@@ -8,32 +8,12 @@
 use hoverlab_design::paper::ControllerConfig;
 use hoverlab_model::Vehicle;
 use hoverlab_sim::analysis::analyze;
-use hoverlab_sim::{Designed, OutcomeKind, RunOptions, RunOutput, Scenario, run};
+use hoverlab_sim::{OutcomeKind, RunOutput};
+
+mod common;
 
 fn x_step(control_hz: f64) -> RunOutput {
-    let sc = Scenario::from_toml(&format!(
-        r#"
-name = "x-step-{control_hz}"
-duration_s = 20.0
-calibration_s = 0.0
-[rates]
-control_hz = {control_hz:.1}
-[noise]
-enabled = false
-[controller]
-kind = "lqr12"
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-[[reference]]
-t_s = 1.0
-x_m = 1.0
-"#
-    ))
-    .unwrap();
-    let v = Vehicle::default();
-    let d = Designed::paper(&v, control_hz).unwrap();
-    run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap()
+    common::x_step(&ControllerConfig::default(), control_hz, 20.0)
 }
 
 /// Largest |q| (deg/s) over the last 5 s; infinite if the run ended early.

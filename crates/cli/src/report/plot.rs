@@ -56,6 +56,15 @@ fn range_of<'a>(it: impl Iterator<Item = &'a f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// The (x, y) pairs of a line where both are finite (NaN breaks are skipped).
+fn finite_points(l: &Line) -> Vec<(f64, f64)> {
+    l.x.iter()
+        .copied()
+        .zip(l.y.iter().copied())
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect()
+}
+
 /// Render the plot as an SVG document (900 × 420 px).
 pub fn render_svg(p: &Plot) -> Result<String> {
     let mut out = String::new();
@@ -81,12 +90,7 @@ pub fn render_svg(p: &Plot) -> Result<String> {
             .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
         for (i, l) in p.lines.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> =
-                l.x.iter()
-                    .copied()
-                    .zip(l.y.iter().copied())
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .collect();
+            let pts = finite_points(l);
             chart
                 .draw_series(LineSeries::new(pts, color.stroke_width(1)))
                 .map_err(|e| anyhow!("plot {}: {e}", p.title))?
@@ -95,12 +99,7 @@ pub fn render_svg(p: &Plot) -> Result<String> {
         }
         for (i, l) in p.points.iter().enumerate() {
             let color = PALETTE[(i + 1) % PALETTE.len()];
-            let pts: Vec<(f64, f64)> =
-                l.x.iter()
-                    .copied()
-                    .zip(l.y.iter().copied())
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .collect();
+            let pts = finite_points(l);
             chart
                 .draw_series(pts.into_iter().map(move |xy| Cross::new(xy, 4, color.stroke_width(2))))
                 .map_err(|e| anyhow!("plot {}: {e}", p.title))?
