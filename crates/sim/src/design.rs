@@ -140,12 +140,7 @@ impl Designed {
         let e12 = error12(&Self::state12(s), &SVector::from(*x_ref));
         match &self.lag {
             None => self.law12.command_from_error(&e12).pwm_us,
-            Some(lag) => {
-                let e16 = stack::<12, 16>(&e12, &mem.delta_omega_rad_s);
-                let pwm = lag.law16.command_from_error(&e16).pwm_us;
-                self.advance(lag, mem, &pwm);
-                pwm
-            }
+            Some(lag) => self.lag_command::<12, 16>(&lag.law16, lag, &e12, mem),
         }
     }
 
@@ -154,18 +149,24 @@ impl Designed {
         let e8 = error8(x8, &select8(&SVector::from(*x_ref)));
         match &self.lag {
             None => self.law8.command_from_error(&e8).pwm_us,
-            Some(lag) => {
-                let e12 = stack::<8, 12>(&e8, &mem.delta_omega_rad_s);
-                let pwm = lag.law8.command_from_error(&e12).pwm_us;
-                self.advance(lag, mem, &pwm);
-                pwm
-            }
+            Some(lag) => self.lag_command::<8, 12>(&lag.law8, lag, &e8, mem),
         }
     }
 
-    fn advance(&self, lag: &LagLaws, mem: &mut ControllerState, pwm: &[f64; 4]) {
+    /// A lag-aware law on `[error; δω̂]`, then the estimate advanced by the command sent.
+    fn lag_command<const N: usize, const M: usize>(
+        &self,
+        law: &LqrLaw<f64, M>,
+        lag: &LagLaws,
+        error: &SVector<f64, N>,
+        mem: &mut ControllerState,
+    ) -> [f64; 4] {
+        let pwm = law
+            .command_from_error(&stack::<N, M>(error, &mem.delta_omega_rad_s))
+            .pwm_us;
         let du = [0, 1, 2, 3].map(|i| pwm[i] - self.pwm0_us[i]);
         lag.motor.step(&mut mem.delta_omega_rad_s, &du);
+        pwm
     }
 }
 
