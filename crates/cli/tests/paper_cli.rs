@@ -163,3 +163,89 @@ z_m = -1.0
         "{err}"
     );
 }
+
+#[test]
+fn simulate_reports_the_outcome_with_its_time_and_refuses_bad_latency_and_tilt_limits() {
+    // GIVEN the paper's 12-state LQR run at 50 Hz (unstable on the plant as flown)
+    let dir = tempfile::tempdir().unwrap();
+    let sc = dir.path().join("lqr50.toml");
+    let text = r#"
+name = "lqr50"
+duration_s = 20.0
+calibration_s = 0.0
+[rates]
+control_hz = 50.0
+[noise]
+enabled = false
+[controller]
+kind = "lqr12"
+[[reference]]
+t_s = 0.0
+z_m = -1.0
+[[reference]]
+t_s = 1.0
+x_m = 1.0
+"#;
+    std::fs::write(&sc, text).unwrap();
+    let out = hoverlab()
+        .args(["simulate", "--out"])
+        .arg(dir.path().join("o"))
+        .arg(&sc)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // THEN the text and metrics.json say crashed or lost_control, with a time before the end
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("lost_control at t =") || stdout.contains("crashed at t ="),
+        "{stdout}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/metrics.json")).unwrap()).unwrap();
+    let t = &m["trials"][0];
+    assert!(matches!(t["outcome"].as_str(), Some("crashed" | "lost_control")), "{t}");
+    let when = t["outcome_t_s"].as_f64().unwrap();
+    assert!(when > 1.0 && when < 20.0, "{when}");
+    assert!(!t["outcome_reason"].as_str().unwrap().is_empty());
+
+    for (section, bad, field) in [
+        ("[actuators]\nlatency_s = -0.01", "latency", "actuators.latency_s"),
+        ("[actuators]\nlatency_s = nan", "latency", "actuators.latency_s"),
+        ("[limits]\ntilt_limit_deg = 0.0", "tilt", "limits.tilt_limit_deg"),
+        ("[limits]\ntilt_limit_deg = 200.0", "tilt", "limits.tilt_limit_deg"),
+    ] {
+        std::fs::write(&sc, format!("{text}\n{section}\n")).unwrap();
+        let out = hoverlab().arg("simulate").arg(&sc).output().unwrap();
+        assert!(!out.status.success(), "{bad}: {section}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(field), "{err}");
+    }
+}
+
+#[test]
+fn vehicle_prints_the_new_arm_and_a_non_physical_inertia_is_refused_naming_the_field() {
+    let out = hoverlab().arg("vehicle").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(text.contains("arm_m = 0.3"), "{text}");
+    // Izz above Ixx + Iyy (the old d = 0.23 m inertia): no rigid body has it
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("v.toml");
+    let line = text.lines().find(|l| l.starts_with("inertia_kg_m2")).unwrap();
+    std::fs::write(
+        &bad,
+        text.replace(line, "inertia_kg_m2 = [0.006446, 0.006446, 0.016209]"),
+    )
+    .unwrap();
+    let out = hoverlab().args(["design", "--vehicle"]).arg(&bad).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("rigid_body.inertia_kg_m2[2]") && err.contains("non-physical"),
+        "{err}"
+    );
+    // and the design command refuses a bad latency naming the flag
+    let out = hoverlab().args(["design", "--latency-s=-1"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--latency-s"));
+}
