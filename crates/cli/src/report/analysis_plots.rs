@@ -12,7 +12,7 @@ use nalgebra::DMatrix;
 use std::path::Path;
 
 /// Frequency points of a Bode or Nyquist curve.
-const CURVE_POINTS: usize = 600;
+const CURVE_POINTS: usize = 1500;
 const INPUTS: [&str; 4] = ["PWM1", "PWM2", "PWM3", "PWM4"];
 
 fn empty_plot(title: String, x_label: &str, y_label: &str) -> Plot<'static> {
@@ -113,10 +113,17 @@ fn nyquist(name: &str, c: &ControllerAnalysis) -> Plot<'static> {
     );
     for (j, input) in INPUTS.iter().enumerate() {
         let siso = l.siso(j);
+        // beyond |L| = 4 the curve is broken (NaN), not joined across
         let resp: Vec<_> = curve_omegas(&siso)
             .iter()
             .map(|&w| siso.response_siso(w))
-            .filter(|z| z.norm() <= 4.0)
+            .map(|z| {
+                if z.norm() <= 4.0 {
+                    z
+                } else {
+                    nalgebra::Complex::new(f64::NAN, f64::NAN)
+                }
+            })
             .collect();
         p.lines.push(Line {
             label: (*input).into(),

@@ -56,13 +56,23 @@ fn range_of<'a>(it: impl Iterator<Item = &'a f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
-/// The (x, y) pairs of a line where both are finite (NaN breaks are skipped).
+/// The (x, y) pairs of a line where both are finite.
 fn finite_points(l: &Line) -> Vec<(f64, f64)> {
-    l.x.iter()
-        .copied()
-        .zip(l.y.iter().copied())
-        .filter(|(x, y)| x.is_finite() && y.is_finite())
-        .collect()
+    finite_runs(l).concat()
+}
+
+/// The runs of consecutive finite (x, y) pairs of a line: a NaN ends a run.
+fn finite_runs(l: &Line) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = vec![Vec::new()];
+    for (x, y) in l.x.iter().copied().zip(l.y.iter().copied()) {
+        if x.is_finite() && y.is_finite() {
+            runs.last_mut().expect("never empty").push((x, y));
+        } else if runs.last().is_some_and(|r| !r.is_empty()) {
+            runs.push(Vec::new());
+        }
+    }
+    runs.retain(|r| !r.is_empty());
+    runs
 }
 
 /// Render the plot as an SVG document (900 × 420 px).
@@ -90,12 +100,19 @@ pub fn render_svg(p: &Plot) -> Result<String> {
             .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
         for (i, l) in p.lines.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
-            let pts = finite_points(l);
-            chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(1)))
-                .map_err(|e| anyhow!("plot {}: {e}", p.title))?
-                .label(l.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+            // a non-finite value breaks the line: one series per finite run, labelled once
+            let mut first = true;
+            for run in finite_runs(l) {
+                let series = chart
+                    .draw_series(LineSeries::new(run, color.stroke_width(1)))
+                    .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+                if first {
+                    series
+                        .label(l.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                    first = false;
+                }
+            }
         }
         for (i, l) in p.points.iter().enumerate() {
             let color = PALETTE[(i + 1) % PALETTE.len()];
