@@ -4,7 +4,7 @@ crates/design/tests/data/margins_reference.json), computed with python-control
 and numpy/scipy from the plant as flown and the gains that `hoverlab design
 --json` prints. The loops are built here, independently of the Rust code.
 
-    python3 -m venv /tmp/pyctl && /tmp/pyctl/bin/pip install control scipy numpy
+    python3 -m venv /tmp/pyctl && /tmp/pyctl/bin/pip install control scipy numpy slycot
     cargo run --release -p hoverlab -- design --json > /tmp/design.json
     /tmp/pyctl/bin/python tools/margins_fixture.py /tmp/design.json \
         > crates/design/tests/data/margins_reference.json
@@ -25,7 +25,10 @@ scipy.optimize.minimize_scalar). For all four inputs at once (the same
 perturbation on each): gain margins by bisection on the closed-loop eigenvalues of
 A - k B C, phase and delay margins where an eigenvalue of L(jw) crosses |.| = 1
 (brentq on the k-th largest modulus), disk margin max over w of
-max_i |1/(1 + lambda_i) - 1/2| refined by minimize_scalar.
+max_i |1/(1 + lambda_i) - 1/2| refined by minimize_scalar; and MATLAB diskmargin's
+multiloop disk margin (independent perturbations per channel), 1 / max_w mu(S - I/2)
+with mu's upper bound from SLICOT AB13MD (slycot, as python-control's disk_margins
+does for MIMO loops), refined by minimize_scalar.
 
 Crossovers are kept in the band the Rust sweep covers: 1e-3 rad/s up to 1e5 rad/s
 (continuous) or the Nyquist frequency pi/Ts (sampled).
@@ -36,6 +39,7 @@ import sys
 
 import control
 import numpy as np
+from slycot import ab13md
 import scipy
 import scipy.linalg
 import scipy.optimize
@@ -221,6 +225,17 @@ def uniform_margins(A, B, C, ts):
     gcs.sort()
     dms = [np.radians(p) / w for w, p in gcs if p > 0]
     f = lambda w: max(abs(1.0 / (1.0 + e) - 0.5) for e in eig(w))
+
+    def mu(w):
+        s_ = np.linalg.inv(np.eye(4) + response(A, B, C, w, ts))
+        return ab13md(s_ - 0.5 * np.eye(4), np.array([1] * 4), np.array([2] * 4))[0]
+
+    ws_mu = ws[::10]
+    out["multiloop_disk_margin"] = 1.0 / refine_max(mu, ws_mu)
+    # python-control's own MIMO disk margin (AB13MD on a grid) bounds it from above
+    sys_ = control.ss(A, B, C, np.zeros((4, 4)), ts) if ts is not None else control.ss(A, B, C, np.zeros((4, 4)))
+    dm_grid = control.disk_margins(sys_, ws_mu, skew=0.0)[0]
+    assert out["multiloop_disk_margin"] <= dm_grid * (1 + 1e-9), (out["multiloop_disk_margin"], dm_grid)
     out.update({
         "gain_crossovers": gcs,
         "phase_margin_deg": min((p for _, p in gcs), key=abs) if gcs else None,
@@ -259,6 +274,7 @@ def main():
         "python_control": control.__version__,
         "numpy": np.__version__,
         "scipy": scipy.__version__,
+        "slycot": __import__("slycot").__version__,
         "plant16": {"A": a16.tolist(), "B": b16.tolist()},
         "lagged12_indices": LAG_IDX,
         "K_lqr12": k12.tolist(),

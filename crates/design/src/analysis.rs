@@ -413,6 +413,11 @@ pub struct Margins {
     pub gain_crossovers: Vec<[f64; 2]>,
     /// frequency of the stability margin (rad/s)
     pub stability_margin_omega_rad_s: f64,
+    /// all four inputs only: MATLAB `diskmargin`'s multiloop disk margin (skew 0),
+    /// independent disk perturbations on every channel at once:
+    /// `α = 1 / max_ω μ(S(jω) − I/2)`, μ's upper bound over diagonal scalings
+    /// ([`mu_upper_bound`], as SLICOT AB13MD gives it for scalar complex blocks)
+    pub multiloop_disk_margin: Option<f64>,
 }
 
 /// Bisection of a sign change of `f` on `[a, b]` (f(a) f(b) ≤ 0).
@@ -616,8 +621,9 @@ fn first_unstable_gain(stable: &dyn Fn(f64) -> Result<bool>, factor: f64, limit:
 ///   that the simulator's `latency_s` applies;
 /// * disk margin: `α = 1 / max_{ω, λ} |1/(1 + λ) − 1/2|`.
 ///
-/// This is **not** MATLAB's multiloop disk margin (independent perturbations per
-/// channel, a μ computation); it is the margin against a common perturbation.
+/// This is the margin against a common perturbation; MATLAB's multiloop disk margin
+/// (independent perturbations per channel, a μ computation) is
+/// [`multiloop_disk_margin`], which [`loop_margins`] adds.
 pub fn uniform_margins(l: &LoopSystem) -> Result<Margins> {
     let stable = |k: f64| -> Result<bool> {
         let eig = checks::eigenvalues(&l.closed_loop_matrix(k))?;
@@ -672,6 +678,91 @@ pub fn uniform_margins(l: &LoopSystem) -> Result<Margins> {
     Ok(with_disk(m, 1.0 / peak))
 }
 
+/// Iterations of the scaling descent of [`mu_upper_bound`].
+pub const MU_MAX_ITER: usize = 400;
+/// [`mu_upper_bound`] stops when σ̄(D M D⁻¹) is within this of the lower bound ρ(M),
+/// or a step improves it by less than this (relative).
+pub const MU_GAP_RTOL: f64 = 1e-12;
+/// [`multiloop_disk_margin`] brackets its peak on every this-many-th point of the sweep.
+pub const MU_SWEEP_STRIDE: usize = 10;
+
+/// σ̄(D M D⁻¹) at `D = diag(e^x)` and its gradient `σ (|u_i|² − |v_i|²)`
+/// (u, v the leading singular vectors), where σ̄ is simple.
+fn scaled_sigma(m: &DMatrix<Complex<f64>>, x: &[f64]) -> Option<(f64, Vec<f64>)> {
+    let n = m.nrows();
+    let a = DMatrix::from_fn(n, n, |i, j| m[(i, j)] * (x[i] - x[j]).exp());
+    let svd = nalgebra::SVD::try_new(a, true, true, f64::EPSILON, checks::EIG_MAX_ITER)?;
+    let (k, &sigma) = svd
+        .singular_values
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))?;
+    let u = svd.u.as_ref()?.column(k).into_owned();
+    let v_t = svd.v_t.as_ref()?.row(k).into_owned();
+    let grad = (0..n).map(|i| sigma * (u[i].norm_sqr() - v_t[i].norm_sqr())).collect();
+    Some((sigma, grad))
+}
+
+/// The upper bound of the structured singular value μ of `m` for n scalar complex
+/// uncertainty blocks: `inf_{D > 0 diagonal} σ̄(D M D⁻¹)`. `log σ̄(e^X M e^{−X})` is
+/// convex in the diagonal X (Sezginer & Overton 1990), so the descent (gradient
+/// `σ (|u_i|² − |v_i|²)`, Armijo backtracking, at most [`MU_MAX_ITER`] steps) finds the
+/// infimum; it is what MATLAB's `mussv` and SLICOT's AB13MD (python-control's
+/// `disk_margins` for MIMO loops) compute for this structure.
+pub fn mu_upper_bound(m: &DMatrix<Complex<f64>>) -> f64 {
+    let n = m.nrows();
+    let mut x = vec![0.0; n];
+    let Some((mut f, mut g)) = scaled_sigma(m, &x) else {
+        return f64::NAN;
+    };
+    // μ ≥ ρ(M) (the structure holds δ I): when σ̄ meets ρ the bound is exact already
+    let rho = complex_eigenvalues(m.clone())
+        .iter()
+        .map(|e| e.norm())
+        .fold(0.0, f64::max);
+    for _ in 0..MU_MAX_ITER {
+        if f <= rho * (1.0 + MU_GAP_RTOL) {
+            break;
+        }
+        let g2: f64 = g.iter().map(|v| v * v).sum();
+        if g2.sqrt() <= 1e-14 * f.max(f64::MIN_POSITIVE) {
+            break;
+        }
+        let mut t = 1.0 / f.max(f64::MIN_POSITIVE);
+        let mut improved = false;
+        while t > 1e-18 {
+            let xt: Vec<f64> = x.iter().zip(&g).map(|(xi, gi)| xi - t * gi).collect();
+            if let Some((ft, gt)) = scaled_sigma(m, &xt)
+                && ft <= f - 1e-4 * t * g2
+            {
+                improved = f - ft > MU_GAP_RTOL * f;
+                (x, f, g) = (xt, ft, gt);
+                break;
+            }
+            t *= 0.5;
+        }
+        if !improved {
+            break;
+        }
+    }
+    f
+}
+
+/// The multiloop disk margin of a loop (see [`Margins::multiloop_disk_margin`]).
+pub fn multiloop_disk_margin(l: &LoopSystem) -> f64 {
+    let sweep: Vec<f64> = l.sweep().into_iter().step_by(MU_SWEEP_STRIDE).collect();
+    let m = l.b.ncols();
+    let (_, peak) = sweep_max(&sweep, &|w| {
+        let lw = l.response(w);
+        let i_plus_l = DMatrix::<Complex<f64>>::identity(m, m) + lw;
+        match i_plus_l.try_inverse() {
+            Some(s) => mu_upper_bound(&(s - DMatrix::<Complex<f64>>::identity(m, m) * Complex::new(0.5, 0.0))),
+            None => f64::INFINITY,
+        }
+    });
+    1.0 / peak
+}
+
 /// The margins at each input (1..4 in order) and all four at once.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct LoopMargins {
@@ -686,9 +777,11 @@ pub struct LoopMargins {
 /// # Errors
 /// Eigenvalue non-convergence.
 pub fn loop_margins(l: &LoopSystem) -> Result<LoopMargins> {
+    let mut all_inputs = uniform_margins(l)?;
+    all_inputs.multiloop_disk_margin = Some(multiloop_disk_margin(l));
     Ok(LoopMargins {
         per_input: (0..l.b.ncols()).map(|j| siso_margins(&l.siso(j))).collect(),
-        all_inputs: uniform_margins(l)?,
+        all_inputs,
     })
 }
 
@@ -768,6 +861,27 @@ mod tests {
         );
         let cl = l.closed_loop().unwrap();
         assert!((cl.stability_measure - 0.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn mu_of_diagonal_and_rank_one_matrices_is_the_closed_form() {
+        // diagonal: μ = max |m_ii|; rank one a bᴴ with scalar complex blocks: μ = Σ |a_i| |b_i|
+        let c = |re: f64, im: f64| Complex::new(re, im);
+        let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![
+            c(0.3, 0.4),
+            c(-1.2, 0.1),
+            c(0.0, 0.7),
+        ]));
+        assert!((mu_upper_bound(&d) - c(-1.2, 0.1).norm()).abs() < 1e-12);
+        let a = nalgebra::DVector::from_vec(vec![c(1.0, 0.5), c(-0.3, 2.0), c(0.2, -0.1), c(0.8, 0.0)]);
+        let b = nalgebra::DVector::from_vec(vec![c(0.4, 0.0), c(1.0, -1.0), c(-2.0, 0.3), c(0.1, 0.2)]);
+        let m = &a * b.adjoint();
+        let expect: f64 = a.iter().zip(b.iter()).map(|(x, y)| x.norm() * y.norm()).sum();
+        let mu = mu_upper_bound(&m);
+        assert!((mu - expect).abs() < 1e-9 * expect, "μ {mu}, closed form {expect}");
+        // and it is below σ̄ (the unstructured bound)
+        let sv = m.clone().singular_values().max();
+        assert!(mu < sv);
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! gains): per input, every phase crossover (ω, gain margin) and gain crossover
 //! (ω, phase margin) of `control.stability_margins(returnall=True)`, the stability
 //! margin, the delay margin PM/ω_c and the symmetric disk margin; for all four
-//! inputs at once, the numpy/scipy uniform-perturbation margins.
+//! inputs at once, the numpy/scipy uniform-perturbation margins and MATLAB
+//! `diskmargin`'s multiloop disk margin with μ from SLICOT AB13MD (slycot).
 //!
 //! Tolerance: 1e-6 relative (absolute 1e-9 below 1e-3). Both sides refine every
 //! crossover to machine precision (python-control from polynomial roots, ours by

@@ -379,6 +379,15 @@ fn margins_text(o: &mut String, m: &hoverlab_design::analysis::LoopMargins) {
             x.disk_phase_margin_deg
         );
     }
+    if let Some(a) = m.all_inputs.multiloop_disk_margin {
+        let _ = writeln!(
+            o,
+            "  multiloop disk margin (as MATLAB diskmargin: independent disk perturbations on all four at once): α = {a:.4}, gains {:.3}–{:.3}, phase ±{:.2}°",
+            (2.0 - a) / (2.0 + a),
+            if a < 2.0 { (2.0 + a) / (2.0 - a) } else { f64::INFINITY },
+            (2.0 * (a / 2.0).atan()).to_degrees()
+        );
+    }
 }
 
 fn as_flown_text(o: &mut String, a: &PlantAnalysis) {

@@ -639,7 +639,10 @@ fn margin_rows(design: &str, name: &str, m: &hoverlab_design::analysis::LoopMarg
                 f(x.gain_margin_lower, 1.0, 3),
                 f(x.phase_margin_deg, 1.0, 2),
                 f(x.delay_margin_s, 1e3, 2),
-                format!("{:.3}", x.disk_margin),
+                match x.multiloop_disk_margin {
+                    None => format!("{:.3}", x.disk_margin),
+                    Some(a) => format!("{:.3} / {a:.3}", x.disk_margin),
+                },
             ]
         })
         .collect()
