@@ -55,6 +55,8 @@ struct Design {
     dlqr8: DiscreteDesign,
     as_flown: PlantAnalysis,
     plant16: PlantAsFlown,
+    /// the lag-aware gains (controller file `plant = "lag"`)
+    lag: Option<hoverlab_sim::design::LagLaws>,
 }
 
 fn load_controller(path: &Option<PathBuf>) -> Result<ControllerConfig> {
@@ -90,6 +92,9 @@ fn design(args: &Args) -> Result<Design> {
     let as_flown = analysis::analyze(&vehicle, &config, args.latency_s, control_hz)
         .context("analysis on the plant as flown (motor lag, zero-order hold, latency)")?;
     let (plant16, _) = analysis::plants_as_flown(&vehicle, args.latency_s);
+    let lag = hoverlab_sim::Designed::with_config(&vehicle, &config, 1.0 / config.dlqr8.ts_s)
+        .context("lag-aware design (plant = \"lag\")")?
+        .lag;
     Ok(Design {
         model,
         a8,
@@ -98,6 +103,7 @@ fn design(args: &Args) -> Result<Design> {
         dlqr8,
         as_flown,
         plant16,
+        lag,
     })
 }
 
@@ -136,6 +142,10 @@ fn rows(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
+fn rows_fixed<const N: usize>(m: &nalgebra::SMatrix<f64, 4, N>) -> Vec<Vec<f64>> {
+    (0..4).map(|i| (0..N).map(|j| m[(i, j)]).collect()).collect()
+}
+
 #[derive(Serialize)]
 struct EigenvalueJson {
     re: f64,
@@ -158,6 +168,23 @@ struct DesignJson<'a> {
     lqr12: Lqr12Json,
     dlqr8: Dlqr8Json,
     plant_as_flown: AsFlownJson<'a>,
+    /// present for `plant = "lag"`
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lag_design: Option<LagJson>,
+}
+
+#[derive(Serialize)]
+#[allow(non_snake_case)]
+struct LagJson {
+    /// states of lqr12.K: the 12 of eq. (13), then the estimated rotor-speed deviations
+    lqr12_states: [&'static str; 16],
+    lqr12_K: Vec<Vec<f64>>,
+    /// states of dlqr8.K: the 8 of eq. (24), then the estimated rotor-speed deviations
+    dlqr8_states: Vec<&'static str>,
+    dlqr8_K: Vec<Vec<f64>>,
+    /// the controller's motor model over one DLQR period: δω⁺ = a δω + (1 − a) k_i δPWM
+    motor_a: f64,
+    motor_gain_rad_s_per_us: [f64; 4],
 }
 
 #[derive(Serialize)]
@@ -254,6 +281,18 @@ fn to_json(d: &Design) -> DesignJson<'_> {
             closed_loop_eigenvalues: eigenvalues_json(&d.dlqr8.lqr),
             riccati_residual: d.dlqr8.lqr.riccati_residual,
         },
+        lag_design: d.lag.as_ref().map(|l| LagJson {
+            lqr12_states: hoverlab_model::linearize::STATE_NAMES_WITH_LAG,
+            lqr12_K: rows_fixed(l.law16.gain()),
+            dlqr8_states: paper::STATES8
+                .iter()
+                .copied()
+                .chain(["omega1", "omega2", "omega3", "omega4"])
+                .collect(),
+            dlqr8_K: rows_fixed(l.law8.gain()),
+            motor_a: l.motor.a,
+            motor_gain_rad_s_per_us: l.motor.gain_rad_s_per_us,
+        }),
         plant_as_flown: AsFlownJson {
             states: hoverlab_model::linearize::STATE_NAMES_WITH_LAG,
             A: rows(&d.plant16.a),
@@ -346,6 +385,32 @@ fn to_tables(d: &Design) -> String {
     );
     table(&mut o, "P", &d.dlqr8.lqr.p, &paper::STATES8, &paper::STATES8);
     eigen_lines(&mut o, &d.dlqr8.lqr, true);
+    if let Some(l) = &d.lag {
+        let _ = writeln!(
+            o,
+            "== lag-aware design (plant = \"lag\"): u = PWM0 - K [x - x_ref; estimated rotor-speed deviations] ==\n"
+        );
+        let k16 = DMatrix::from_fn(4, 16, |i, j| l.law16.gain()[(i, j)]);
+        table(
+            &mut o,
+            "12-state LQR K",
+            &k16,
+            &m.inputs,
+            &hoverlab_model::linearize::STATE_NAMES_WITH_LAG,
+        );
+        let names8: Vec<&str> = paper::STATES8
+            .iter()
+            .copied()
+            .chain(["omega1", "omega2", "omega3", "omega4"])
+            .collect();
+        let k12 = DMatrix::from_fn(4, 12, |i, j| l.law8.gain()[(i, j)]);
+        table(&mut o, "8-state DLQR K", &k12, &m.inputs, &names8);
+        let _ = writeln!(
+            o,
+            "motor model per DLQR period: dw+ = {:.6} dw + (1 - {:.6}) k_i dPWM, k_i = {:?}\n",
+            l.motor.a, l.motor.a, l.motor.gain_rad_s_per_us
+        );
+    }
     as_flown_text(&mut o, &d.as_flown);
     o
 }
