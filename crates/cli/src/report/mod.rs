@@ -2,6 +2,7 @@
 //! plots inline), one SVG per figure, `summary.json` with every table number and
 //! the CSV of every series. Every file is written atomically.
 
+pub mod analysis_plots;
 pub mod doc;
 pub mod plot;
 
@@ -11,6 +12,7 @@ use doc::{Block, Doc};
 use hoverlab_model::Vehicle;
 use hoverlab_sim::closed_loop::RunOutput;
 use hoverlab_sim::paper::{EulerTable, FigureRuns, HeldRow, Summary};
+use hoverlab_sim::series::Row;
 use plot::{Line, Plot};
 use std::path::Path;
 
@@ -86,29 +88,35 @@ fn euler_header() -> Vec<String> {
     .collect()
 }
 
-fn col<'a>(run: &'a RunOutput, name: &str) -> &'a [f64] {
-    run.series.column(name).unwrap_or(&[])
+/// One recorded field of trial 0 over time (typed: `Row`'s fields, no column names).
+fn field(run: &RunOutput, f: impl Fn(&Row) -> f64) -> Vec<f64> {
+    run.series.map(f)
 }
 
-fn line<'a>(run: &'a RunOutput, label: &str, name: &str) -> Line<'a> {
+fn line<'a>(run: &RunOutput, label: &str, f: impl Fn(&Row) -> f64) -> Line<'a> {
     Line {
         label: label.to_string(),
-        x: col(run, "t_s"),
-        y: col(run, name).to_vec(),
+        x: run.series.t_s().into(),
+        y: field(run, f),
     }
 }
 
-fn neg_line<'a>(run: &'a RunOutput, label: &str, name: &str) -> Line<'a> {
+fn neg_line<'a>(run: &RunOutput, label: &str, f: impl Fn(&Row) -> f64) -> Line<'a> {
+    line(run, label, move |r| -f(r))
+}
+
+/// One estimator's angle (deg; axis 0 roll, 1 pitch, 2 yaw); empty if it did not run.
+fn estimate_line<'a>(run: &RunOutput, label: &str, filter: &str, axis: usize) -> Line<'a> {
     Line {
         label: label.to_string(),
-        x: col(run, "t_s"),
-        y: col(run, name).iter().map(|v| -v).collect(),
+        x: run.series.t_s().into(),
+        y: run.series.estimate_deg(filter, axis).unwrap_or_default(),
     }
 }
 
-fn error_line<'a>(run: &'a RunOutput, filter: &str, axis: &str) -> Line<'a> {
-    let est = col(run, &format!("{filter}_{axis}_deg"));
-    let tru = col(run, &format!("{axis}_deg"));
+fn error_line<'a>(run: &RunOutput, filter: &str, axis: usize) -> Line<'a> {
+    let est = run.series.estimate_deg(filter, axis).unwrap_or_default();
+    let tru = field(run, |r| r.euler_deg[axis]);
     let y = est
         .iter()
         .zip(tru)
@@ -116,7 +124,7 @@ fn error_line<'a>(run: &'a RunOutput, filter: &str, axis: &str) -> Line<'a> {
         .collect();
     Line {
         label: filter.to_string(),
-        x: col(run, "t_s"),
+        x: run.series.t_s().into(),
         y,
     }
 }
@@ -145,6 +153,7 @@ fn plot<'a>(title: &str, y_label: &str, lines: Vec<Line<'a>>) -> Plot<'a> {
         x_label: "time (s)".to_string(),
         y_label: y_label.to_string(),
         lines,
+        points: Vec::new(),
     }
 }
 
@@ -207,28 +216,62 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
     let mut figs = Figures { dir, doc: &mut doc };
     let r7 = &runs.fig7;
 
+    outcome_section(figs.doc, s);
     figs.doc
         .push(Block::Heading(2, "Fig. 7 — 12-state LQR with ideal sensors".into()));
     figs.doc.push(Block::Paragraph(format!(
-        "Closed-loop eigenvalues of A − B K: all in the left half-plane: **{}** (largest real part {:.4}). Final position error of trial 0: {:.3}, {:.3}, {:.3} m. The references excite X, Y, Z and ψ (to 120°), with translations while rotated.",
+        "Closed-loop eigenvalues of A − B K on the paper's rigid model (eq. 13): all in the left half-plane: **{}** (largest real part {:.4}). On the plant as flown — the same gain with the motor lag of eq. (12), τ = {} s — the loop is still stable but its least-damped pair has ζ = {:.3} at {:.2} Hz: the ringing after every step in the figures below (see the control analysis section). Final position error of trial 0: {:.3}, {:.3}, {:.3} m. The references excite X, Y, Z and ψ (to 120°), with translations while rotated. The loop runs at 1 kHz (sampled there, spectral radius {:.4}).",
         s.fig7.closed_loop_stable,
         s.fig7.max_real_eigenvalue,
+        s.as_flown.motor_tau_s,
+        s.fig7.min_damping_as_flown,
+        s.fig7.min_damping_frequency_hz_as_flown,
         s.fig7.final_position_error_m[0],
         s.fig7.final_position_error_m[1],
-        s.fig7.final_position_error_m[2]
+        s.fig7.final_position_error_m[2],
+        s.as_flown
+            .lqr12
+            .sampled
+            .iter()
+            .find(|r| r.rate_hz == 1000.0)
+            .map_or(f64::NAN, |r| r.closed_loop.stability_measure)
     )));
+    let poles: Vec<Vec<String>> = s
+        .fig7
+        .closed_loop_eigenvalues_as_flown
+        .iter()
+        .filter(|e| e[1] >= 0.0)
+        .map(|e| {
+            let zeta = -e[0] / e[0].hypot(e[1]);
+            vec![
+                format!("{:.4}", e[0]),
+                format!("{:.4}", e[1]),
+                format!("{:.3}", zeta),
+                format!("{:.2}", e[1] / std::f64::consts::TAU),
+            ]
+        })
+        .collect();
+    figs.doc.push(Block::Table(
+        vec![
+            "Re (1/s)".into(),
+            "Im (rad/s), ≥ 0".into(),
+            "damping ζ".into(),
+            "frequency (Hz)".into(),
+        ],
+        poles,
+    ));
     figs.add(
         "fig7_position.svg",
         plot(
             "Fig. 7: position and references",
             "position (m), height = −Z",
             vec![
-                line(r7, "X", "x_m"),
-                line(r7, "X ref", "ref_x_m"),
-                line(r7, "Y", "y_m"),
-                line(r7, "Y ref", "ref_y_m"),
-                neg_line(r7, "height", "z_m"),
-                neg_line(r7, "height ref", "ref_z_m"),
+                line(r7, "X", |r| r.pos_ned_m[0]),
+                line(r7, "X ref", |r| r.ref_pos_ned_m[0]),
+                line(r7, "Y", |r| r.pos_ned_m[1]),
+                line(r7, "Y ref", |r| r.ref_pos_ned_m[1]),
+                neg_line(r7, "height", |r| r.pos_ned_m[2]),
+                neg_line(r7, "height ref", |r| r.ref_pos_ned_m[2]),
             ],
         ),
         "Fig. 7: X, Y and height following their references (m).",
@@ -239,10 +282,10 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 7: attitude",
             "angle (deg)",
             vec![
-                line(r7, "φ", "roll_deg"),
-                line(r7, "θ", "pitch_deg"),
-                line(r7, "ψ", "yaw_deg"),
-                line(r7, "ψ ref", "ref_yaw_deg"),
+                line(r7, "φ", |r| r.euler_deg[0]),
+                line(r7, "θ", |r| r.euler_deg[1]),
+                line(r7, "ψ", |r| r.euler_deg[2]),
+                line(r7, "ψ ref", |r| r.ref_yaw_deg),
             ],
         ),
         "Fig. 7: roll, pitch and yaw (deg) with the yaw reference.",
@@ -253,7 +296,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 7: PWM commands",
             "PWM (µs)",
             (1..=4)
-                .map(|i| line(r7, &format!("PWM {i}"), &format!("pwm_{i}")))
+                .map(|i| line(r7, &format!("PWM {i}"), move |r| r.pwm_us[i - 1]))
                 .collect(),
         ),
         "Fig. 7: the four PWM commands (µs), quantized to integer µs.",
@@ -269,9 +312,9 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 8: complementary filters, yaw",
             "ψ (deg)",
             vec![
-                line(r7, "truth", "yaw_deg"),
-                line(r7, "dcm-complementary", "dcm-complementary_yaw_deg"),
-                line(r7, "passive-complementary", "passive-complementary_yaw_deg"),
+                line(r7, "truth", |r| r.euler_deg[2]),
+                estimate_line(r7, "dcm-complementary", "dcm-complementary", 2),
+                estimate_line(r7, "passive-complementary", "passive-complementary", 2),
             ],
         ),
         "Fig. 8: ψ of the two complementary filters without bias compensation against the truth (deg).",
@@ -283,8 +326,9 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "error (deg)",
             ["roll", "pitch", "yaw"]
                 .iter()
-                .map(|a| {
-                    let mut l = error_line(r7, "passive-complementary-bias", a);
+                .enumerate()
+                .map(|(k, a)| {
+                    let mut l = error_line(r7, "passive-complementary-bias", k);
                     l.label = format!("{a} error");
                     l
                 })
@@ -298,10 +342,10 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             "Fig. 12: Kalman filters, yaw",
             "ψ (deg)",
             vec![
-                line(r7, "truth", "yaw_deg"),
-                line(r7, "linear-kf", "linear-kf_yaw_deg"),
-                line(r7, "ekf", "ekf_yaw_deg"),
-                line(r7, "mekf", "mekf_yaw_deg"),
+                line(r7, "truth", |r| r.euler_deg[2]),
+                estimate_line(r7, "linear-kf", "linear-kf", 2),
+                estimate_line(r7, "ekf", "ekf", 2),
+                estimate_line(r7, "mekf", "mekf", 2),
             ],
         ),
         "Fig. 12: ψ of the linear KF (bounded near 57°), the EKF and the MEKF against the truth (deg).",
@@ -311,7 +355,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         plot(
             "Roll error of every estimator",
             "φ error (deg)",
-            s.table3.keys().map(|k| error_line(r7, k, "roll")).collect(),
+            s.table3.keys().map(|k| error_line(r7, k, 0)).collect(),
         ),
         "Roll error of every estimator on Fig. 7's flight (deg).",
     )?;
@@ -440,15 +484,15 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
                 &format!("Fig. 14: hover at 1 m with {fb} feedback"),
                 "angle (deg), height (m × 10)",
                 vec![
-                    line(r, "φ", "roll_deg"),
-                    line(r, &format!("φ̂ {fb}"), &format!("{fb}_roll_deg")),
-                    line(r, "θ", "pitch_deg"),
-                    line(r, &format!("θ̂ {fb}"), &format!("{fb}_pitch_deg")),
-                    line(r, "ψ", "yaw_deg"),
+                    line(r, "φ", |r| r.euler_deg[0]),
+                    estimate_line(r, &format!("φ̂ {fb}"), fb, 0),
+                    line(r, "θ", |r| r.euler_deg[1]),
+                    estimate_line(r, &format!("θ̂ {fb}"), fb, 1),
+                    line(r, "ψ", |r| r.euler_deg[2]),
                     Line {
                         label: "height × 10".into(),
-                        x: col(r, "t_s"),
-                        y: col(r, "z_m").iter().map(|z| -10.0 * z).collect(),
+                        x: r.series.t_s().into(),
+                        y: field(r, |row| -10.0 * row.pos_ned_m[2]),
                     },
                 ],
             ),
@@ -496,18 +540,18 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
                 &format!("Fig. 15 ({})", r.name),
                 "angle (deg), height (m × 10)",
                 vec![
-                    line(r, "φ", "roll_deg"),
-                    line(r, "θ", "pitch_deg"),
-                    line(r, "ψ", "yaw_deg"),
+                    line(r, "φ", |r| r.euler_deg[0]),
+                    line(r, "θ", |r| r.euler_deg[1]),
+                    line(r, "ψ", |r| r.euler_deg[2]),
                     Line {
                         label: "height × 10".into(),
-                        x: col(r, "t_s"),
-                        y: col(r, "z_m").iter().map(|z| -10.0 * z).collect(),
+                        x: r.series.t_s().into(),
+                        y: field(r, |row| -10.0 * row.pos_ned_m[2]),
                     },
                     Line {
                         label: "range finder × 10".into(),
-                        x: col(r, "t_s"),
-                        y: col(r, "range_height_m").iter().map(|z| 10.0 * z).collect(),
+                        x: r.series.t_s().into(),
+                        y: field(r, |row| 10.0 * row.range_height_m),
                     },
                 ],
             ),
@@ -517,6 +561,7 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
             ),
         )?;
     }
+    analysis_section(&mut figs, s)?;
     figs.doc.push(Block::Heading(2, "Files".into()));
     figs.doc.push(Block::Paragraph(
         "`summary.json` holds every table number; `fig7.csv`, `table7-*.csv` and `fig15-*.csv` hold every series of trial 0 (truth, estimates, sensor readings, commands, motor speeds).".into(),
@@ -532,5 +577,138 @@ pub fn write_report(dir: &Path, s: &Summary, runs: &FigureRuns, vehicle: &Vehicl
         &dir.join("report.html"),
         doc.to_html("hoverlab paper report").as_bytes(),
     )?;
+    Ok(())
+}
+
+fn outcome_section(doc: &mut Doc, s: &Summary) {
+    doc.push(Block::Heading(2, "Outcomes".into()));
+    let not_ok: Vec<&hoverlab_sim::paper::TrialOutcome> = s.outcomes.iter().filter(|o| !o.outcome.is_ok()).collect();
+    doc.push(Block::Paragraph(format!(
+        "Every closed-loop trial is checked after each physics step for ground contact (crashed), tilt beyond 60° (lost control), NaN or a state bound (diverged). Paper experiments: {} of {} trials `ok`{}. Design-noise variants: {} of {} `ok`.",
+        s.outcomes.len() - not_ok.len(),
+        s.outcomes.len(),
+        if not_ok.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " — not ok: {}",
+                not_ok
+                    .iter()
+                    .map(|o| format!("{} trial {} {}", o.experiment, o.trial, o.outcome))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            )
+        },
+        s.design_noise_outcomes.iter().filter(|o| o.outcome.is_ok()).count(),
+        s.design_noise_outcomes.len()
+    )));
+}
+
+fn rate_row(design: &str, name: &str, c: &hoverlab_sim::analysis::ControllerAnalysis) -> Vec<String> {
+    let mut row = vec![design.to_string(), name.to_string()];
+    row.push(c.continuous.as_ref().map_or("—".into(), |cl| {
+        format!(
+            "{:.3} ({:.3} at {:.1} Hz)",
+            cl.stability_measure, cl.min_damping, cl.min_damping_frequency_hz
+        )
+    }));
+    for hz in [1000.0, 250.0, 100.0, 50.0] {
+        row.push(c.sampled.iter().find(|r| r.rate_hz == hz).map_or("—".into(), |r| {
+            format!(
+                "{:.4}{}",
+                r.closed_loop.stability_measure,
+                if r.closed_loop.stable { "" } else { " **unstable**" }
+            )
+        }));
+    }
+    row
+}
+
+fn margin_rows(design: &str, name: &str, m: &hoverlab_design::analysis::LoopMargins) -> Vec<Vec<String>> {
+    let f = |x: Option<f64>, k: f64, d: usize| x.map_or("none".into(), |v| format!("{:.d$}", v * k));
+    let names = ["PWM1", "PWM2", "PWM3", "PWM4", "all four"];
+    names
+        .iter()
+        .zip(m.per_input.iter().chain(std::iter::once(&m.all_inputs)))
+        .map(|(input, x)| {
+            vec![
+                design.to_string(),
+                name.to_string(),
+                input.to_string(),
+                f(x.gain_margin_upper, 1.0, 3),
+                f(x.gain_margin_lower, 1.0, 3),
+                f(x.phase_margin_deg, 1.0, 2),
+                f(x.delay_margin_s, 1e3, 2),
+                match x.multiloop_disk_margin {
+                    None => format!("{:.3}", x.disk_margin),
+                    Some(a) => format!("{:.3} / {a:.3}", x.disk_margin),
+                },
+            ]
+        })
+        .collect()
+}
+
+fn analysis_section(figs: &mut Figures, s: &Summary) -> Result<()> {
+    figs.doc
+        .push(Block::Heading(2, "Control analysis on the plant as flown".into()));
+    figs.doc.push(Block::Paragraph(format!(
+        "The paper designs both controllers on its rigid model (eq. 13), in which the rotors follow the PWM at once. The vehicle it flies has the motor lag of eq. (12) (τ = {} s) and a zero-order hold at the control rate. Below, each controller on that plant (16 states: eq. 13 plus the four rotor speeds): the continuous loop's largest real part and least damping, the sampled loop's spectral radius at each rate (the 12-state gain as designed; the DLQR designed at each rate, on the 8-state loop), and the margins with the loop broken at each PWM input (the others closed) and at all four at once (the same gain, phase or delay on each). Latency {} s. The lag-aware design (controller file `plant = \"lag\"`) is designed on the lagged plant and estimates the rotor speeds from the commands it sends. Margins agree with python-control's to 1e-6 (`crates/design/tests/margins.rs`). The margin-vs-simulator and rate-vs-simulator tests are `crates/sim/tests/margins_predict.rs` and `sampling_predict.rs`.",
+        s.as_flown.motor_tau_s, s.as_flown.latency_s
+    )));
+    let mut rows = Vec::new();
+    for (design, a) in [("paper (rigid)", &s.as_flown), ("lag-aware", &s.as_flown_lag)] {
+        rows.push(rate_row(design, "12-state LQR", &a.lqr12));
+        rows.push(rate_row(design, "8-state DLQR", &a.dlqr8));
+    }
+    figs.doc.push(Block::Table(
+        [
+            "design",
+            "controller",
+            "continuous max Re (least ζ)",
+            "ρ 1 kHz",
+            "ρ 250 Hz",
+            "ρ 100 Hz",
+            "ρ 50 Hz",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect(),
+        rows,
+    ));
+    let mut rows = Vec::new();
+    for (design, a) in [("paper (rigid)", &s.as_flown), ("lag-aware", &s.as_flown_lag)] {
+        rows.extend(margin_rows(design, "12-state LQR (continuous)", &a.lqr12.margins));
+        rows.extend(margin_rows(design, "8-state DLQR (50 Hz)", &a.dlqr8.margins));
+    }
+    figs.doc.push(Block::Table(
+        [
+            "design",
+            "loop",
+            "broken at",
+            "GM upper",
+            "GM lower",
+            "PM (deg)",
+            "delay margin (ms)",
+            "disk α",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect(),
+        rows,
+    ));
+    for (prefix, a) in [("analysis_", &s.as_flown), ("analysis_lag_", &s.as_flown_lag)] {
+        for w in analysis_plots::write_all(figs.dir, a, prefix)? {
+            let caption = if prefix == "analysis_lag_" {
+                format!("Lag-aware design — {}", w.caption)
+            } else {
+                format!("Paper design — {}", w.caption)
+            };
+            figs.doc.push(Block::Figure {
+                file: w.file,
+                svg: w.svg,
+                caption,
+            });
+        }
+    }
     Ok(())
 }

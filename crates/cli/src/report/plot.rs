@@ -8,7 +8,7 @@ pub struct Line<'a> {
     /// legend label
     pub label: String,
     /// x values
-    pub x: &'a [f64],
+    pub x: std::borrow::Cow<'a, [f64]>,
     /// y values (NaN breaks are skipped)
     pub y: Vec<f64>,
 }
@@ -23,6 +23,8 @@ pub struct Plot<'a> {
     pub y_label: String,
     /// the lines
     pub lines: Vec<Line<'a>>,
+    /// point sets drawn as markers (pole maps, crossover marks)
+    pub points: Vec<Line<'a>>,
 }
 
 const PALETTE: [RGBColor; 10] = [
@@ -54,14 +56,34 @@ fn range_of<'a>(it: impl Iterator<Item = &'a f64>) -> Option<(f64, f64)> {
     Some((lo - pad, hi + pad))
 }
 
+/// The (x, y) pairs of a line where both are finite.
+fn finite_points(l: &Line) -> Vec<(f64, f64)> {
+    finite_runs(l).concat()
+}
+
+/// The runs of consecutive finite (x, y) pairs of a line: a NaN ends a run.
+fn finite_runs(l: &Line) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = vec![Vec::new()];
+    for (x, y) in l.x.iter().copied().zip(l.y.iter().copied()) {
+        if x.is_finite() && y.is_finite() {
+            runs.last_mut().expect("never empty").push((x, y));
+        } else if runs.last().is_some_and(|r| !r.is_empty()) {
+            runs.push(Vec::new());
+        }
+    }
+    runs.retain(|r| !r.is_empty());
+    runs
+}
+
 /// Render the plot as an SVG document (900 × 420 px).
 pub fn render_svg(p: &Plot) -> Result<String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (900, 420)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot {}: {e}", p.title))?;
-        let (x0, x1) = range_of(p.lines.iter().flat_map(|l| l.x.iter())).unwrap_or((0.0, 1.0));
-        let (y0, y1) = range_of(p.lines.iter().flat_map(|l| l.y.iter())).unwrap_or((-1.0, 1.0));
+        let all = || p.lines.iter().chain(p.points.iter());
+        let (x0, x1) = range_of(all().flat_map(|l| l.x.iter())).unwrap_or((0.0, 1.0));
+        let (y0, y1) = range_of(all().flat_map(|l| l.y.iter())).unwrap_or((-1.0, 1.0));
         let mut chart = ChartBuilder::on(&root)
             .caption(&p.title, ("sans-serif", 18))
             .margin(10)
@@ -78,17 +100,28 @@ pub fn render_svg(p: &Plot) -> Result<String> {
             .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
         for (i, l) in p.lines.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> =
-                l.x.iter()
-                    .copied()
-                    .zip(l.y.iter().copied())
-                    .filter(|(x, y)| x.is_finite() && y.is_finite())
-                    .collect();
+            // a non-finite value breaks the line: one series per finite run, labelled once
+            let mut first = true;
+            for run in finite_runs(l) {
+                let series = chart
+                    .draw_series(LineSeries::new(run, color.stroke_width(1)))
+                    .map_err(|e| anyhow!("plot {}: {e}", p.title))?;
+                if first {
+                    series
+                        .label(l.label.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                    first = false;
+                }
+            }
+        }
+        for (i, l) in p.points.iter().enumerate() {
+            let color = PALETTE[(i + 1) % PALETTE.len()];
+            let pts = finite_points(l);
             chart
-                .draw_series(LineSeries::new(pts, color.stroke_width(1)))
+                .draw_series(pts.into_iter().map(move |xy| Cross::new(xy, 4, color.stroke_width(2))))
                 .map_err(|e| anyhow!("plot {}: {e}", p.title))?
                 .label(l.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| Cross::new((x + 9, y), 4, color.stroke_width(2)));
         }
         chart
             .configure_series_labels()
