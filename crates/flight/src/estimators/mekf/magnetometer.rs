@@ -55,6 +55,8 @@ pub(super) struct MagReference<T: Float> {
     pub(super) dip: T,
     /// time the field has passed the gates without a break (s)
     pub(super) undisturbed_time: T,
+    /// cos of the candidate's dip when it was (re)started (its gate's scale)
+    pub(super) cand_cos_dip: T,
     /// the candidate has agreed with the field this long, turning or not (s)
     pub(super) cand_still_time: T,
     /// the candidate's mean horizontal direction (world x, y of `w/|w|`)
@@ -91,6 +93,7 @@ impl<T: Float> MagReference<T> {
             dip_lp: T::zero(),
             dip: T::zero(),
             undisturbed_time: T::zero(),
+            cand_cos_dip: T::one(),
             cand_still_time: T::zero(),
             dir_lp: Vector2::zeros(),
             cand_norm: T::zero(),
@@ -259,12 +262,12 @@ impl<T: Float> Mekf<T> {
         mr.dip_lp += (dip - mr.dip_lp) * a;
         // the norm gate is relative to the horizontal field (`|m| cos dip`): a disturbance of norm δ
         // turns the horizontal field by up to δ/(|m| cos dip), the heading error it can cause
-        let consistent = |n: T, d: T| {
-            (mr.norm_lp - n).abs() <= p.mag_norm_gate * n * d.cos() && (mr.dip_lp - d).abs() <= p.mag_dip_gate
+        let consistent = |n: T, d: T, cos_d: T| {
+            (mr.norm_lp - n).abs() <= p.mag_norm_gate * n * cos_d && (mr.dip_lp - d).abs() <= p.mag_dip_gate
         };
-        let undisturbed_now = consistent(mr.norm, mr.dip);
+        let undisturbed_now = consistent(mr.norm, mr.dip, mr.cos_dip);
         // a candidate for a new reference: the field consistent with itself while the body turns
-        if consistent(mr.cand_norm, mr.cand_dip) {
+        if consistent(mr.cand_norm, mr.cand_dip, mr.cand_cos_dip) {
             let rate = st.rest.gyr_mean - st.bias;
             if rate.norm_squared() >= c::<T>(MAG_NEW_MIN_RATE * MAG_NEW_MIN_RATE) {
                 mr.cand_time += dt;
@@ -283,6 +286,7 @@ impl<T: Float> Mekf<T> {
             mr.dir_lp = Vector2::new(w.x, w.y) / nrm;
             mr.cand_norm = mr.norm_lp;
             mr.cand_dip = mr.dip_lp;
+            mr.cand_cos_dip = mr.dip_lp.cos();
         }
         if undisturbed_now {
             mr.undisturbed_time += dt;
@@ -317,14 +321,17 @@ impl<T: Float> Mekf<T> {
                 st.health.mag_readoptions += 1;
             }
         }
-        if mr.undisturbed_time >= p.mag_min_undisturbed_time && consistent(mr.norm, mr.dip) {
+        if mr.undisturbed_time >= p.mag_min_undisturbed_time && consistent(mr.norm, mr.dip, mr.cos_dip) {
             // the reference follows the undisturbed field slowly
             let k = dt / (p.mag_ref_time + dt);
             mr.norm += (mr.norm_lp - mr.norm) * k;
-            mr.dip += (mr.dip_lp - mr.dip) * k;
-            let (sd, cd) = mr.dip.sin_cos();
-            mr.sin_dip = sd;
-            mr.cos_dip = cd;
+            let dd = (mr.dip_lp - mr.dip) * k;
+            mr.dip += dd;
+            // sin and cos of the dip, turned by the (tiny) step dd to first order: no sin_cos per
+            // sample (the step is at most mag_dip_gate · dt/mag_ref_time, its square negligible)
+            let (sd, cd) = (mr.sin_dip, mr.cos_dip);
+            mr.sin_dip = sd + cd * dd;
+            mr.cos_dip = cd - sd * dd;
             mr.rejected_time = (mr.rejected_time - dt - dt).max(T::zero());
             return true;
         }
