@@ -13,47 +13,53 @@ pub const ACC_NIS_NOMINAL: f64 = 1.5;
 /// sample adds to the mean (an outlier must not blind the filter for seconds).
 pub const ACC_NIS_SAMPLE_MAX: f64 = 100.0;
 
-/// The white-noise level of a 3-axis sensor measured from successive samples (module docs,
-/// "Vibration"): for white noise of per-axis variance `σ²`, `E|a_k − a_{k−1}|² = 6 σ²`, while a
-/// smooth motion changes the reading little from one sample to the next. The mean is a low-pass of
-/// time constant [`NOISE_METER_TIME`]; the density is `σ² dt`.
+/// The white-noise level of a 3-axis sensor measured from successive samples (parent module
+/// docs, "Vibration"): for white noise of per-axis variance `σ²` the second difference has
+/// `E|v_k − 2v_{k−1} + v_{k−2}|² = 18 σ²`, while a motion with smooth rate changes contributes only
+/// its jerk · dt² (a first difference would carry the acceleration · dt: on BROAD's fast rotations
+/// that read the gyro's noise 5× too high). The density is `σ² dt`, averaged over all samples until
+/// [`NOISE_METER_TIME`] has passed (an early estimate is not one sample's luck), then low-passed
+/// with that time constant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct NoiseMeter<T: Float> {
-    pub(super) prev: Vector3<T>,
-    /// low-pass mean of `|Δa|²/6 · dt` (unit²/Hz)
+    /// the last two readings
+    pub(super) prev: [Vector3<T>; 2],
+    /// the mean of `|Δ²v|²/18 · dt` (unit²/Hz)
     pub(super) psd: T,
-    /// samples seen, saturating at 2
-    pub(super) primed: u8,
+    /// readings seen (saturating)
+    pub(super) count: u32,
+    /// time over which `psd` is a plain mean (s)
+    pub(super) age: T,
 }
 
 impl<T: Float> NoiseMeter<T> {
     pub(super) fn new() -> Self {
         Self {
-            prev: Vector3::zeros(),
+            prev: [Vector3::zeros(); 2],
             psd: T::zero(),
-            primed: 0,
+            count: 0,
+            age: T::zero(),
         }
     }
 
-    /// Feed one valid reading.
+    /// Feed one valid reading taken `dt` after the previous one.
     pub(super) fn push(&mut self, v: &Vector3<T>, dt: T) {
-        if self.primed > 0 {
-            let x = (v - self.prev).norm_squared() * dt * c::<T>(1.0 / 6.0);
-            if self.primed == 1 {
-                self.psd = x;
-                self.primed = 2;
-            } else {
-                self.psd += (x - self.psd) * (dt / (c::<T>(NOISE_METER_TIME) + dt));
-            }
-        } else {
-            self.primed = 1;
+        if self.count >= 2 {
+            let d = v - self.prev[0] * c::<T>(2.0) + self.prev[1];
+            let x = d.norm_squared() * dt * c::<T>(1.0 / 18.0);
+            // a plain mean over the first NOISE_METER_TIME, then a low-pass of that time constant
+            self.age += dt;
+            let tau = self.age.min(c(NOISE_METER_TIME));
+            self.psd += (x - self.psd) * (dt / tau);
         }
-        self.prev = *v;
+        self.count = self.count.saturating_add(1);
+        self.prev[1] = self.prev[0];
+        self.prev[0] = *v;
     }
 
-    /// The measured noise PSD (unit²/Hz; 0 before two samples).
+    /// The measured noise PSD (unit²/Hz; 0 before three readings).
     pub(super) fn psd(&self) -> T {
-        if self.primed == 2 { self.psd } else { T::zero() }
+        self.psd
     }
 }
 

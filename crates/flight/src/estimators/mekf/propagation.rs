@@ -83,7 +83,9 @@ impl<T: Float> Mekf<T> {
         let mut ptb_new = x;
         let mut pbb_new = pbb;
         let dtc = &self.state.dtc;
-        let q_tt = (self.state.gyr_psd + self.coef.gyr_scale_psd * omega.norm_squared()) * dt + dtc.q_tt_bias;
+        let q_tt =
+            (self.state.gyr_psd.max(self.state.gyr_noise.psd()) + self.coef.gyr_scale_psd * omega.norm_squared()) * dt
+                + dtc.q_tt_bias;
         let (q_tb, q_bb) = (dtc.q_tb, dtc.q_bb);
         for i in 0..3 {
             ptt_new[(i, i)] += q_tt;
