@@ -10,6 +10,70 @@
 //! through [`AttitudeEstimator::initialize`]
 //! ([`Calibration::apply`]).
 //!
+//! # At rest and in hover: the rule
+//! The paper's vehicle starts with its motors on, so "at rest" means heavy
+//! vibration (gyro σ ≈ 5 °/s, accelerometer σ ≈ 3 m/s² per sample at 100 Hz,
+//! the PSDs of section II-C read as `σ² = PSD · fs`), and a hovering vehicle
+//! also wobbles and turns. Over a window of length T the mean gyro is
+//!
+//! `ḡ = b + Δθ/T + n̄`,  `n̄ ~ N(0, σ²/N)` per axis,
+//!
+//! with Δθ the net rotation over the window. Roll and pitch of a hovering
+//! vehicle are bounded, so their `Δθ/T` is small; yaw is not: a vehicle that
+//! yaws 12° in 2 s has a mean gyro of 6 °/s whatever its bias, which a bound on
+//! `|ḡ|` cannot tell from a bias. The rule therefore uses three measured
+//! quantities, not fixed spreads:
+//!
+//! 1. **Noise, measured.** Each sensor's per-sample noise variance comes from
+//!    successive differences, `σ² = Σ (x_k − x_{k−1})² / 2(N − 1)`, which a
+//!    motion at a few hertz hardly touches. The mean rate's standard error is
+//!    `σ/√N`. The tests on spreads are on the motion beyond that noise (the
+//!    variance about the trend, less σ²): [`CalibrationParams::acc_motion_std_max`]
+//!    refuses a shaking or accelerating vehicle, and
+//!    [`CalibrationParams::mag_motion_std_max`] a swinging heading or a
+//!    disturbed field, whatever the vibration (with a margin of
+//!    [`STEADINESS_TEST_SIGMAS`] standard errors of that difference, `σ²/√N`).
+//! 2. **Tilt: bounded.** A world-fixed direction `u` moves in the body frame as
+//!    `u̇ = −ω × u`, so the least-squares trend of its body-frame reading
+//!    measures the mean rate normal to it. Down (from the accelerometer) gives
+//!    the tilt rates: a vehicle at rest or hovering does not keep tilting, so a
+//!    trend beyond its noise (`|s_⊥|² / var(s) >` [`TILT_TEST_CHI2`], the trend's
+//!    variance `σ² / Σ (t − t̄)²` from the measured noise) is refused as motion
+//!    ([`CalibrationError::AccNotAtRest`]). The net tilt the trend cannot
+//!    exclude enters the horizontal components of the bias's standard error.
+//! 3. **Heading: observed.** A hovering vehicle does turn about the vertical,
+//!    and only the compass sees it: with the field `m` turning about down `d`,
+//!    `ṁ · (d × m) = −ω_v |m_h|²`, so the field's trend gives the mean heading
+//!    rate ω_v and, from the measured magnetic noise, its variance. The window
+//!    is *still* when `|ω_v| ≤` [`TURN_TEST_SIGMAS`] `σ(ω_v)`: then the bias is
+//!    the mean gyro (standard error `σ/√N`) and the attitude is the TRIAD of the
+//!    mean readings, as in the paper. When it demonstrably **turns**, the bias's
+//!    vertical component is the gyro rate averaged with the trend's own weights
+//!    (the slope of the integrated gyro, so the turn cancels whatever its time
+//!    course) less ω_v; its variance adds the turn's. It is refused
+//!    ([`CalibrationError::Turning`]) when that standard error exceeds
+//!    [`CalibrationParams::turn_bias_std_max`], and
+//!    ([`CalibrationError::TurnedTooFar`]) when the turn over the window exceeds
+//!    [`MAX_WINDOW_ROTATION_RAD`], where a straight-line trend no longer
+//!    measures it; a heading that swings back and forth within the window is
+//!    refused by the magnetic steadiness test of step 1. The attitude is turned
+//!    back from the mean time to the window's first sample by ω_v.
+//!
+//! On `hover_vibration_100hz.csv` over the first 2 s (the yaw turns at ≈ 6 °/s)
+//! this gives the bias (−0.41, 1.20, 0.17) °/s against the truth
+//! (−0.8, 1.2, 0.6) °/s, the vertical component within 1.2 of its standard
+//! error of 0.36 °/s, and the attitude at the first sample to 2.1°; the mean
+//! gyro is off by 5.9 °/s there, and the paper's rule refused it ("mean gyro
+//! too large for a bias"). The horizontal components' reported error, ≈ 1.9 °/s,
+//! is the net tilt that 2 s of accelerometer at σ ≈ 3 m/s² cannot exclude.
+//!
+//! Finally the bias must be plausible (`|b| ≤ gyro_bias_max`): a mean gyro
+//! beyond it with no turn seen is a turn the vector observations could not see
+//! (no compass) or a fault, and is refused rather than taken for a bias.
+//! Without a compass, a turn about the vertical is not observable at all: the
+//! routine then returns the mean gyro as the paper does, and cannot do better.
+//! A 2-axis compass is taken as level for the turn (rate about body z only).
+//!
 //! # Vector observations
 //! - Gravity: the accelerometer reads the specific force, so the **down**
 //!   direction in the body frame is `−acc/|acc|` ([`down_from_acc`]); in the
@@ -55,6 +119,9 @@ use crate::estimators::AttitudeEstimator;
 use crate::types::{Euler, Float, ImuSample, MagReading, c, usable_vector};
 use core::fmt;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+mod window;
+use window::Window3;
 
 /// Below this `|d_z|` (body-z component of the unit down vector, = cos φ cos θ)
 /// a 2-axis compass cannot be tilt-compensated (tilt beyond ~84°).
@@ -173,17 +240,42 @@ pub fn attitude_from_acc_mag<T: Float>(
     }
 }
 
-/// Tuning of the start-up calibration and its rest test.
+/// The tilt test's threshold: the 99.73 % point of χ² with 2 degrees of freedom
+/// (the "3 σ" of the 2-vector of tilt rates). A steadier tilting than this, seen
+/// by the accelerometer's trend, is neither rest nor hover.
+pub const TILT_TEST_CHI2: f64 = 11.83;
+
+/// The turn test's threshold on `|ω_v| / σ(ω_v)` (the "3 σ" of one rate): a
+/// window whose compass shows a larger heading rate demonstrably turned.
+pub const TURN_TEST_SIGMAS: f64 = 3.0;
+
+/// Largest rotation (rad) over the window that a straight-line trend of the
+/// body-frame field still measures: the mean of a direction turning by α is
+/// shortened by `sin(α/2)/(α/2)` (2 % at 0.35 rad ≈ 20°), and the body-frame
+/// gyro bias itself turns by α in the world.
+pub const MAX_WINDOW_ROTATION_RAD: f64 = 0.35;
+
+/// The steadiness tests' margin, in standard errors of the unsteady variance.
+/// That variance (the variance about the trend less the noise variance) is,
+/// for a white noise of variance σ², the lag-1 autocovariance, whose standard
+/// error is `σ²/√N`; a window is unsteady when it exceeds the limit by more
+/// than this many of them.
+pub const STEADINESS_TEST_SIGMAS: f64 = 3.0;
+
+/// Relative slack of the `min_duration` test: the accumulated `dt` of f32
+/// samples falls short of the nominal by ~1e-6 relative (200 × 0.01 f32 < 2).
+const DURATION_REL_TOL: f64 = 1e-4;
+
+/// The variance of a rate averaged with the least-squares slope's weights
+/// (parabolic in time) over that of the plain mean: `6/5` for many samples.
+const SLOPE_WEIGHTED_MEAN_VAR_RATIO: f64 = 1.2;
+
+/// Tuning of the start-up calibration and its tests.
 ///
-/// The rest test passes when, over the accumulated samples:
-/// 1. each gyro axis has a standard deviation ≤ `gyro_std_max` (vibration allowed, no motion),
-/// 2. each accelerometer axis has a standard deviation ≤ `acc_std_max`,
-/// 3. the norm of the **mean** specific force is within `acc_norm_tol` of `gravity`
-///    (any rotation during the window shortens the mean vector, any acceleration changes it),
-/// 4. the mean gyro (the bias estimate) has norm ≤ `gyro_bias_max` (a constant turn is not a bias).
-///
-/// The defaults admit the paper's motors-on noise at 100 Hz (gyro PSD 0.3 (°/s)²/Hz → σ ≈ 5.5 °/s,
-/// accelerometer PSD 0.093 (m/s²)²/Hz → σ ≈ 3 m/s²).
+/// Every threshold on a spread is on the motion **beyond the measured noise**
+/// (see the module docs), so the same defaults admit a vehicle at rest and one
+/// hovering with the prototype's vibration (gyro σ ≈ 5 °/s, accelerometer
+/// σ ≈ 3 m/s² per sample at 100 Hz).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -193,14 +285,20 @@ pub struct CalibrationParams<T> {
     pub min_duration: T,
     /// Fewest accumulated samples with valid gyro and accelerometer. Default 50.
     pub min_samples: u32,
-    /// Largest standard deviation of each gyro axis at rest (rad/s). Default 0.15.
-    pub gyro_std_max: T,
-    /// Largest standard deviation of each accelerometer axis at rest (m/s²). Default 4.
-    pub acc_std_max: T,
+    /// Largest standard deviation of each accelerometer axis about its trend, beyond its noise
+    /// (m/s²): shaking, swinging, accelerating. Default 1.5 (≈ 9° rms of tilt wobble at g).
+    pub acc_motion_std_max: T,
+    /// Largest standard deviation of each axis of the magnetic direction (unit vector) about its
+    /// trend, beyond its noise: a swinging heading or a disturbed field. Default 0.1 (≈ 6°).
+    pub mag_motion_std_max: T,
     /// Largest `| |mean acc| − gravity |` (m/s²). Default 0.5.
     pub acc_norm_tol: T,
-    /// Largest gyro bias accepted, norm of the mean gyro (rad/s). Default 0.1 (≈ 5.7 °/s).
+    /// Largest gyro bias accepted, norm (rad/s). Default 0.1 (≈ 5.7 °/s).
     pub gyro_bias_max: T,
+    /// Largest standard error of the vertical bias component when it is corrected for a turn
+    /// the compass saw (rad/s). Default 0.0175 (1 °/s, the spread of the bias the project
+    /// assumes): a turn measured less precisely than that is refused rather than subtracted.
+    pub turn_bias_std_max: T,
     /// Gravity g0 (m/s²). Default 9.81 (paper).
     pub gravity: T,
 }
@@ -210,10 +308,11 @@ impl<T: Float> Default for CalibrationParams<T> {
         Self {
             min_duration: c(2.0),
             min_samples: 50,
-            gyro_std_max: c(0.15),
-            acc_std_max: c(4.0),
+            acc_motion_std_max: c(1.5),
+            mag_motion_std_max: c(0.1),
             acc_norm_tol: c(0.5),
             gyro_bias_max: c(0.1),
+            turn_bias_std_max: c(1f64.to_radians()),
             gravity: c(9.81),
         }
     }
@@ -227,13 +326,22 @@ pub enum CalibrationError {
     TooFewSamples,
     /// Less accumulated time than `min_duration`.
     TooShort,
-    /// A gyro axis varied more than `gyro_std_max`: the vehicle moved.
-    GyroNotAtRest,
-    /// An accelerometer axis varied more than `acc_std_max`: the vehicle moved.
+    /// An accelerometer axis varied about its trend by more than its noise and
+    /// `acc_motion_std_max` (the vehicle shook, swung or accelerated), or its trend shows a
+    /// steady tilting ([`TILT_TEST_CHI2`]).
     AccNotAtRest,
     /// The mean specific force is not gravity (rotation or acceleration during the window).
     AccNormNotGravity,
-    /// The mean gyro exceeds `gyro_bias_max`: the vehicle was turning.
+    /// The magnetic direction varied about its trend by more than its noise and
+    /// `mag_motion_std_max`: the heading swung or the field was disturbed.
+    MagNotSteady,
+    /// The compass shows a turn that cannot be told from the gyro bias precisely enough
+    /// (`turn_bias_std_max`).
+    Turning,
+    /// The vehicle turned more than [`MAX_WINDOW_ROTATION_RAD`] during the window.
+    TurnedTooFar,
+    /// The bias (the mean gyro, less any observed turn) exceeds `gyro_bias_max`: an unobserved
+    /// turn, or a sensor fault.
     GyroBiasTooLarge,
 }
 
@@ -242,10 +350,20 @@ impl fmt::Display for CalibrationError {
         f.write_str(match self {
             CalibrationError::TooFewSamples => "start-up calibration: too few valid samples",
             CalibrationError::TooShort => "start-up calibration: window shorter than the minimum duration",
-            CalibrationError::GyroNotAtRest => "start-up calibration: gyro varies too much, not at rest",
-            CalibrationError::AccNotAtRest => "start-up calibration: accelerometer varies too much, not at rest",
+            CalibrationError::AccNotAtRest => {
+                "start-up calibration: accelerometer varies beyond its noise or tilts steadily, the vehicle moved"
+            }
             CalibrationError::AccNormNotGravity => "start-up calibration: mean specific force is not gravity",
-            CalibrationError::GyroBiasTooLarge => "start-up calibration: mean gyro too large for a bias, turning",
+            CalibrationError::MagNotSteady => {
+                "start-up calibration: magnetic direction varies beyond its noise, heading swung or field disturbed"
+            }
+            CalibrationError::Turning => {
+                "start-up calibration: the compass shows a turn too imprecise to separate from the gyro bias"
+            }
+            CalibrationError::TurnedTooFar => "start-up calibration: the vehicle turned too far during the window",
+            CalibrationError::GyroBiasTooLarge => {
+                "start-up calibration: mean gyro too large for a bias (a turn the compass did not see, or a fault)"
+            }
         })
     }
 }
@@ -255,10 +373,20 @@ impl core::error::Error for CalibrationError {}
 /// The start-up calibration's output.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Calibration<T: Float> {
-    /// Initial attitude, body-to-world (TRIAD of the mean accelerometer and magnetic reading).
+    /// Attitude at the window's first sample, body-to-world (TRIAD of the mean accelerometer and
+    /// magnetic reading, turned back to the first sample by the observed turn).
     pub q_body_to_world: UnitQuaternion<T>,
-    /// Gyro bias (rad/s, body): the mean gyro reading at rest.
+    /// Gyro bias (rad/s, body): the mean gyro, less the observed turn when there was one.
     pub gyro_bias: Vector3<T>,
+    /// Standard error of `gyro_bias` per axis (rad/s), from the measured noise: the gyro's, the
+    /// compass trend's when a turn was subtracted, and the accelerometer trend's for the net tilt
+    /// it cannot exclude (on the horizontal components).
+    pub gyro_bias_std: Vector3<T>,
+    /// The mean rate about the vertical the compass saw over the window, as a body vector
+    /// (rad/s; zero without a compass).
+    pub turn_rate_body: Vector3<T>,
+    /// Whether that rate was demonstrably not zero ([`TURN_TEST_SIGMAS`]), so subtracted.
+    pub turning: bool,
     /// Whether the heading came from a magnetic reading (else it is 0).
     pub heading_observable: bool,
     /// Valid samples used.
@@ -278,47 +406,28 @@ impl<T: Float> Calibration<T> {
     }
 }
 
-/// Running mean and sum of squared deviations (Welford), per axis.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Welford3<T: Float> {
-    mean: Vector3<T>,
-    m2: Vector3<T>,
-}
-
-impl<T: Float> Welford3<T> {
-    fn new() -> Self {
-        Self {
-            mean: Vector3::zeros(),
-            m2: Vector3::zeros(),
-        }
-    }
-    fn push(&mut self, n: u32, x: &Vector3<T>) {
-        let nt: T = nalgebra::convert(n as f64);
-        let delta = x - self.mean;
-        self.mean += delta / nt;
-        self.m2 += delta.component_mul(&(x - self.mean));
-    }
-    fn std(&self, n: u32) -> Vector3<T> {
-        let d: T = nalgebra::convert((n.max(2) - 1) as f64);
-        (self.m2 / d).map(|v| v.max(T::zero()).sqrt())
-    }
-}
-
-/// Accumulates the first seconds at rest (see [`CalibrationParams`] for the rest test).
+/// Accumulates the first seconds at rest or in hover (see the module docs for the rule).
 ///
 /// Samples with a NaN/inf gyro or accelerometer are ignored (not counted);
-/// magnetic readings are averaged separately (3-axis preferred over 2-axis when both occur).
+/// magnetic readings are accumulated separately (3-axis preferred over 2-axis when both occur).
+/// A sample's time is the accumulated `dt` up to and including it (its gyro drives the step
+/// that ends at it, as in the estimators).
 #[derive(Clone, Debug, PartialEq)]
 pub struct StartupCalibration<T: Float> {
     params: CalibrationParams<T>,
     samples: u32,
     duration: T,
-    gyr: Welford3<T>,
-    acc: Welford3<T>,
-    mag3_sum: Vector3<T>,
-    mag3_n: u32,
-    compass2_sum: (T, T),
-    compass2_n: u32,
+    /// gyro readings (rad/s)
+    gyr: Window3<T>,
+    /// gyro readings integrated over time (rad), for the slope-weighted mean rate
+    gyr_angle: Window3<T>,
+    gyr_angle_now: Vector3<T>,
+    /// accelerometer readings (m/s²)
+    acc: Window3<T>,
+    /// 3-axis magnetic readings
+    mag3: Window3<T>,
+    /// 2-axis compass readings as (x, y, 0)
+    compass2: Window3<T>,
 }
 
 impl<T: Float> StartupCalibration<T> {
@@ -328,12 +437,12 @@ impl<T: Float> StartupCalibration<T> {
             params,
             samples: 0,
             duration: T::zero(),
-            gyr: Welford3::new(),
-            acc: Welford3::new(),
-            mag3_sum: Vector3::zeros(),
-            mag3_n: 0,
-            compass2_sum: (T::zero(), T::zero()),
-            compass2_n: 0,
+            gyr: Window3::new(),
+            gyr_angle: Window3::new(),
+            gyr_angle_now: Vector3::zeros(),
+            acc: Window3::new(),
+            mag3: Window3::new(),
+            compass2: Window3::new(),
         }
     }
 
@@ -361,75 +470,141 @@ impl<T: Float> StartupCalibration<T> {
         self.samples += 1;
         if sample.dt.is_finite() && sample.dt > T::zero() {
             self.duration += sample.dt;
+            self.gyr_angle_now += sample.gyr_body * sample.dt;
         }
-        self.gyr.push(self.samples, &sample.gyr_body);
-        self.acc.push(self.samples, &sample.acc_body);
+        let t = self.duration;
+        self.gyr.push(t, &sample.gyr_body);
+        self.gyr_angle.push(t, &self.gyr_angle_now);
+        self.acc.push(t, &sample.acc_body);
         match sample.mag {
-            MagReading::Mag3(m) if usable_vector(&m) => {
-                self.mag3_sum += m;
-                self.mag3_n += 1;
-            }
+            MagReading::Mag3(m) if usable_vector(&m) => self.mag3.push(t, &m),
             MagReading::Compass2 { x, y } if x.is_finite() && y.is_finite() => {
-                self.compass2_sum.0 += x;
-                self.compass2_sum.1 += y;
-                self.compass2_n += 1;
+                self.compass2.push(t, &Vector3::new(x, y, T::zero()))
             }
             _ => {}
         }
     }
 
-    /// The calibration, if the window is long enough and passed the rest test.
+    /// The calibration, if the window is long enough and passed the tests (module docs).
     pub fn finish(&self) -> Result<Calibration<T>, CalibrationError> {
         let p = &self.params;
-        if self.samples < p.min_samples.max(2) {
+        if self.samples < p.min_samples.max(3) {
             return Err(CalibrationError::TooFewSamples);
         }
-        if self.duration < p.min_duration {
+        if self.duration < p.min_duration * c::<T>(1.0 - DURATION_REL_TOL) {
             return Err(CalibrationError::TooShort);
         }
-        if self
-            .gyr
-            .std(self.samples)
-            .iter()
-            .any(|&s| !s.is_finite() || s > p.gyro_std_max)
-        {
-            return Err(CalibrationError::GyroNotAtRest);
-        }
-        if self
-            .acc
-            .std(self.samples)
-            .iter()
-            .any(|&s| !s.is_finite() || s > p.acc_std_max)
-        {
+        // 1. steadiness: what the accelerometer and compass show beyond a steady turn and noise
+        if self.acc.unsteady(p.acc_motion_std_max * p.acc_motion_std_max) {
             return Err(CalibrationError::AccNotAtRest);
         }
-        let norm_error = (self.acc.mean.norm() - p.gravity).abs();
+        let acc_norm = self.acc.mean.norm();
+        let norm_error = (acc_norm - p.gravity).abs();
         if !norm_error.is_finite() || norm_error > p.acc_norm_tol {
             return Err(CalibrationError::AccNormNotGravity);
         }
-        let bias_norm = self.gyr.mean.norm();
+        let mag = self.mag_window();
+        if let Some(m) = mag {
+            let norm2 = m.mean.norm_squared();
+            if m.unsteady(p.mag_motion_std_max * p.mag_motion_std_max * norm2) {
+                return Err(CalibrationError::MagNotSteady);
+            }
+        }
+        // 2. tilt: a hovering vehicle's tilt is bounded, so its accelerometer shows no steady trend
+        let down = -self.acc.mean / acc_norm;
+        let acc_slope_var = self.acc.noise_var().sum() / c::<T>(3.0) / self.acc.t_m2;
+        let down_trend = self.acc.slope() - down * down.dot(&self.acc.slope());
+        // (as a product, so that noise-free data with no trend passes and with one is refused)
+        if down_trend.norm_squared() > c::<T>(TILT_TEST_CHI2) * acc_slope_var {
+            return Err(CalibrationError::AccNotAtRest);
+        }
+        // 3. heading: the rate about down that the field's trend shows, and whether it is not 0
+        let (turn_rate, turn_var) = mag
+            .and_then(|w| self.heading_rate(w, &down))
+            .unwrap_or((T::zero(), T::zero()));
+        let turning = turn_rate * turn_rate > c::<T>(TURN_TEST_SIGMAS * TURN_TEST_SIGMAS) * turn_var;
+        // 4. the bias: the mean gyro; turning, its component along down is the slope-weighted
+        //    mean gyro (whose weights are the trend's) less the turn rate
+        let n: T = nalgebra::convert(self.samples as f64);
+        let mean_var = self.gyr.noise_var() / n;
+        // the net tilt over the window that the accelerometer's trend cannot exclude adds
+        // its rate variance to the horizontal components
+        let tilt_rate_var = acc_slope_var / (acc_norm * acc_norm);
+        let horizontal_var =
+            |v: Vector3<T>| v + (Vector3::repeat(T::one()) - down.component_mul(&down)) * tilt_rate_var;
+        let (gyro_bias, bias_var) = if turning {
+            let span = self.gyr.t_last - self.gyr.t_first;
+            if !(turn_rate.abs() * span <= c::<T>(MAX_WINDOW_ROTATION_RAD)) {
+                return Err(CalibrationError::TurnedTooFar);
+            }
+            let d2 = down.component_mul(&down);
+            let vertical_var = mean_var.dot(&d2) * c::<T>(SLOPE_WEIGHTED_MEAN_VAR_RATIO) + turn_var;
+            if !(vertical_var <= p.turn_bias_std_max * p.turn_bias_std_max) {
+                return Err(CalibrationError::Turning);
+            }
+            let vertical = self.gyr_angle.slope().dot(&down) - turn_rate;
+            let bias = self.gyr.mean + down * (vertical - self.gyr.mean.dot(&down));
+            let var = mean_var.component_mul(&d2.map(|x| T::one() - x)) + d2 * vertical_var;
+            (bias, horizontal_var(var))
+        } else {
+            (self.gyr.mean, horizontal_var(mean_var))
+        };
+        let bias_norm = gyro_bias.norm();
         if !bias_norm.is_finite() || bias_norm > p.gyro_bias_max {
             return Err(CalibrationError::GyroBiasTooLarge);
         }
-        let mag = if self.mag3_n > 0 {
-            MagReading::Mag3(self.mag3_sum / nalgebra::convert::<f64, T>(self.mag3_n as f64))
-        } else if self.compass2_n > 0 {
-            let n: T = nalgebra::convert(self.compass2_n as f64);
+        // 5. the attitude: TRIAD of the means (at the mean time), turned back to the first sample
+        let mag_mean = if self.mag3.n > 0 {
+            MagReading::Mag3(self.mag3.mean)
+        } else if self.compass2.n > 0 {
             MagReading::Compass2 {
-                x: self.compass2_sum.0 / n,
-                y: self.compass2_sum.1 / n,
+                x: self.compass2.mean.x,
+                y: self.compass2.mean.y,
             }
         } else {
             MagReading::None
         };
-        let (q, heading_observable) =
-            attitude_from_acc_mag(&self.acc.mean, &mag).ok_or(CalibrationError::AccNormNotGravity)?;
+        let (q_mean, heading_observable) =
+            attitude_from_acc_mag(&self.acc.mean, &mag_mean).ok_or(CalibrationError::AccNormNotGravity)?;
+        let q_body_to_world = if turning {
+            // body rates: R(t) = R(t̄) Exp(ω (t − t̄)), so R(t_first) = R(t̄) Exp(−ω (t̄ − t_first))
+            q_mean * UnitQuaternion::from_scaled_axis(down * (-turn_rate * (self.acc.t_mean - self.acc.t_first)))
+        } else {
+            q_mean
+        };
         Ok(Calibration {
-            q_body_to_world: q,
-            gyro_bias: self.gyr.mean,
+            q_body_to_world,
+            gyro_bias,
+            gyro_bias_std: bias_var.map(|v| v.sqrt()),
+            turn_rate_body: down * turn_rate,
+            turning,
             heading_observable,
             samples: self.samples,
             duration: self.duration,
         })
+    }
+
+    /// The magnetic window in use: 3-axis if any, else 2-axis, if it has enough samples for a trend.
+    fn mag_window(&self) -> Option<&Window3<T>> {
+        let w = if self.mag3.n > 0 { &self.mag3 } else { &self.compass2 };
+        (w.n >= 3 && w.t_m2 > T::zero() && w.mean.norm_squared() > c::<T>(1e-20)).then_some(w)
+    }
+
+    /// The mean rate about down ω_v (rad/s) that the trend of the magnetic window shows, and its
+    /// variance: with the field m turning about down d in the body frame, `ṁ = m × ω_v d`, so
+    /// `ṁ · (d × m) = −ω_v |m_h|²` (`m_h` the field's horizontal part). A 2-axis compass is taken
+    /// as level (d = body z). `None` if the field has no horizontal part.
+    fn heading_rate(&self, w: &Window3<T>, down: &Vector3<T>) -> Option<(T, T)> {
+        let d = if self.mag3.n == 0 { Vector3::z() } else { *down };
+        let east = d.cross(&w.mean);
+        let h2 = east.norm_squared();
+        if !(h2 > c::<T>(MAG_HORIZONTAL_MIN_FRACTION) * w.mean.norm_squared()) {
+            return None;
+        }
+        let axes = if self.mag3.n == 0 { 2.0 } else { 3.0 };
+        let slope_var = w.noise_var().sum() / c::<T>(axes) / w.t_m2;
+        let rate = -w.slope().dot(&east) / h2;
+        let var = slope_var / h2;
+        (rate.is_finite() && var.is_finite()).then_some((rate, var))
     }
 }

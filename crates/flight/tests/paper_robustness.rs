@@ -463,13 +463,17 @@ fn calibration_refuses_motion_short_windows_and_reports_heading_without_mag() {
         matches!(err, CalibrationError::GyroBiasTooLarge | CalibrationError::AccNotAtRest),
         "{err:?}"
     );
-    // the accelerometer alone sees a shake: alternating ±5 m/s² along x
+    // the accelerometer alone sees a shake: ±5 m/s² along x, switching every 0.25 s. (This
+    // used to alternate every sample; the rest test now measures the noise from successive
+    // differences and refuses only the motion beyond it, and a ±5 m/s² alternation at the
+    // Nyquist rate is indistinguishable from vibration noise of σ = 5 m/s², which averages out
+    // of the mean like any noise: a motion has to last longer than a sample to be one.)
     let mut cal = StartupCalibration::new(p);
     for (k, mut s) in rest_samples(300, Vector3::zeros(), &level, true)
         .into_iter()
         .enumerate()
     {
-        s.acc_body.x += if k % 2 == 0 { 5.0 } else { -5.0 };
+        s.acc_body.x += if (k / 25) % 2 == 0 { 5.0 } else { -5.0 };
         cal.push(&s);
     }
     assert_eq!(cal.finish(), Err(CalibrationError::AccNotAtRest));

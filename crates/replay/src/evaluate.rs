@@ -38,8 +38,9 @@ use std::time::Instant;
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Init {
     /// the project's start-up calibration (`hoverlab_flight::calibration`) over the first
-    /// seconds: TRIAD of the mean accelerometer and magnetometer, gyro bias = mean gyro; when
-    /// the recording does not start at rest, falls back to `sensors` (and says so)
+    /// seconds: TRIAD of the mean accelerometer and magnetometer, gyro bias = mean gyro (less
+    /// the turn the compass saw, when the vehicle hovers and turns); when the recording starts
+    /// neither at rest nor in a steady hover, falls back to `sensors` (and says so)
     #[default]
     Calibration,
     /// from the first sample's accelerometer and magnetometer (TRIAD; heading 0 without a
@@ -86,9 +87,17 @@ pub fn start_for(rec: &Recording, init: Init) -> (Start, String) {
                 Ok(c) => (
                     Start::At(c.q_body_to_world, c.gyro_bias),
                     format!(
-                        "filters start from the start-up calibration over the first {:.2} s (mean acc/mag TRIAD, gyro bias {:.2} °/s)",
+                        "filters start from the start-up calibration over the first {:.2} s (mean acc/mag TRIAD, gyro bias {:.2} °/s{})",
                         c.duration,
-                        c.gyro_bias.norm().to_degrees()
+                        c.gyro_bias.norm().to_degrees(),
+                        if c.turning {
+                            format!(
+                                ", less a turn of {:.2} °/s about the vertical that the compass saw",
+                                c.turn_rate_body.norm().to_degrees()
+                            )
+                        } else {
+                            String::new()
+                        }
                     ),
                 ),
                 Err(e) => triad(&format!("start-up calibration failed ({e}); ")),
