@@ -192,6 +192,14 @@ pub fn horizontal_north_body<T: Float>(mag: &MagReading<T>, down_body: &Vector3<
     Ok(horizontal / h2.sqrt())
 }
 
+/// A 2-axis compass reading `(x, y)` as a unit body-frame north direction, at the
+/// tilt of `q`: the horizontal-field model of [`horizontal_north_body`] (paper
+/// eq. 10 when level). `None` when the tilt is too large for a 2-axis compass.
+pub fn compass_north_body<T: Float>(q: &UnitQuaternion<T>, x: T, y: T) -> Option<Vector3<T>> {
+    let down = q.inverse_transform_vector(&Vector3::z());
+    horizontal_north_body(&MagReading::Compass2 { x, y }, &down).ok()
+}
+
 /// The heading ψ (rad, (−π, π]) of a body-frame north direction seen at roll φ
 /// and pitch θ: `Ry(θ) Rx(φ) n = (cos ψ, −sin ψ, ·)` (paper eq. 9).
 pub fn heading_from_north<T: Float>(north_body: &Vector3<T>, roll: T, pitch: T) -> T {
@@ -534,12 +542,13 @@ impl<T: Float> StartupCalibration<T> {
             |v: Vector3<T>| v + (Vector3::repeat(T::one()) - down.component_mul(&down)) * tilt_rate_var;
         let (gyro_bias, bias_var) = if turning {
             let span = self.gyr.t_last - self.gyr.t_first;
-            if !(turn_rate.abs() * span <= c::<T>(MAX_WINDOW_ROTATION_RAD)) {
+            let rotation = turn_rate.abs() * span;
+            if !rotation.is_finite() || rotation > c::<T>(MAX_WINDOW_ROTATION_RAD) {
                 return Err(CalibrationError::TurnedTooFar);
             }
             let d2 = down.component_mul(&down);
             let vertical_var = mean_var.dot(&d2) * c::<T>(SLOPE_WEIGHTED_MEAN_VAR_RATIO) + turn_var;
-            if !(vertical_var <= p.turn_bias_std_max * p.turn_bias_std_max) {
+            if !vertical_var.is_finite() || vertical_var > p.turn_bias_std_max * p.turn_bias_std_max {
                 return Err(CalibrationError::Turning);
             }
             let vertical = self.gyr_angle.slope().dot(&down) - turn_rate;
@@ -598,7 +607,7 @@ impl<T: Float> StartupCalibration<T> {
         let d = if self.mag3.n == 0 { Vector3::z() } else { *down };
         let east = d.cross(&w.mean);
         let h2 = east.norm_squared();
-        if !(h2 > c::<T>(MAG_HORIZONTAL_MIN_FRACTION) * w.mean.norm_squared()) {
+        if !h2.is_finite() || h2 <= c::<T>(MAG_HORIZONTAL_MIN_FRACTION) * w.mean.norm_squared() {
             return None;
         }
         let axes = if self.mag3.n == 0 { 2.0 } else { 3.0 };

@@ -122,12 +122,12 @@ impl<T: Float> Window3<T> {
     }
 
     /// Whether some axis's unsteady variance exceeds `limit_var` by more than
-    /// [`STEADINESS_TEST_SIGMAS`] of its standard errors `σ²/√N` (NaN counts as unsteady).
+    /// [`STEADINESS_TEST_SIGMAS`] of its standard errors `σ²/√N` (NaN or inf counts as unsteady).
     pub fn unsteady(&self, limit_var: T) -> bool {
         let root_n = nalgebra::convert::<f64, T>(self.n as f64).sqrt();
         let margin = self.noise_var() * (c::<T>(STEADINESS_TEST_SIGMAS) / root_n);
         let u = self.unsteady_var();
-        (0..3).any(|i| !(u[i] <= limit_var + margin[i]))
+        (0..3).any(|i| !u[i].is_finite() || u[i] > limit_var + margin[i])
     }
 }
 

@@ -250,7 +250,7 @@ impl<T: Float> AttitudeEstimator<T> for DcmComplementary<T> {
             gyro_bias: None,
             attitude_std: None,
             rates_body: None,
-            heading_observable: self.state.since_mag <= c(crate::estimators::ekf::HEADING_OBSERVABLE_TIMEOUT),
+            heading_observable: self.state.since_mag <= c(super::common::HEADING_OBSERVABLE_TIMEOUT),
             flags: self.state.flags,
         }
     }

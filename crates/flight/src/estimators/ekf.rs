@@ -46,7 +46,8 @@
 //! The accelerometer's three components are fused as three scalar updates with
 //! the innovation and Jacobian taken once at the prior (exactly the batch EKF
 //! update, since R is diagonal), then the heading as one scalar update. Every
-//! scalar update is in Joseph form, and P is re-symmetrized.
+//! scalar update is in Joseph form, and P is re-symmetrized
+//! ([`super::kalman::scalar_update`], shared with `linear-kf`).
 //!
 //! # Units of Q_k and R_k, and the sample time
 //! The paper's values are per step at its (unstated) sample rate; DESIGN.md
@@ -87,11 +88,9 @@ use crate::types::{
 };
 use nalgebra::{Matrix6, RowVector6, UnitQuaternion, Vector3, Vector6};
 
-/// The heading counts as observable while a compass reading was fused within this time (s).
-pub const HEADING_OBSERVABLE_TIMEOUT: f64 = 1.0;
-
-/// A scalar update is skipped when its innovation variance is below this (guards a zero P and R).
-pub const MIN_INNOVATION_VAR: f64 = 1e-12;
+pub use super::common::HEADING_OBSERVABLE_TIMEOUT;
+pub use super::kalman::MIN_INNOVATION_VAR;
+use super::kalman::{predict_covariance, scalar_update, symmetrize};
 
 /// Index of each state in `x` (and of each row/column of P).
 pub mod idx {
@@ -117,7 +116,7 @@ const DEG2_TO_RAD2: f64 = (core::f64::consts::PI / 180.0) * (core::f64::consts::
 /// Index of each entry of the paper's six-entry R_k (eq. 21, 23): the linear KF's output
 /// vector `[ā_x, ā_y, ḡ_x, ḡ_y, ḡ_z, N̄_y]`. This filter uses `ACC_X`, `ACC_Y` and `COMPASS_Y`
 /// (as the heading variance); the gyro entries are not used (the gyro is its input).
-pub use super::linear_kf::out as r_idx;
+pub use super::kalman::paper_output as r_idx;
 
 /// User tuning of [`Ekf`] and [`EkfBias`]. `Default` = the paper's eq. (23); the bias fields
 /// and [`Params::bias_filter_q_k`] are used by [`EkfBias`] only (the paper gives no tuning for
@@ -413,7 +412,7 @@ impl<T: Float, const BIAS: bool> EkfFilter<T, BIAS> {
             st.flags.gimbal_clamped = true;
             st.health.gimbal_clamps += 1;
         }
-        let mut p = f * st.p * f.transpose() + Matrix6::from_diagonal(&(self.coef.q_rate * dt));
+        let mut p = predict_covariance(&f, &st.p, &(self.coef.q_rate * dt));
         // keep θ in [−π/2, π/2]: (φ, θ, ψ) ≡ (φ + π, ±π − θ, ψ + π)
         let half_pi = T::frac_pi_2();
         if x[idx::PITCH].abs() > half_pi {
@@ -481,27 +480,6 @@ impl<T: Float, const BIAS: bool> EkfFilter<T, BIAS> {
             }
         }
     }
-}
-
-/// `(P + Pᵀ)/2`.
-pub(crate) fn symmetrize<T: Float>(p: &Matrix6<T>) -> Matrix6<T> {
-    (p + p.transpose()) * c::<T>(0.5)
-}
-
-/// One scalar measurement update in Joseph form, `P = (I − K H) P (I − K H)ᵀ + K r Kᵀ`,
-/// re-symmetrized. Skipped when the innovation variance is not positive and finite.
-pub(crate) fn scalar_update<T: Float>(x: &mut Vector6<T>, p: &mut Matrix6<T>, h: &RowVector6<T>, y: T, r: T) {
-    let pht = *p * h.transpose();
-    let s = (h * pht)[0] + r;
-    if !(s.is_finite() && s > c::<T>(MIN_INNOVATION_VAR) && y.is_finite()) {
-        return;
-    }
-    let k = pht / s;
-    *x += k * y;
-    // Joseph form (I − K H) P (I − K H)ᵀ + K R Kᵀ, expanded for a scalar measurement
-    // (P symmetric, so H P = (P Hᵀ)ᵀ): P − K (P Hᵀ)ᵀ − (P Hᵀ) Kᵀ + K (H P Hᵀ + R) Kᵀ.
-    // The same matrix for any gain K, in O(n²) instead of three n×n products.
-    *p = symmetrize(&(*p - k * pht.transpose() - pht * k.transpose() + k * k.transpose() * s));
 }
 
 impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for EkfFilter<T, BIAS> {

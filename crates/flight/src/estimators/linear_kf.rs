@@ -62,8 +62,9 @@
 //! assert_eq!(kf.samples_without_pwm(), 0);
 //! ```
 
+use super::common::HEADING_OBSERVABLE_TIMEOUT;
+use super::kalman::{predict_covariance, scalar_update, symmetrize};
 use crate::attitude::{euler_from_quaternion, quaternion_from_euler, wrap_pi};
-use crate::estimators::ekf::{HEADING_OBSERVABLE_TIMEOUT, scalar_update};
 use crate::estimators::{AttitudeEstimator, FilterKind};
 use crate::types::{
     AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c, usable_vector,
@@ -86,21 +87,8 @@ pub mod idx {
     pub const YAW: usize = 5;
 }
 
-/// Index of each output (row of C, D; entry of R_k).
-pub mod out {
-    /// accelerometer x, specific force (m/s²)
-    pub const ACC_X: usize = 0;
-    /// accelerometer y, specific force (m/s²)
-    pub const ACC_Y: usize = 1;
-    /// gyro x (rad/s)
-    pub const GYR_X: usize = 2;
-    /// gyro y (rad/s)
-    pub const GYR_Y: usize = 3;
-    /// gyro z (rad/s)
-    pub const GYR_Z: usize = 4;
-    /// compass N̄_y (unit field)
-    pub const COMPASS_Y: usize = 5;
-}
+/// Index of each output (row of C, D; entry of R_k): the paper's measurement vector, eq. (21).
+pub use super::kalman::paper_output as out;
 
 /// User tuning of [`LinearKf`]. `Default` = the paper's eq. (13) and (21).
 /// Matrices are row-major (`a[i][j]` = row i, column j), laid out like the paper.
@@ -377,8 +365,8 @@ impl<T: Float> AttitudeEstimator<T> for LinearKf<T> {
         let (ad, bd) = (self.coef.ad, self.coef.bd);
         let st = &mut self.state;
         st.x = ad * st.x + bd * u;
-        let p = ad * st.p * ad.transpose() + Matrix6::from_diagonal(&(self.coef.q_rate * dt));
-        st.p = crate::estimators::ekf::symmetrize(&p);
+        let p = predict_covariance(&ad, &st.p, &(self.coef.q_rate * dt));
+        st.p = symmetrize(&p);
 
         // measurement update
         if usable_vector(&sample.acc_body) {

@@ -27,7 +27,7 @@
 //! `J_g`, `J_b` are Madgwick's eq. (26) and (32) (derivatives of `f` with respect
 //! to the four quaternion components). With no magnetometer only `f_g` is used;
 //! a 2-axis compass is turned into a 3-axis direction first (a horizontal north
-//! at the estimated tilt and the compass's heading, [`super::mahony::compass_north_body`]).
+//! at the estimated tilt and the compass's heading, [`crate::calibration::compass_north_body`]).
 //! Madgwick's filter does not estimate the gyro bias.
 //!
 //! # Example
@@ -44,9 +44,9 @@
 //! ```
 
 use super::AttitudeEstimator;
-use super::mahony::{Screened, compass_north_body, screen};
-use super::mekf::euler_zyx;
-use crate::calibration::attitude_from_acc_mag;
+use super::common::{Screened, screen};
+use crate::attitude::euler_zyx;
+use crate::calibration::{attitude_from_acc_mag, compass_north_body};
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c};
 use nalgebra::{Matrix3x4, Quaternion, UnitQuaternion, Vector3, Vector4};
 

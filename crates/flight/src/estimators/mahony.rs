@@ -39,11 +39,12 @@
 //! ```
 
 use super::AttitudeEstimator;
-use super::mekf::euler_zyx;
-use crate::calibration::{attitude_from_acc_mag, horizontal_north_body};
-use crate::types::{
-    AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_gyro_step, usable_vector,
-};
+pub use super::common::mag_valid;
+use super::common::{Screened, screen};
+use crate::attitude::euler_zyx;
+use crate::calibration::attitude_from_acc_mag;
+pub use crate::calibration::compass_north_body;
+use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The tuning of [`Mahony`].
@@ -93,44 +94,6 @@ struct State<T: Float> {
 pub struct Mahony<T: Float> {
     params: Params<T>,
     state: State<T>,
-}
-
-/// Whether a magnetic reading is usable: `None` when absent, `Some(false)` when NaN/inf/zero.
-pub fn mag_valid<T: Float>(mag: &MagReading<T>) -> Option<bool> {
-    match *mag {
-        MagReading::None => None,
-        MagReading::Compass2 { x, y } => Some(x.is_finite() && y.is_finite() && x * x + y * y > c(1e-20)),
-        MagReading::Mag3(m) => Some(usable_vector(&m)),
-    }
-}
-
-/// Which readings of a sample the baselines can use.
-pub(crate) struct Screened {
-    /// gyro and dt finite (else the state is held)
-    pub gyr_ok: bool,
-    /// accelerometer finite and not zero
-    pub acc_ok: bool,
-    /// magnetic reading usable (`None`: the sample has none)
-    pub mag_ok: Option<bool>,
-}
-
-/// Screen a sample by the crate's robustness rules, counting every unusable reading in `health`.
-pub(crate) fn screen<T: Float>(sample: &ImuSample<T>, health: &mut Health) -> Screened {
-    let gyr_ok = usable_gyro_step(sample);
-    let acc_ok = usable_vector(&sample.acc_body);
-    let mag_ok = mag_valid(&sample.mag);
-    health.skipped_acc += u32::from(!acc_ok);
-    health.skipped_mag += u32::from(mag_ok == Some(false));
-    health.skipped_gyr += u32::from(!gyr_ok);
-    Screened { gyr_ok, acc_ok, mag_ok }
-}
-
-/// A 2-axis compass reading `(x, y)` as a unit body-frame north direction, at the
-/// tilt of `q`: the horizontal-field model of [`horizontal_north_body`] (paper
-/// eq. 10 when level). `None` when the tilt is too large for a 2-axis compass.
-pub fn compass_north_body<T: Float>(q: &UnitQuaternion<T>, x: T, y: T) -> Option<Vector3<T>> {
-    let down = q.inverse_transform_vector(&Vector3::z());
-    horizontal_north_body(&MagReading::Compass2 { x, y }, &down).ok()
 }
 
 impl<T: Float> Mahony<T> {

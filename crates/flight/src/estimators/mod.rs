@@ -9,8 +9,10 @@ use crate::types::{AttitudeCovariance, AttitudeEstimate, Float, Health, ImuSampl
 use nalgebra::{UnitQuaternion, Vector3};
 
 pub mod any;
+pub mod common;
 pub mod dcm_complementary;
 pub mod ekf;
+pub mod kalman;
 pub mod linear_kf;
 pub mod madgwick;
 pub mod mahony;

@@ -218,7 +218,7 @@ impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for PassiveComplementaryFi
             gyro_bias: if BIAS { Some(st.gyro_bias) } else { None },
             attitude_std: None,
             rates_body: None,
-            heading_observable: st.since_mag <= c(crate::estimators::ekf::HEADING_OBSERVABLE_TIMEOUT),
+            heading_observable: st.since_mag <= c(super::common::HEADING_OBSERVABLE_TIMEOUT),
             flags: st.flags,
         }
     }
