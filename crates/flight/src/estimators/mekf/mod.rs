@@ -205,11 +205,11 @@
 //! ```
 
 use super::AttitudeEstimator;
-use crate::attitude::{asin_fast, atan2_fast};
+use crate::attitude::asin_fast;
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{
-    AttitudeCovariance, AttitudeEstimate, EstimateFlags, Euler, Float, Health, ImuSample, MagReading, c,
-    usable_gyro_step, usable_vector,
+    AttitudeCovariance, AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c, usable_gyro_step,
+    usable_vector,
 };
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
