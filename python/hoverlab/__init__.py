@@ -199,11 +199,21 @@ class Estimator:
         return f"Estimator({self.filter!r}, dt={self.dt}, frame={self._frame!r})"
 
 
-def read(path: Any, format: Optional[str] = None, frame: Optional[str] = None) -> Recording:
+def read(
+    path: Any,
+    format: Optional[str] = None,
+    frame: Optional[str] = None,
+    topic_imu: Optional[str] = None,
+    topic_mag: Optional[str] = None,
+    topic_ref: Optional[str] = None,
+) -> Recording:
     """Read a recording: hoverlab/BROAD ``_std.csv`` (BOM, quoted headers and CRLF accepted),
-    RepoIMU's CSV, a PX4 ULog (a truncated one up to its last whole record, said in ``notes``)
-    or BROAD's HDF5. ``format`` (``csv``, ``repoimu``, ``ulog``, ``hdf5``) and ``frame`` (``ned``,
-    ``enu``) as the CLI's ``--format`` and ``--frame``; detected when None.
+    RepoIMU's CSV, a PX4 ULog (a truncated one up to its last whole record, said in ``notes``),
+    BROAD's HDF5, a ROS 2 bag in MCAP (REP 103 frames converted) or an ArduPilot DataFlash
+    ``.bin``. ``format`` (``csv``, ``repoimu``, ``ulog``, ``hdf5``, ``mcap``, ``dataflash``) and
+    ``frame`` (``ned``, ``enu``) as the CLI's ``--format`` and ``--frame``; detected when None.
+    ``topic_imu``, ``topic_mag``, ``topic_ref``: an MCAP bag's topics, as ``--topic-imu`` etc.;
+    found by message type when None.
 
     The arrays of the result are in the project's convention (NED / FRD), whatever the file's.
     Raises FileNotFoundError for a missing file, ValueError (naming line and column, or the
@@ -211,7 +221,7 @@ def read(path: Any, format: Optional[str] = None, frame: Optional[str] = None) -
     """
     import os
 
-    return _hoverlab._read(os.fspath(path), format, frame)
+    return _hoverlab._read(os.fspath(path), format, frame, topic_imu, topic_mag, topic_ref)
 
 
 def broad_metric(q_est: Any, q_ref: Any, movement: Any = None) -> dict:

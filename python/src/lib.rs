@@ -543,10 +543,19 @@ impl PyRecording {
     }
 }
 
-/// Read a recording (`format`/`frame` as the CLI's `--format`/`--frame`; None: detected).
+/// Read a recording (`format`/`frame`/`topic_*` as the CLI's `--format`/`--frame`/`--topic-*`;
+/// None: detected).
 #[pyfunction]
-#[pyo3(signature = (path, format=None, frame=None))]
-fn _read(py: Python<'_>, path: PathBuf, format: Option<&str>, frame: Option<&str>) -> PyResult<PyRecording> {
+#[pyo3(signature = (path, format=None, frame=None, topic_imu=None, topic_mag=None, topic_ref=None))]
+fn _read(
+    py: Python<'_>,
+    path: PathBuf,
+    format: Option<&str>,
+    frame: Option<&str>,
+    topic_imu: Option<String>,
+    topic_mag: Option<String>,
+    topic_ref: Option<String>,
+) -> PyResult<PyRecording> {
     let format = match format {
         None => None,
         Some(f) => Some(match f.to_ascii_lowercase().as_str() {
@@ -554,9 +563,11 @@ fn _read(py: Python<'_>, path: PathBuf, format: Option<&str>, frame: Option<&str
             "repoimu" => Format::Repoimu,
             "ulog" => Format::Ulog,
             "hdf5" => Format::Hdf5,
+            "mcap" => Format::Mcap,
+            "dataflash" => Format::Dataflash,
             _ => {
                 return Err(value_err(format!(
-                    "format: expected \"csv\", \"repoimu\", \"ulog\" or \"hdf5\", got {f:?}"
+                    "format: expected \"csv\", \"repoimu\", \"ulog\", \"hdf5\", \"mcap\" or \"dataflash\", got {f:?}"
                 )));
             }
         }),
@@ -569,7 +580,20 @@ fn _read(py: Python<'_>, path: PathBuf, format: Option<&str>, frame: Option<&str
         )));
     }
     let rec = py
-        .detach(|| hoverlab_replay::io::load(&path, LoadOptions { format, frame }))
+        .detach(|| {
+            hoverlab_replay::io::load(
+                &path,
+                LoadOptions {
+                    format,
+                    frame,
+                    topics: hoverlab_replay::io::mcap::Topics {
+                        imu: topic_imu,
+                        mag: topic_mag,
+                        reference: topic_ref,
+                    },
+                },
+            )
+        })
         .map_err(py_err)?;
     Ok(PyRecording { rec })
 }

@@ -4,6 +4,7 @@ use anyhow::{Context, Result};
 use hoverlab_flight::estimators::any::FilterParams;
 use hoverlab_model::Vehicle;
 use hoverlab_replay::evaluate::{Init, Selection, load_filter_params};
+use hoverlab_replay::io::{Format, Frame, LoadOptions, mcap::Topics};
 use std::path::{Path, PathBuf};
 
 /// `--vehicle FILE`: every command that uses the vehicle takes it.
@@ -72,6 +73,42 @@ impl FilterArgs {
         match &self.filter_config {
             None => Ok(FilterParams::default()),
             Some(path) => load_filter_params(path),
+        }
+    }
+}
+
+/// How to read the inputs: `--format`, `--frame` and the MCAP topics, shared by estimate, evaluate
+/// and tune.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct ReadArgs {
+    /// Format of the input (default: from the extension and the first bytes).
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    /// Frames of a CSV or HDF5 input (default: ENU for BROAD files and HDF5, else NED).
+    #[arg(long, value_enum)]
+    pub frame: Option<Frame>,
+    /// MCAP: the sensor_msgs/msg/Imu topic (default: the bag's only one).
+    #[arg(long, value_name = "TOPIC")]
+    pub topic_imu: Option<String>,
+    /// MCAP: the sensor_msgs/msg/MagneticField topic (default: the bag's only one, if any).
+    #[arg(long, value_name = "TOPIC")]
+    pub topic_mag: Option<String>,
+    /// MCAP: the reference topic, geometry_msgs/msg/PoseStamped or nav_msgs/msg/Odometry (default: the bag's only one, if any).
+    #[arg(long, value_name = "TOPIC")]
+    pub topic_ref: Option<String>,
+}
+
+impl ReadArgs {
+    /// The options of [`hoverlab_replay::io::load`].
+    pub fn options(&self) -> LoadOptions {
+        LoadOptions {
+            format: self.format,
+            frame: self.frame,
+            topics: Topics {
+                imu: self.topic_imu.clone(),
+                mag: self.topic_mag.clone(),
+                reference: self.topic_ref.clone(),
+            },
         }
     }
 }

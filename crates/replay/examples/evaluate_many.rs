@@ -23,7 +23,7 @@ fn main() -> anyhow::Result<()> {
     for s in &found.skipped {
         println!("skipped {}: {}", s.file, s.reason);
     }
-    let recs = load_all(&found.files)?;
+    let recs = load_all(&found.files, &Default::default())?;
     let kinds = [FilterKind::Mekf, FilterKind::Ekf, FilterKind::Mahony];
     let reports = recs
         .par_iter()

@@ -419,6 +419,8 @@ pub fn format_name(f: Format) -> &'static str {
         Format::Repoimu => "repoimu",
         Format::Ulog => "ulog",
         Format::Hdf5 => "hdf5",
+        Format::Mcap => "mcap",
+        Format::Dataflash => "dataflash",
     }
 }
 
@@ -495,8 +497,8 @@ pub struct EvaluateReport {
 }
 
 /// Read every recording (in parallel); the first failure stops the run.
-pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Recording>> {
-    paths.par_iter().map(|p| io::load(p, LoadOptions::default())).collect()
+pub fn load_all(paths: &[PathBuf], opts: &LoadOptions) -> Result<Vec<Recording>> {
+    paths.par_iter().map(|p| io::load(p, opts.clone())).collect()
 }
 
 /// The mean over recordings of each filter's RMSE, in the order filters first appear.

@@ -26,6 +26,10 @@ pub enum Format {
     Ulog,
     /// BROAD's original HDF5 (imu_gyr, imu_acc, imu_mag, opt_quat, movement, attribute sampling_rate), ENU
     Hdf5,
+    /// ROS 2 bag in MCAP (sensor_msgs/Imu, MagneticField, PoseStamped / Odometry; REP 103 frames)
+    Mcap,
+    /// ArduPilot DataFlash `.bin` log (IMU, MAG, ATT / XKQ; FRD / NED)
+    Dataflash,
 }
 
 /// What the reference attitude of a recording is.

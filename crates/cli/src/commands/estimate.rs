@@ -2,11 +2,11 @@
 //! its reference with BROAD's metric ([`hoverlab_replay::metrics`]). The reading, running and
 //! scoring are [`hoverlab_replay`]'s; this command parses its arguments and prints.
 
-use crate::common::{FilterArgs, write_atomic};
+use crate::common::{FilterArgs, ReadArgs, write_atomic};
 use crate::tables::table;
 use anyhow::{Result, bail};
 use hoverlab_replay::evaluate::{FilterRun, evaluate_recording, filters_for};
-use hoverlab_replay::io::{self, Format, Frame, LoadOptions, Recording};
+use hoverlab_replay::io::{self, Recording};
 use hoverlab_replay::{consistency, metrics};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -52,15 +52,12 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
 /// Arguments of `hoverlab estimate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`) or BROAD's HDF5 (`.hdf5`, `.h5`); `-` reads standard input.
+    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`), BROAD's HDF5 (`.hdf5`, `.h5`), a ROS 2 bag
+    /// (`.mcap`) or an ArduPilot DataFlash log (`.bin`); `-` reads standard input.
     #[arg(long, value_name = "FILE")]
     pub input: PathBuf,
-    /// Frames of a CSV or HDF5 input (default: ENU for BROAD files and HDF5, else NED).
-    #[arg(long, value_enum)]
-    pub frame: Option<Frame>,
-    /// Format of the input (default: from the extension and header).
-    #[arg(long, value_enum)]
-    pub format: Option<Format>,
+    #[command(flatten)]
+    pub read: ReadArgs,
     #[command(flatten)]
     pub filters: FilterArgs,
     /// Without a movement column, score the samples from this many seconds after the start.
@@ -81,13 +78,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let selection = args.filters.selection()?;
     let params = args.filters.params()?;
-    let rec = io::load(
-        &args.input,
-        LoadOptions {
-            format: args.format,
-            frame: args.frame,
-        },
-    )?;
+    let rec = io::load(&args.input, args.read.options())?;
     let mut notes = Vec::new();
     let kinds = filters_for(&selection, &rec, &mut notes)?;
     let ev = evaluate_recording(&rec, &kinds, &params, args.skip_s, args.filters.init, notes)?;

@@ -3,12 +3,12 @@
 //! paper: the mean of the per-trial RMSEs).
 //!
 //! Each trial counts once ([`hoverlab_replay::io::expand_inputs`]): directories are expanded to
-//! the recordings in them (`*_std.csv`, `TStick_*.csv`, `*.ulg`, `*.hdf5`, `*.h5`); a trial held
+//! the recordings in them (`*_std.csv`, `TStick_*.csv`, `*.ulg`, `*.hdf5`, `*.h5`, `*.mcap`, `*.bin`); a trial held
 //! as both `X.hdf5` and `X_std.csv` is read from the CSV, one as `X.ulg` and `X_std.csv` from the
 //! log, and a file named twice is read once. The files left out are listed with the reason. A
 //! BROAD `_std.csv` is read as ENU ([`hoverlab_replay::io::detect_frame`]).
 
-use crate::common::FilterArgs;
+use crate::common::{FilterArgs, ReadArgs};
 use crate::tables::table;
 use anyhow::{Result, bail};
 use hoverlab_replay::evaluate::{
@@ -23,12 +23,14 @@ use std::path::PathBuf;
 #[derive(clap::Args)]
 pub struct Args {
     /// Recordings (any format `estimate` reads), or directories holding them (`*_std.csv`, `TStick_*.csv`, `*.ulg`,
-    /// `*.hdf5`, `*.h5`). Each trial counts once: `X_std.csv` is read rather than its twin `X.hdf5`, `X.ulg` rather
+    /// `*.hdf5`, `*.h5`, `*.mcap`, `*.bin`). Each trial counts once: `X_std.csv` is read rather than its twin `X.hdf5`, `X.ulg` rather
     /// than `X_std.csv`, a file named twice once; the files left out are listed.
     #[arg(required = true, value_name = "FILES_OR_DIRS")]
     pub inputs: Vec<PathBuf>,
     #[command(flatten)]
     pub filters: FilterArgs,
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Without a movement column, score the samples from this many seconds after the start.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     pub skip_s: f64,
@@ -45,7 +47,7 @@ pub fn run(args: Args) -> Result<()> {
     let selection = args.filters.selection()?;
     let params = args.filters.params()?;
     let inputs = io::expand_inputs(&args.inputs)?;
-    let recs = load_all(&inputs.files)?;
+    let recs = load_all(&inputs.files, &args.read.options())?;
     let reports: Vec<RecordingReport> = recs
         .par_iter()
         .map(|rec| {

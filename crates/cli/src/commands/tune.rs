@@ -5,6 +5,7 @@
 //! positive floating-point parameters (all of them, or those named by `--param`); deterministic
 //! and bounded by `--max-evals`.
 
+use crate::common::ReadArgs;
 use anyhow::{Context, Result, bail};
 use hoverlab_flight::estimators::FilterKind;
 use hoverlab_flight::estimators::any::FilterParams;
@@ -39,6 +40,8 @@ pub struct Args {
     /// How the estimator starts.
     #[arg(long, value_enum, default_value_t = Init::Calibration)]
     pub init: Init,
+    #[command(flatten)]
+    pub read: ReadArgs,
     /// Print the result as JSON (the TOML is in its `toml` field).
     #[arg(long)]
     pub json: bool,
@@ -67,7 +70,7 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--max-evals must be at least 1");
     }
     let paths = io::expand_inputs(&args.input)?.files;
-    let recs = load_all(&paths)?;
+    let recs = load_all(&paths, &args.read.options())?;
     for rec in &recs {
         if kind.needs_pwm() && !rec.has_pwm {
             bail!(

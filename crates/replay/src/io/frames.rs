@@ -104,6 +104,37 @@ pub fn slerp_short(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>, s: f64) -> 
     a.try_slerp(&b, s, 1e-12).unwrap_or(*a)
 }
 
+/// The reference at each of the times `t` (same unit as `ref_t`, both increasing): slerp between
+/// the reference samples around it; `None` outside their span or next to a missing one.
+pub fn resample_reference(
+    ref_t: &[f64],
+    ref_q: &[Option<UnitQuaternion<f64>>],
+    t: &[f64],
+) -> Vec<Option<UnitQuaternion<f64>>> {
+    let mut out = Vec::with_capacity(t.len());
+    let mut j = 0usize;
+    for &t in t {
+        while j + 1 < ref_t.len() && ref_t[j + 1] <= t {
+            j += 1;
+        }
+        let q = if j + 1 < ref_t.len() && ref_t[j] <= t {
+            match (ref_q[j], ref_q[j + 1]) {
+                (Some(a), Some(b)) if ref_t[j + 1] > ref_t[j] => {
+                    let s = (t - ref_t[j]) / (ref_t[j + 1] - ref_t[j]);
+                    Some(slerp_short(&a, &b, s))
+                }
+                _ => None,
+            }
+        } else if ref_t.last() == Some(&t) {
+            ref_q[j]
+        } else {
+            None
+        };
+        out.push(q);
+    }
+    out
+}
+
 /// The mean of attitudes that are close together (chordal mean: the normalized sum after
 /// bringing every quaternion into the first one's hemisphere).
 pub fn mean_attitude(qs: &[UnitQuaternion<f64>]) -> Option<UnitQuaternion<f64>> {

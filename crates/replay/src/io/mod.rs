@@ -8,6 +8,8 @@
 //! | RepoIMU original (`;`, two header lines) | first line starts with `Time (s);` | [`repoimu`] |
 //! | PX4 ULog | extension `.ulg` or the `ULog` magic bytes | [`ulog`] |
 //! | BROAD's original HDF5 | extension `.hdf5`/`.h5` or the HDF5 magic bytes | [`hdf5`] |
+//! | ROS 2 bag in MCAP | extension `.mcap` or the MCAP magic bytes `\x89MCAP0\r\n` | [`mcap`] |
+//! | ArduPilot DataFlash | extension `.bin` or a first FMT record (`A3 95 80`) | [`dataflash`] |
 //!
 //! The frame of a `_std.csv` file (`--frame`) defaults to NED, except for BROAD
 //! files, which are ENU: a file named like a BROAD trial (`NN_undisturbed_…_std.csv`,
@@ -15,23 +17,27 @@
 //! An HDF5 file is BROAD's, so ENU unless `--frame` says otherwise.
 
 pub mod csv_std;
+pub mod dataflash;
 pub mod frames;
 pub mod hdf5;
+pub mod mcap;
 pub mod repoimu;
 pub mod ulog;
 
 pub use crate::recording::{Format, Frame, Recording, ReferenceKind};
 use anyhow::{Context, Result, bail};
-use nalgebra::UnitQuaternion;
+use nalgebra::{UnitQuaternion, Vector3};
 use std::path::{Path, PathBuf};
 
 /// How to read one input: `--format` and `--frame` if given, else detected.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LoadOptions {
     /// `--format`; detected when `None`
     pub format: Option<Format>,
     /// `--frame` (CSV and HDF5); detected when `None` (HDF5: ENU)
     pub frame: Option<Frame>,
+    /// `--topic-imu`, `--topic-mag`, `--topic-ref` (MCAP); found by message type when `None`
+    pub topics: mcap::Topics,
 }
 
 /// The format of a file from its extension (`""` when none) and first bytes.
@@ -41,6 +47,12 @@ fn format_of(head: &[u8], ext: &str) -> Option<Format> {
     }
     if head.starts_with(b"\x89HDF\r\n\x1a\n") || ext == "hdf5" || ext == "h5" {
         return Some(Format::Hdf5);
+    }
+    if head.starts_with(b"\x89MCAP0\r\n") || ext == "mcap" {
+        return Some(Format::Mcap);
+    }
+    if head.starts_with(&[0xA3, 0x95, 0x80]) || ext == "bin" {
+        return Some(Format::Dataflash);
     }
     let text = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(head);
     if text.starts_with(b"Time (s);") {
@@ -68,7 +80,7 @@ pub fn detect_format(path: &Path) -> Result<Format> {
         .to_ascii_lowercase();
     format_of(&head[..n], &ext).with_context(|| {
         format!(
-            "cannot tell the format of {} (not .csv/.ulg/.hdf5/.h5, no known header); give --format",
+            "cannot tell the format of {} (not .csv/.ulg/.hdf5/.h5/.mcap/.bin, no known header); give --format",
             path.display()
         )
     })
@@ -112,6 +124,8 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
         Format::Repoimu => repoimu::read(path),
         Format::Ulog => ulog::read(path),
         Format::Hdf5 => hdf5::read(path, opts.frame.unwrap_or(Frame::Enu)),
+        Format::Mcap => mcap::read(path, &opts.topics),
+        Format::Dataflash => dataflash::read(path),
     }
     .with_context(|| format!("in {}", path.display()))?;
     if rec.samples.len() < 2 {
@@ -137,6 +151,8 @@ pub fn load_bytes(bytes: Vec<u8>, name: &Path, opts: LoadOptions) -> Result<Reco
         Format::Csv => csv_std::parse_bytes(&bytes, opts.frame.unwrap_or_else(|| detect_frame(name)), name)?,
         Format::Repoimu => repoimu::parse(&String::from_utf8_lossy(&bytes), name)?,
         Format::Hdf5 => hdf5::read_bytes(bytes, name, opts.frame.unwrap_or(Frame::Enu))?,
+        Format::Mcap => mcap::read_bytes(&bytes, name, &opts.topics)?,
+        Format::Dataflash => dataflash::read_bytes(&bytes, name)?,
         Format::Ulog => {
             // px4-ulog reads files: go through a temporary one, removed afterwards.
             static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -183,6 +199,10 @@ fn recording_kind(name: &str) -> Option<&'static str> {
         Some("ulg")
     } else if lower.ends_with(".hdf5") || lower.ends_with(".h5") {
         Some("hdf5")
+    } else if lower.ends_with(".mcap") {
+        Some("mcap")
+    } else if lower.ends_with(".bin") {
+        Some("bin")
     } else {
         None
     }
@@ -202,7 +222,7 @@ fn trial_of(path: &Path) -> Option<PathBuf> {
 /// The recordings named on the command line, each trial once.
 ///
 /// - A file is read as given; a directory contributes the files in it a reader recognises by
-///   name (`*_std.csv`, `TStick_*.csv`, `*.ulg`, `*.hdf5`, `*.h5`, sorted by name); the other
+///   name (`*_std.csv`, `TStick_*.csv`, `*.ulg`, `*.hdf5`, `*.h5`, `*.mcap`, `*.bin`, sorted by name); the other
 ///   files in it are listed as skipped.
 /// - The same file named twice (or reached through a directory and by name) is read once.
 /// - A trial a directory holds in two forms is read once: `X_std.csv` rather than `X.hdf5`
@@ -229,14 +249,14 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Inputs> {
                     out.skipped.push(SkippedFile {
                         file: p.display().to_string(),
                         reason:
-                            "not a recording (a directory contributes *_std.csv, TStick_*.csv, *.ulg, *.hdf5, *.h5)"
+                            "not a recording (a directory contributes *_std.csv, TStick_*.csv, *.ulg, *.hdf5, *.h5, *.mcap, *.bin)"
                                 .into(),
                     });
                 }
             }
             if candidates.len() == before {
                 bail!(
-                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg, *.hdf5, *.h5) in {}",
+                    "no recognisable recordings (*_std.csv, TStick_*.csv, *.ulg, *.hdf5, *.h5, *.mcap, *.bin) in {}",
                     input.display()
                 );
             }
@@ -315,6 +335,20 @@ pub fn steps_from_times(t_s: &[f64]) -> Vec<f64> {
     let first = dt.first().copied().unwrap_or(0.0);
     dt.insert(0, first);
     dt
+}
+
+/// The latest of `values` (at increasing times `at`) at or before each of the times `t`; `None`
+/// before the first one. Readers hold a slower sensor (the magnetometer) this way.
+pub fn hold_latest(at: &[f64], values: &[Vector3<f64>], t: &[f64]) -> Vec<Option<Vector3<f64>>> {
+    let mut k = 0usize;
+    t.iter()
+        .map(|&t| {
+            while k < at.len() && at[k] <= t {
+                k += 1;
+            }
+            (k > 0).then(|| values[k - 1])
+        })
+        .collect()
 }
 
 /// A reference quaternion from four numbers (w, x, y, z): `None` when any is NaN/inf or the norm

@@ -21,7 +21,7 @@
 //! it; a record size that points past the end of the file from the middle of the log, a malformed
 //! record, or a broken header or definitions section is still an error, never a partial result.
 
-use super::frames::slerp_short;
+use super::frames::resample_reference;
 use super::{Format, Frame, Recording, ReferenceKind, steps_from_times};
 use anyhow::{Result, anyhow, bail};
 use hoverlab_flight::{ImuSample, MagReading};
@@ -234,7 +234,8 @@ pub fn read(path: &Path) -> Result<Recording> {
     let att_q: Vec<Option<UnitQuaternion<f64>>> = (0..att_t_us.len())
         .map(|i| super::reference_quaternion(qw[i], qx[i], qy[i], qz[i]))
         .collect();
-    let reference = resample_reference(&att_t_us, &att_q, &t_s);
+    let att_t_s: Vec<f64> = att_t_us.iter().map(|t| t * 1e-6).collect();
+    let reference = resample_reference(&att_t_s, &att_q, &t_s);
     notes.push("reference = vehicle_attitude (PX4's on-board estimate), slerped onto the IMU times".into());
 
     let mut samples = Vec::with_capacity(t_s.len());
@@ -334,36 +335,4 @@ fn magnetometer(data: &ParsedData, sc: &Topic) -> Result<MagSeries> {
         ms.push(m);
     }
     Ok((ts, ms, Some(source.to_string())))
-}
-
-/// The reference at each of `t_s` (s): slerp between the attitude messages around it (times µs);
-/// `None` outside their span or next to a missing one.
-fn resample_reference(
-    att_t_us: &[f64],
-    att_q: &[Option<UnitQuaternion<f64>>],
-    t_s: &[f64],
-) -> Vec<Option<UnitQuaternion<f64>>> {
-    let mut out = Vec::with_capacity(t_s.len());
-    let mut j = 0usize;
-    for &t in t_s {
-        let t_us = t * 1e6;
-        while j + 1 < att_t_us.len() && att_t_us[j + 1] <= t_us {
-            j += 1;
-        }
-        let q = if j + 1 < att_t_us.len() && att_t_us[j] <= t_us {
-            match (att_q[j], att_q[j + 1]) {
-                (Some(a), Some(b)) if att_t_us[j + 1] > att_t_us[j] => {
-                    let s = (t_us - att_t_us[j]) / (att_t_us[j + 1] - att_t_us[j]);
-                    Some(slerp_short(&a, &b, s))
-                }
-                _ => None,
-            }
-        } else if att_t_us.last() == Some(&t_us) {
-            att_q[j]
-        } else {
-            None
-        };
-        out.push(q);
-    }
-    out
 }
