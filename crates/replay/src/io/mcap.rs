@@ -35,6 +35,7 @@
 use super::frames::{RawSample, resample_reference, to_project_convention};
 use super::{Format, Frame, Recording, ReferenceKind, hold_latest, reference_quaternion, steps_from_times};
 use anyhow::{Context, Result, anyhow, bail};
+use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 use nalgebra::{UnitQuaternion, Vector3};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -161,8 +162,15 @@ struct Channel {
     messages: Vec<Vec<u8>>,
 }
 
+/// The largest record (or decompressed chunk) read: 64 times the file, at least 256 MiB. The mcap
+/// crate's `MessageStream` sets no such limit, and a corrupted chunk size then asks for petabytes
+/// (an abort, not an error); its sans-io `MessageReader` takes the limit.
+fn record_length_limit(file_len: usize) -> usize {
+    file_len.saturating_mul(64).max(256 << 20)
+}
+
 /// Every channel's messages by topic. The mcap crate walks the records (decompressing chunks and
-/// checking their CRCs); a structural error stops the read.
+/// checking their CRCs before use); a structural error stops the read.
 fn read_channels(bytes: &[u8]) -> Result<BTreeMap<String, Channel>> {
     let mut channels: BTreeMap<String, Channel> = BTreeMap::new();
     // Channels declared in the summary but without messages still count as topics of the bag.
@@ -175,9 +183,26 @@ fn read_channels(bytes: &[u8]) -> Result<BTreeMap<String, Channel>> {
             });
         }
     }
-    let stream = mcap::MessageStream::new(bytes).map_err(|e| anyhow!("not a readable MCAP file: {e}"))?;
-    for m in stream {
-        let m = m.map_err(|e| anyhow!("MCAP is truncated or corrupted: {e}"))?;
+    if !bytes.starts_with(b"\x89MCAP0\r\n") {
+        bail!("not an MCAP file (no MCAP magic bytes at its start)");
+    }
+    let options = LinearReaderOptions::default()
+        .with_validate_chunk_crcs(true)
+        .with_prevalidate_chunk_crcs(true)
+        .with_record_length_limit(record_length_limit(bytes.len()));
+    let mut reader = MessageReader::new_with_options(options);
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        let m = match event.map_err(|e| anyhow!("MCAP is truncated or corrupted: {e}"))? {
+            MessageReadEvent::ReadRequest(need) => {
+                let n = need.min(rest.len());
+                reader.insert(n).copy_from_slice(&rest[..n]);
+                reader.notify_read(n);
+                rest = &rest[n..];
+                continue;
+            }
+            MessageReadEvent::Message(m) => m,
+        };
         let c = channels.entry(m.channel.topic.clone()).or_insert_with(|| Channel {
             schema: m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),
             encoding: m.channel.message_encoding.clone(),

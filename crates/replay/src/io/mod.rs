@@ -406,8 +406,8 @@ mod tests {
         let wrong = load(
             &path,
             LoadOptions {
-                format: None,
                 frame: Some(Frame::Ned),
+                ..Default::default()
             },
         )
         .unwrap();
