@@ -17,6 +17,8 @@ DATA = ROOT / "crates" / "replay" / "tests" / "data"
 BROAD_CSV = DATA / "broad" / "07_undisturbed_fast_rotation_B_excerpt_std.csv"
 BROAD_HDF5 = DATA / "broad" / "07_undisturbed_fast_rotation_B_excerpt.hdf5"
 ULOG = DATA / "px4" / "sample_excerpt.ulg"
+MCAP = DATA / "ros2" / "broad07_excerpt.mcap"
+DATAFLASH = DATA / "ardupilot" / "broad07_excerpt.bin"
 SYNTHETIC = ROOT / "crates" / "flight" / "tests" / "data" / "synthetic_imu_100hz.csv"
 SHARED = pathlib.Path(os.environ.get("HOVERLAB_DATA", ROOT.parent / "shared" / "data"))
 

@@ -4,7 +4,7 @@ files, to 1e-12 deg: the same readers, the same start, the same filter arithmeti
 import pytest
 
 import hoverlab
-from conftest import BROAD_CSV, BROAD_HDF5, SYNTHETIC, ULOG
+from conftest import BROAD_CSV, BROAD_HDF5, DATAFLASH, MCAP, SYNTHETIC, ULOG
 
 FILTERS = [f for f in hoverlab.FILTERS if f != "linear-kf"]
 
@@ -15,7 +15,7 @@ def python_scores(path, filt, init):
     return hoverlab.broad_metric(out["quat"], rec.quat_ref, rec.movement)
 
 
-@pytest.mark.parametrize("path", [BROAD_CSV, BROAD_HDF5, ULOG, SYNTHETIC], ids=lambda p: p.name)
+@pytest.mark.parametrize("path", [BROAD_CSV, BROAD_HDF5, ULOG, MCAP, DATAFLASH, SYNTHETIC], ids=lambda p: p.name)
 @pytest.mark.parametrize("init", ["calibration", "sensors"])
 def test_every_filter_scores_as_the_cli(cli, path, init):
     report = cli("estimate", "--input", str(path), "--init", init)
