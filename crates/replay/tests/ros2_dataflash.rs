@@ -448,7 +448,7 @@ fn a_truncated_bin_is_read_to_its_last_whole_message_and_says_so() {
     let whole = msgs.iter().filter(|m| m.1 <= cut && m.2 == imu).count();
     assert_eq!(rec.len(), whole);
     assert!(
-        rec.notes[0].contains(&format!("truncated")) && rec.notes[0].contains(&format!("byte {s} of {cut}")),
+        rec.notes[0].contains("truncated") && rec.notes[0].contains(&format!("byte {s} of {cut}")),
         "{}",
         rec.notes[0]
     );

@@ -26,7 +26,9 @@
 //! reader does.
 
 use super::frames::resample_reference;
-use super::{Format, Frame, Recording, ReferenceKind, hold_latest, reference_quaternion, steps_from_times};
+use super::{
+    Format, Frame, Recording, ReferenceKind, every_sample_has_mag, hold_latest, reference_quaternion, steps_from_times,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use ardupilot_binlog::{Entry, Reader};
 use hoverlab_flight::attitude::quaternion_from_euler;
@@ -224,7 +226,7 @@ pub fn read_bytes(bytes: &[u8], name: &Path) -> Result<Recording> {
             }
         })
         .collect();
-    let has_mag = samples.iter().all(|s| matches!(s.mag, MagReading::Mag3(_)));
+    let has_mag = every_sample_has_mag(&samples);
     Ok(Recording {
         source: name.to_path_buf(),
         format: Format::Dataflash,

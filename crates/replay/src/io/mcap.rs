@@ -33,7 +33,9 @@
 //! topic, never a panic or a partial result.
 
 use super::frames::{RawSample, resample_reference, to_project_convention};
-use super::{Format, Frame, Recording, ReferenceKind, hold_latest, reference_quaternion, steps_from_times};
+use super::{
+    Format, Frame, Recording, ReferenceKind, every_sample_has_mag, hold_latest, reference_quaternion, steps_from_times,
+};
 use anyhow::{Context, Result, anyhow, bail};
 use mcap::sans_io::{LinearReaderOptions, MessageReadEvent, MessageReader};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -488,9 +490,7 @@ pub fn read_bytes(bytes: &[u8], name: &Path, topics: &Topics) -> Result<Recordin
         Some(n) => format!("ROS REP 103 frames (body FLU, world ENU) {n}; {frames_seen}"),
         None => format!("IMU frame_id ends in _frd: read as FRD / NED, not rotated; {frames_seen}"),
     });
-    let has_mag = samples
-        .iter()
-        .all(|s| matches!(s.mag, hoverlab_flight::MagReading::Mag3(_)));
+    let has_mag = every_sample_has_mag(&samples);
     Ok(Recording {
         source: name.to_path_buf(),
         format: Format::Mcap,

@@ -351,6 +351,14 @@ pub fn hold_latest(at: &[f64], values: &[Vector3<f64>], t: &[f64]) -> Vec<Option
         .collect()
 }
 
+/// True when there are samples and every one carries a 3-axis magnetometer reading.
+pub fn every_sample_has_mag(samples: &[hoverlab_flight::ImuSample<f64>]) -> bool {
+    !samples.is_empty()
+        && samples
+            .iter()
+            .all(|s| matches!(s.mag, hoverlab_flight::MagReading::Mag3(_)))
+}
+
 /// A reference quaternion from four numbers (w, x, y, z): `None` when any is NaN/inf or the norm
 /// is far from 1 (RepoIMU's all-zero rows), else normalized.
 pub fn reference_quaternion(w: f64, x: f64, y: f64, z: f64) -> Option<UnitQuaternion<f64>> {

@@ -22,7 +22,7 @@
 //! record, or a broken header or definitions section is still an error, never a partial result.
 
 use super::frames::resample_reference;
-use super::{Format, Frame, Recording, ReferenceKind, steps_from_times};
+use super::{Format, Frame, Recording, ReferenceKind, every_sample_has_mag, hold_latest, steps_from_times};
 use anyhow::{Result, anyhow, bail};
 use hoverlab_flight::{ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -238,19 +238,20 @@ pub fn read(path: &Path) -> Result<Recording> {
     let reference = resample_reference(&att_t_s, &att_q, &t_s);
     notes.push("reference = vehicle_attitude (PX4's on-board estimate), slerped onto the IMU times".into());
 
-    let mut samples = Vec::with_capacity(t_s.len());
-    let mut m_idx = 0usize;
-    for (k, &i) in keep.iter().enumerate() {
-        let mut s = ImuSample::new(dt[k], gyr[i], acc[i]);
-        let t = imu_t_us[i];
-        while m_idx < mag_t_us.len() && mag_t_us[m_idx] <= t {
-            m_idx += 1;
-        }
-        if m_idx > 0 {
-            s = s.with_mag(MagReading::Mag3(mag[m_idx - 1]));
-        }
-        samples.push(s);
-    }
+    let kept_t_us: Vec<f64> = keep.iter().map(|&i| imu_t_us[i]).collect();
+    let held = hold_latest(&mag_t_us, &mag, &kept_t_us);
+    let samples: Vec<ImuSample<f64>> = keep
+        .iter()
+        .zip(&held)
+        .enumerate()
+        .map(|(k, (&i, m))| {
+            let s = ImuSample::new(dt[k], gyr[i], acc[i]);
+            match m {
+                Some(m) => s.with_mag(MagReading::Mag3(*m)),
+                None => s,
+            }
+        })
+        .collect();
     if let Some(note) = truncated {
         let span = match (t_s.first(), t_s.last()) {
             (Some(a), Some(b)) => format!("t = {a:.3} … {b:.3} s"),
@@ -264,7 +265,7 @@ pub fn read(path: &Path) -> Result<Recording> {
             ),
         );
     }
-    let has_mag = !samples.is_empty() && samples.iter().all(|s| matches!(s.mag, MagReading::Mag3(_)));
+    let has_mag = every_sample_has_mag(&samples);
     Ok(Recording {
         source: path.to_path_buf(),
         format: Format::Ulog,
