@@ -3,7 +3,7 @@
 //!
 //! | module | what |
 //! | --- | --- |
-//! | [`io`] | readers: `_std.csv` layout (the `csv` crate: UTF-8 BOM, quoted headers, CRLF, `-` for stdin), RepoIMU, PX4 ULog (truncated logs read up to their last whole record), BROAD's HDF5; frame conversions |
+//! | [`io`] | readers: `_std.csv` layout (the `csv` crate: UTF-8 BOM, quoted headers, CRLF, `-` for stdin), RepoIMU, PX4 ULog (truncated logs read up to their last whole record), BROAD's HDF5, ROS 2 bags in MCAP, ArduPilot DataFlash; frame conversions |
 //! | [`recording`] | [`Recording`]: time, gyro, accelerometer, magnetometer, reference, movement, PWM, frame, notes |
 //! | [`metrics`] | BROAD's total / inclination / heading error and RMSE |
 //! | [`consistency`] | attitude NEES and σ coverage from [`hoverlab_flight::AttitudeCovariance`] |
