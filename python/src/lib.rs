@@ -837,9 +837,9 @@ fn _simulate<'py>(
         let d = PyDict::new(py);
         d.set_item("trial", r.trial)?;
         d.set_item("diverged", r.diverged)?;
-        for name in r.series.names() {
-            if let Some(c) = r.series.column(name) {
-                d.set_item(name, Array1::from(c.to_vec()).into_pyarray(py))?;
+        for name in r.series.column_names() {
+            if let Some(c) = r.series.column(&name) {
+                d.set_item(name, Array1::from(c).into_pyarray(py))?;
             }
         }
         out.append(d)?;

@@ -129,6 +129,21 @@ impl Series {
         n
     }
 
+    /// One CSV column's values by its name (see [`Series::column_names`]); `None` for an unknown name.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        if let Some((_, get)) = FIXED.iter().find(|(n, _)| *n == name) {
+            return Some(self.map(get));
+        }
+        for (i, f) in self.filters.iter().enumerate() {
+            for (axis, a) in ["roll_deg", "pitch_deg", "yaw_deg"].iter().enumerate() {
+                if name.strip_prefix(f.as_str()).and_then(|r| r.strip_prefix('_')) == Some(a) {
+                    return Some(self.map(|r| r.estimates_deg[i][axis]));
+                }
+            }
+        }
+        None
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.rows.len()
@@ -211,5 +226,12 @@ mod tests {
         assert!((at("ekf_roll_deg") - 1.0 / 3.0).abs() < 1e-10 && (at("ekf_pitch_deg") + 2.5e-7).abs() < 1e-16);
         assert_eq!(s.estimate_deg("ekf", 0).unwrap().len(), 1);
         assert!(s.estimate_deg("mekf", 0).is_none());
+        // Every CSV column can be read back by its name, with the value the CSV holds.
+        for (name, v) in header.iter().zip(&row) {
+            let c = s.column(name).unwrap_or_else(|| panic!("no column {name}"));
+            assert_eq!(c.len(), 1);
+            assert!((c[0] - v).abs() <= 1e-9 * v.abs().max(1e-12), "{name}: {} vs {v}", c[0]);
+        }
+        assert!(s.column("nope").is_none() && s.column("ekf_roll").is_none());
     }
 }
