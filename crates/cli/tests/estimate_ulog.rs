@@ -146,3 +146,47 @@ fn corrupted_logs_are_errors_never_panics() {
         assert!(!r.stderr.contains("panicked"), "byte {pos}: {}", r.stderr);
     }
 }
+
+/// The bytes of `bytes` with one record (`kind`, `payload`) inserted before the first record of
+/// type `before`.
+fn with_record(bytes: &[u8], before: u8, kind: u8, payload: &[u8]) -> Vec<u8> {
+    let (at, _, _) = *ulog_records(bytes).iter().find(|r| r.2 == before).unwrap();
+    let mut b = bytes[..at].to_vec();
+    b.extend_from_slice(&(payload.len() as u16).to_le_bytes());
+    b.push(kind);
+    b.extend_from_slice(payload);
+    b.extend_from_slice(&bytes[at..]);
+    b
+}
+
+#[test]
+fn records_that_panic_px4_ulog_are_one_clean_error_naming_the_byte() {
+    let bytes = excerpt();
+    // Each of these made px4-ulog 0.6.1 index out of bounds (found by fuzzing).
+    for (what, before, kind, payload) in [
+        ("P, key length 0xFF", b'F', b'P', &[0xFFu8, b'a', b'b'][..]),
+        ("empty P", b'F', b'P', &[][..]),
+        ("empty A", b'D', b'A', &[][..]),
+        ("1-byte A", b'D', b'A', &[0u8][..]),
+    ] {
+        let r = estimate_bytes(&with_record(&bytes, before, kind, payload));
+        assert_eq!(r.code, Some(1), "{what}: {}", r.stdout);
+        assert!(
+            !r.stderr.contains("panicked") && !r.stderr.contains("backtrace"),
+            "{what}: {}",
+            r.stderr
+        );
+        assert_eq!(r.stderr.trim().lines().count(), 1, "{what}: {}", r.stderr);
+        assert!(
+            r.stderr.contains("ULog is corrupted") && r.stderr.contains("at byte"),
+            "{what}: {}",
+            r.stderr
+        );
+    }
+    // A well-formed parameter record inserted the same way is still read.
+    let mut p = vec![b"float x".len() as u8];
+    p.extend_from_slice(b"float x");
+    p.extend_from_slice(&1.5f32.to_le_bytes());
+    let r = estimate_bytes(&with_record(&bytes, b'F', b'P', &p));
+    assert!(r.ok(), "{}", r.stderr);
+}

@@ -135,35 +135,86 @@ pub fn end_of_records(bytes: &[u8]) -> RecordsEnd {
     RecordsEnd::Whole
 }
 
+/// Check the records px4-ulog 0.6 indexes without a length check (it panics on them, found by
+/// fuzzing): an `A` (add logged message) record needs its multi id and message id (3 bytes), a
+/// `P` (parameter) record its key length byte and the key it announces. The first such record
+/// is an error naming its byte offset. Records past the end of the file are left to
+/// [`end_of_records`].
+pub fn check_records(bytes: &[u8]) -> Result<()> {
+    let mut pos = 16usize;
+    while pos + 3 <= bytes.len() {
+        let size = usize::from(u16::from_le_bytes([bytes[pos], bytes[pos + 1]]));
+        let kind = bytes[pos + 2];
+        let Some(data) = bytes.get(pos + 3..pos + 3 + size) else {
+            return Ok(());
+        };
+        match kind {
+            b'A' if data.len() < 3 => bail!(
+                "ULog is corrupted: the add-logged-message record at byte {pos} holds {} bytes, fewer than the 3 of its ids",
+                data.len()
+            ),
+            b'P' if data.is_empty() || data.len() < 1 + usize::from(data[0]) => bail!(
+                "ULog is corrupted: the parameter record at byte {pos} holds {} bytes, too few for the key it announces",
+                data.len()
+            ),
+            _ => {}
+        }
+        pos += 3 + size;
+    }
+    Ok(())
+}
+
+thread_local! {
+    /// Set while this thread runs the ULog parser: its panics are reported as an error, not printed.
+    static IN_PARSER: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run px4-ulog's parser so that a panic inside it (which it aims never to do) becomes one clean
+/// error: a process-wide panic hook, installed once, stays quiet for panics on a thread inside
+/// the parser and hands every other panic to the hook that was there before.
+fn read_quietly(path: String) -> Result<px4_ulog::full_parser::ParsedData> {
+    static INSTALL: std::sync::Once = std::sync::Once::new();
+    INSTALL.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !IN_PARSER.with(|f| f.get()) {
+                previous(info);
+            }
+        }));
+    });
+    IN_PARSER.with(|f| f.set(true));
+    let parsed = std::panic::catch_unwind(move || px4_ulog::full_parser::read_file(&path));
+    IN_PARSER.with(|f| f.set(false));
+    parsed
+        .map_err(|_| anyhow!("the ULog parser failed on this file (corrupted?)"))?
+        .map_err(|e| anyhow!("not a readable ULog: {e}"))
+}
+
 /// Parse the log: a complete one, or a truncated one up to its last whole record (with a note
 /// saying where it stops); a malformed file is an error.
 fn parse_file(path: &Path) -> Result<(ParsedData, Option<String>)> {
     let p = path.to_str().ok_or_else(|| anyhow!("path is not UTF-8"))?.to_string();
-    // The crate aims never to panic on malformed input; should it still do, report an error.
-    let parsed = std::panic::catch_unwind(move || px4_ulog::full_parser::read_file(&p))
-        .map_err(|_| anyhow!("the ULog parser failed on this file (corrupted?)"))?
-        .map_err(|e| anyhow!("not a readable ULog: {e}"))?;
+    let bytes = std::fs::read(path).map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
+    check_records(&bytes)?;
+    let parsed = read_quietly(p)?;
     match &parsed.completeness {
         Completeness::Complete => Ok((parsed, None)),
-        Completeness::Truncated => {
-            let bytes = std::fs::read(path).map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
-            match end_of_records(&bytes) {
-                RecordsEnd::Truncated { last_whole_end } => Ok((
-                    parsed,
-                    Some(format!(
-                        "ULog truncated: the file ends inside a record; read up to its last whole record, which ends at byte {last_whole_end} of {}",
-                        bytes.len()
-                    )),
-                )),
-                RecordsEnd::Corrupted { at, size } => bail!(
-                    "ULog is corrupted: the record at byte {at} declares {size} bytes, more than the file holds ({} bytes) and than any record of its type before it",
+        Completeness::Truncated => match end_of_records(&bytes) {
+            RecordsEnd::Truncated { last_whole_end } => Ok((
+                parsed,
+                Some(format!(
+                    "ULog truncated: the file ends inside a record; read up to its last whole record, which ends at byte {last_whole_end} of {}",
                     bytes.len()
-                ),
-                RecordsEnd::Whole => {
-                    bail!("ULog is corrupted: the parser stopped inside a record, yet the records end with the file")
-                }
+                )),
+            )),
+            RecordsEnd::Corrupted { at, size } => bail!(
+                "ULog is corrupted: the record at byte {at} declares {size} bytes, more than the file holds ({} bytes) and than any record of its type before it",
+                bytes.len()
+            ),
+            RecordsEnd::Whole => {
+                bail!("ULog is corrupted: the parser stopped inside a record, yet the records end with the file")
             }
-        }
+        },
         Completeness::MalformedRecord(m) => bail!("ULog is corrupted: malformed record ({m})"),
     }
 }
