@@ -30,6 +30,17 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle> {
     Vehicle::from_toml(&text).with_context(|| format!("in vehicle file {}", path.display()))
 }
 
+/// Write to stdout; a closed pipe (`hoverlab design | head`) is not an error (the reader has
+/// what it wanted), any other failure (`> /dev/full`) is, with its cause.
+pub fn write_stdout(text: &str) -> Result<()> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("cannot write to stdout"),
+        _ => Ok(()),
+    }
+}
+
 /// Write a file atomically: to a temporary name beside it, then renamed, so a
 /// failure never leaves a half-written file.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {

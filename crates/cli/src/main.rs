@@ -3,6 +3,22 @@
 //! One module per command under `commands/`; the readers, the metric, the evaluation and the
 //! tuner are the `hoverlab-replay` library's.
 
+/// `print!` through [`common::write_stdout`], returning early with its error (so a full
+/// disk ends the command with exit 1, a closed pipe is not an error): never `print!`, which
+/// panics when stdout fails.
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::common::write_stdout(&::std::format!($($t)*))?
+    };
+}
+
+/// `println!` through [`common::write_stdout`] (see [`out!`]).
+macro_rules! outln {
+    ($($t:tt)*) => {
+        $crate::common::write_stdout(&::std::format!("{}\n", ::std::format_args!($($t)*)))?
+    };
+}
+
 mod commands;
 mod common;
 mod report;

@@ -100,6 +100,27 @@ pub enum RunError {
     /// the start-up calibration did not succeed
     #[error("start-up calibration failed: {0}")]
     Calibration(String),
+    /// the physics step does not resolve the vehicle's fastest dynamics
+    #[error("{0}")]
+    Unresolved(String),
+}
+
+/// The physics step must be no longer than the motor time constant
+/// (`1 / rates.physics_hz ≤ motors.tau_s`). RK4 on the motor lag `ω̇ = (ω_ss − ω) / τ`
+/// is stable only for `dt < 2.785 τ`, and loses accuracy well before: a vehicle
+/// with a faster motor than the step diverges at the first step, so it is refused.
+pub fn check_step_resolves_motors(physics_hz: f64, vehicle: &Vehicle) -> Result<(), RunError> {
+    let tau = vehicle.motors.tau_s;
+    let dt = 1.0 / physics_hz;
+    if dt > tau {
+        return Err(RunError::Unresolved(format!(
+            "motors.tau_s = {tau} s is shorter than the physics step 1 / rates.physics_hz = {dt} s \
+             (rule: motors.tau_s ≥ 1 / rates.physics_hz); raise rates.physics_hz to at least {} Hz \
+             or check the vehicle file",
+            (1.0 / tau).ceil()
+        )));
+    }
+    Ok(())
 }
 
 /// The sensors of a vehicle held still by hand or on the bench (the start-up
@@ -246,6 +267,7 @@ impl<'a> Loop<'a> {
             RangeFinderChoice::Ideal => vehicle.range_finder.mode = RangeFinderMode::Ideal,
         }
         let r = sc.rates;
+        check_step_resolves_motors(r.physics_hz, &vehicle)?;
         let dt_sensor = 1.0 / r.sensor_hz;
         let init = &sc.initial;
         let e0 = Euler {

@@ -261,7 +261,13 @@ pub fn run_paper(
     let true_max_abs_yaw_deg = fig7_runs.iter().map(|r| max_abs(&r.truth_euler[2])).fold(0.0, f64::max);
     let max_real = designed.eig12.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
     let r0 = &fig7_runs[0];
-    let last = r0.t.len().saturating_sub(1);
+    let Some(last) = r0.t.len().checked_sub(1) else {
+        return Err(RunError::Unresolved(format!(
+            "Fig. 7 trial 0 recorded no sample (its run ended at once: {:?})",
+            r0.outcome
+        ))
+        .into());
+    };
     let final_ref = fig7_sc.reference_at(fig7_sc.duration_s, &[0.0; 12]);
     let table7_hz = experiments::table7(FilterKind::Ekf).rates.control_hz;
     let as_flown = analyze(vehicle, &ControllerConfig::default(), 0.0, table7_hz)?;

@@ -104,15 +104,15 @@ pub fn run(args: Args) -> Result<()> {
         "dare8_us": dare8_us,
     });
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!(
+        outln!(
             "full loop (plant 1 kHz RK4 + motors + sensors + EKF + dlqr8), one thread: {sim_realtime_factor:.0}× real time"
         );
         for (k, v) in &ns {
-            println!("  {k:28} {v:8.1} ns/sample (f64, 2-axis compass)");
+            outln!("  {k:28} {v:8.1} ns/sample (f64, 2-axis compass)");
         }
-        println!("CARE 12-state: {care12_us:.1} µs, DARE 8-state: {dare8_us:.1} µs");
+        outln!("CARE 12-state: {care12_us:.1} µs, DARE 8-state: {dare8_us:.1} µs");
     }
     Ok(())
 }

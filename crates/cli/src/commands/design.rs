@@ -110,7 +110,7 @@ fn design(args: &Args) -> Result<Design> {
 /// Run `hoverlab design`.
 pub fn run(args: Args) -> Result<()> {
     if args.print_controller {
-        return write_stdout(&ControllerFile::paper().to_toml());
+        return crate::common::write_stdout(&ControllerFile::paper().to_toml());
     }
     let d = design(&args)?;
     if let Some(dir) = &args.plots {
@@ -122,17 +122,7 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         to_tables(&d)
     };
-    write_stdout(&text)
-}
-
-/// Write to stdout; a closed pipe (`hoverlab design | head`) is not an error.
-fn write_stdout(text: &str) -> Result<()> {
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("cannot write to stdout"),
-        _ => Ok(()),
-    }
+    crate::common::write_stdout(&text)
 }
 
 /// Row-major nested lists: `M[i][j]` = row i, column j.

@@ -103,9 +103,9 @@ pub fn run(args: Args) -> Result<()> {
         write_atomic(&dir.join("report.json"), json.as_bytes())?;
     }
     if args.json {
-        print!("{json}");
+        out!("{json}");
     } else {
-        print!("{}", table(report));
+        out!("{}", table(report));
     }
     Ok(())
 }

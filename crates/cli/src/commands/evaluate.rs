@@ -61,7 +61,7 @@ pub fn run(args: Args) -> Result<()> {
         skipped_files: inputs.skipped,
     };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(());
     }
     let mut s = String::new();
@@ -88,6 +88,6 @@ pub fn run(args: Args) -> Result<()> {
             let _ = writeln!(s, "  {}: {}", f.file, f.reason);
         }
     }
-    print!("{s}");
+    out!("{s}");
     Ok(())
 }

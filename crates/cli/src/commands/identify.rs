@@ -143,15 +143,15 @@ fn finish(c: &Common, base_text: &str, out: Outcome) -> Result<()> {
                 json!(c.merge_into.as_ref().map(|p| p.display().to_string())),
             );
         }
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?);
     } else {
-        print!("{}", out.text);
-        println!("\nTOML fragment for the vehicle file:\n\n{}", out.fragment);
+        out!("{}", out.text);
+        outln!("\nTOML fragment for the vehicle file:\n\n{}", out.fragment);
         if let Some(p) = &plot_path {
-            println!("plot: {}", p.display());
+            outln!("plot: {}", p.display());
         }
         if let Some(p) = &c.merge_into {
-            println!("vehicle with the fragment merged in: {}", p.display());
+            outln!("vehicle with the fragment merged in: {}", p.display());
         }
     }
     Ok(())

@@ -49,45 +49,57 @@ pub fn run(args: Args) -> Result<()> {
     crate::report::write_report(&args.out, &summary, &figures, &vehicle)
         .with_context(|| format!("writing the report into {}", args.out.display()))?;
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        println!("report: {}", args.out.join("report.html").display());
-        print_tables(&summary);
+        outln!("report: {}", args.out.join("report.html").display());
+        print_tables(&summary)?;
     }
     Ok(())
 }
 
-fn print_euler_table(title: &str, table: &std::collections::BTreeMap<String, hoverlab_sim::paper::EulerTable>) {
-    println!("{title}");
+fn print_euler_table(
+    title: &str,
+    table: &std::collections::BTreeMap<String, hoverlab_sim::paper::EulerTable>,
+) -> Result<()> {
+    outln!("{title}");
     for (k, t) in table {
-        println!(
+        outln!(
             "  {k:28} φ {:6.2}/{:6.2}  θ {:6.2}/{:6.2}  ψ {:6.2}/{:6.2}",
-            t.roll.std_deg, t.roll.mean_deg, t.pitch.std_deg, t.pitch.mean_deg, t.yaw.std_deg, t.yaw.mean_deg
+            t.roll.std_deg,
+            t.roll.mean_deg,
+            t.pitch.std_deg,
+            t.pitch.mean_deg,
+            t.yaw.std_deg,
+            t.yaw.mean_deg
         );
     }
+    Ok(())
 }
 
-fn print_tables(s: &hoverlab_sim::paper::Summary) {
+fn print_tables(s: &hoverlab_sim::paper::Summary) -> Result<()> {
     print_euler_table(
         "Table III (std / mean, deg; paper EKF 2.02/0.33 1.78/0.12 1.02/0.13, linear KF 4.80/2.62 3.09/0.40 7.38/7.06):",
         &s.table3,
-    );
-    println!(
+    )?;
+    outln!(
         "  linear KF max |ψ̂| {:.1}° (true max {:.1}°)",
-        s.linear_kf_max_abs_yaw_deg, s.true_max_abs_yaw_deg
+        s.linear_kf_max_abs_yaw_deg,
+        s.true_max_abs_yaw_deg
     );
-    print_euler_table("Table VII (paper 2.26/0.25 1.75/0.10 0.70/0.11):", &s.table7);
-    println!(
+    print_euler_table("Table VII (paper 2.26/0.25 1.75/0.10 0.70/0.11):", &s.table7)?;
+    outln!(
         "Fig. 15: settling {:?} s (real range finder, saturated: {}), {:?} s (idealized)",
-        s.fig15.settling_time_s, s.fig15.range_finder_saturated, s.fig15_ideal.settling_time_s
+        s.fig15.settling_time_s,
+        s.fig15.range_finder_saturated,
+        s.fig15_ideal.settling_time_s
     );
     let ok = s.outcomes.iter().filter(|o| o.outcome.is_ok()).count();
-    println!("outcomes: {ok} of {} closed-loop trials ok", s.outcomes.len());
+    outln!("outcomes: {ok} of {} closed-loop trials ok", s.outcomes.len());
     for o in s.outcomes.iter().filter(|o| !o.outcome.is_ok()) {
-        println!("  {} trial {}: {}", o.experiment, o.trial, o.outcome);
+        outln!("  {} trial {}: {}", o.experiment, o.trial, o.outcome);
     }
     let c = s.as_flown.lqr12.continuous.as_ref();
-    println!(
+    outln!(
         "on the plant as flown (motor lag): Fig. 7's least damping {:.3} at {:.2} Hz; DLQR delay margin {:.1} ms (lag-aware design: {:.1} ms)",
         c.map_or(f64::NAN, |c| c.min_damping),
         c.map_or(f64::NAN, |c| c.min_damping_frequency_hz),
@@ -100,5 +112,6 @@ fn print_tables(s: &hoverlab_sim::paper::Summary) {
             .unwrap_or(f64::NAN)
             * 1e3
     );
-    println!("{} seed(s), {:.1} s", s.seeds, s.elapsed_s);
+    outln!("{} seed(s), {:.1} s", s.seeds, s.elapsed_s);
+    Ok(())
 }

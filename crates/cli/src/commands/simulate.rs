@@ -103,16 +103,19 @@ pub fn run(args: Args) -> Result<()> {
         )?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&metrics)?);
+        outln!("{}", serde_json::to_string_pretty(&metrics)?);
     } else {
         for (r, t) in runs.iter().zip(&trials) {
-            println!(
+            outln!(
                 "{} trial {}: {}; range finder saturated {} samples",
-                sc.name, r.trial, r.outcome, r.range_saturated_samples
+                sc.name,
+                r.trial,
+                r.outcome,
+                r.range_saturated_samples
             );
             for f in t["filters"].as_array().into_iter().flatten() {
                 let e = &f["euler_error_deg"];
-                println!(
+                outln!(
                     "  {:28} std φ {:.3} θ {:.3} ψ {:.3} deg; mean φ {:.3} θ {:.3} ψ {:.3} deg",
                     f["name"].as_str().unwrap_or(""),
                     e["roll"]["std_deg"].as_f64().unwrap_or(f64::NAN),

@@ -132,9 +132,9 @@ pub fn run(args: Args) -> Result<()> {
             params: v.get(kind.name()).cloned().unwrap_or(Value::Null),
             toml,
         };
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        outln!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        print!("{toml}");
+        out!("{toml}");
     }
     Ok(())
 }

@@ -13,6 +13,6 @@ pub struct Args {
 /// Print the vehicle (validated) as TOML.
 pub fn run(args: Args) -> Result<()> {
     let v = args.vehicle.load()?;
-    print!("{}", v.to_toml());
+    out!("{}", v.to_toml());
     Ok(())
 }

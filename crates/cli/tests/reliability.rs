@@ -1,0 +1,117 @@
+//! Reliability (issue 16): the reproducers of hostile inputs, each a clean error naming the field
+//! or a documented rule, never a panic, never a file outside `--out`.
+
+#[path = "data/helpers.rs"]
+mod helpers;
+use helpers::*;
+use std::process::{Command, Stdio};
+
+fn no_panic(r: &Run) {
+    assert!(
+        !r.stderr.contains("panicked") && !r.stderr.contains("RUST_BACKTRACE"),
+        "{}",
+        r.stderr
+    );
+}
+
+/// The default vehicle file with one line replaced.
+fn vehicle_with(dir: &std::path::Path, line_start: &str, line: &str) -> std::path::PathBuf {
+    let v = hoverlab(&["vehicle"]);
+    assert!(v.ok());
+    let text: String = v
+        .stdout
+        .lines()
+        .map(|l| {
+            if l.starts_with(line_start) {
+                line.to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(text.contains(line), "no line starts with {line_start}");
+    let p = dir.join("v.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A scenario file: `head` (top-level keys), then a hover at 1 m under the 12-state LQR.
+fn scenario(dir: &std::path::Path, file: &str, head: &str) -> std::path::PathBuf {
+    let p = dir.join(file);
+    std::fs::write(
+        &p,
+        format!("{head}\n[controller]\nkind = \"lqr12\"\n[[reference]]\nt_s = 0.0\nz_m = -1.0\n"),
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn a_motor_faster_than_the_physics_step_is_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let v = vehicle_with(dir.path(), "tau_s = ", "tau_s = 1e-4");
+    let out = dir.path().join("out");
+    let r = hoverlab(&[
+        "paper",
+        "--vehicle",
+        v.to_str().unwrap(),
+        "--seeds",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    no_panic(&r);
+    assert_eq!(r.code, Some(1), "{}", r.stdout);
+    assert!(
+        r.stderr.contains("motors.tau_s") && r.stderr.contains("rates.physics_hz"),
+        "{}",
+        r.stderr
+    );
+    // 1 kHz physics resolves a 1 ms motor: the rule's boundary is accepted (τ = 1 / physics_hz).
+    let v = vehicle_with(dir.path(), "tau_s = ", "tau_s = 1e-3");
+    let head = format!("name = \"s\"\nduration_s = 0.5\nvehicle = {:?}", v.to_str().unwrap());
+    let sc = scenario(dir.path(), "s.toml", &head);
+    let r = hoverlab(&["simulate", sc.to_str().unwrap()]);
+    no_panic(&r);
+    assert!(r.ok(), "{}", r.stderr);
+}
+
+/// Run `hoverlab ARGS` with stdout into `stdout`; the exit code and stderr.
+fn with_stdout(args: &[&str], stdout: Stdio, close_pipe: bool) -> (Option<i32>, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hoverlab"))
+        .args(args)
+        .stdout(stdout)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    if close_pipe {
+        drop(child.stdout.take());
+    }
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn a_full_stdout_is_exit_1_and_a_closed_pipe_exit_0_without_panic_text() {
+    let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    for args in [&["vehicle"][..], &["design", "--json"][..]] {
+        let (code, err) = with_stdout(args, full(), false);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("cannot write to stdout") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario(dir.path(), "s.toml", "name = \"s\"\nduration_s = 1.0");
+    for args in [&["vehicle"][..], &["simulate", sc.to_str().unwrap(), "--json"][..]] {
+        let (code, err) = with_stdout(args, Stdio::piped(), true);
+        assert_eq!(code, Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        let (code, err) = with_stdout(args, full(), false);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
