@@ -30,6 +30,26 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle> {
     Vehicle::from_toml(&text).with_context(|| format!("in vehicle file {}", path.display()))
 }
 
+/// A name read from a file (a scenario's `name`) made safe as one file name inside `--out`:
+/// every character but ASCII letters, digits, `-`, `_` and `.` becomes `_`, and leading dots
+/// become `_`, so no separator, `..`, absolute path or hidden name survives; an empty name
+/// becomes `unnamed`.
+pub fn safe_file_stem(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let dots = s.len() - s.trim_start_matches('.').len();
+    s.replace_range(..dots, &"_".repeat(dots));
+    if s.is_empty() { "unnamed".into() } else { s }
+}
+
 /// Write to stdout; a closed pipe (`hoverlab design | head`) is not an error (the reader has
 /// what it wanted), any other failure (`> /dev/full`) is, with its cause.
 pub fn write_stdout(text: &str) -> Result<()> {
@@ -83,6 +103,30 @@ impl FilterArgs {
         match &self.filter_config {
             None => Ok(FilterParams::default()),
             Some(path) => load_filter_params(path),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::safe_file_stem;
+
+    #[test]
+    fn names_from_files_cannot_leave_the_output_folder() {
+        for (name, safe) in [
+            ("hover-1m", "hover-1m"),
+            ("../../evil", "___.._evil"),
+            ("..", "__"),
+            ("/etc/passwd", "_etc_passwd"),
+            ("a/b\\c:d", "a_b_c_d"),
+            (".hidden", "_hidden"),
+            ("", "unnamed"),
+            ("vol é", "vol__"),
+        ] {
+            assert_eq!(safe_file_stem(name), safe, "{name}");
+            let p = std::path::Path::new("out").join(format!("{}_trial0.csv", safe_file_stem(name)));
+            assert_eq!(p.parent(), Some(std::path::Path::new("out")), "{name}");
+            assert_eq!(p.components().count(), 2, "{name}");
         }
     }
 }

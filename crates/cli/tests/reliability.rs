@@ -115,3 +115,80 @@ fn a_full_stdout_is_exit_1_and_a_closed_pipe_exit_0_without_panic_text() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// Every file under `dir`, relative to it.
+fn files_under(dir: &std::path::Path) -> Vec<String> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if p.is_dir() {
+            out.extend(files_under(&p).into_iter().map(|f| format!("{name}/{f}")));
+        } else {
+            out.push(name);
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn scenario_names_never_write_outside_out() {
+    let root = tempfile::tempdir().unwrap();
+    let work = root.path().join("a/b");
+    std::fs::create_dir_all(&work).unwrap();
+    let abs = root.path().join("abs");
+    for (name, stem) in [
+        ("../../evil".to_string(), "___.._evil"),
+        (abs.join("x").to_str().unwrap().to_string(), ""),
+        ("sub/dir\\name".to_string(), "sub_dir_name"),
+    ] {
+        let out = work.join("out");
+        let _ = std::fs::remove_dir_all(&out);
+        let sc = scenario(&work, "s.toml", &format!("name = {name:?}\nduration_s = 0.2"));
+        let r = hoverlab(&["simulate", sc.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        no_panic(&r);
+        assert!(r.ok(), "{name}: {}", r.stderr);
+        // Only s.toml and out/ in the work folder, nothing above it, two files in out/.
+        let all = files_under(root.path());
+        assert_eq!(all.len(), 3, "{name}: {all:?}");
+        assert!(
+            all.iter().all(|f| f.starts_with("a/b/out/") || f == "a/b/s.toml"),
+            "{name}: {all:?}"
+        );
+        let csv = files_under(&out)
+            .into_iter()
+            .find(|f| f.ends_with("_trial0.csv"))
+            .unwrap();
+        assert!(!csv.contains('/') && !csv.starts_with('.'), "{name}: {csv}");
+        if !stem.is_empty() {
+            assert_eq!(csv, format!("{stem}_trial0.csv"));
+        }
+    }
+}
+
+#[test]
+fn a_run_with_no_sample_reports_no_data_never_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario(
+        dir.path(),
+        "s.toml",
+        "name = \"s\"\nduration_s = 1e-320\n[estimators]\nalongside = [\"all\"]",
+    );
+    let r = hoverlab(&["simulate", sc.to_str().unwrap(), "--json"]);
+    no_panic(&r);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let filters = j["trials"][0]["filters"].as_array().unwrap();
+    assert!(filters.len() >= 8, "{j}");
+    for f in filters {
+        assert!(f["euler_error_deg"].is_null(), "{f}");
+        assert!(f["note"].as_str().unwrap().starts_with("no data"), "{f}");
+    }
+    let r = hoverlab(&["simulate", sc.to_str().unwrap()]);
+    assert!(
+        r.ok() && r.stdout.contains("no data") && !r.stdout.contains("0.000"),
+        "{}",
+        r.stdout
+    );
+}

@@ -141,10 +141,13 @@ pub fn with_design_noise(mut sc: Scenario) -> Scenario {
     sc
 }
 
-/// Error statistics (deg) of one estimator for roll, pitch, yaw.
+/// Error statistics (deg) of one estimator for roll, pitch, yaw; `None` ("no data") when the
+/// estimator did not run or an axis has no finite error sample (a run that ended at once: a
+/// statistic over zero samples is never reported as 0).
 pub fn euler_error_stats_deg(run: &RunOutput, kind: FilterKind) -> Option<[ErrorStats; 3]> {
     let f = run.filter(kind)?;
-    Some([0, 1, 2].map(|k| ErrorStats::of(f.error[k].iter().copied()).scaled(1f64.to_degrees())))
+    let s = [0, 1, 2].map(|k| ErrorStats::of(f.error[k].iter().copied()).scaled(1f64.to_degrees()));
+    s.iter().all(|a| a.n > 0).then_some(s)
 }
 
 /// Height band of the Fig. 15 settling time (m): ±10 % of the 1 m height step.

@@ -1,7 +1,7 @@
 //! `hoverlab simulate FILE`: run a closed-loop scenario file over seeds, write
 //! the series as CSV and print the metrics.
 
-use crate::common::{load_vehicle, write_atomic};
+use crate::common::{load_vehicle, safe_file_stem, write_atomic};
 use anyhow::{Context, Result};
 use hoverlab_sim::experiments::{euler_error_stats_deg, run_trials};
 use hoverlab_sim::{Designed, RunOptions, Scenario};
@@ -16,7 +16,9 @@ pub struct Args {
     /// Trials (seed streams 0..N), run in parallel.
     #[arg(long, default_value_t = 1)]
     seeds: u64,
-    /// Directory for one CSV per trial and metrics.json.
+    /// Directory for one CSV per trial (`NAME_trialK.csv`, NAME the scenario's name with every
+    /// character but letters, digits, `-`, `_`, `.` and leading dots made `_`, so nothing is
+    /// written outside it) and metrics.json.
     #[arg(long)]
     out: Option<PathBuf>,
     /// Print the metrics as JSON.
@@ -27,6 +29,9 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     controller: Option<PathBuf>,
 }
+
+/// What a statistic over zero samples prints instead of a number.
+const NO_DATA: &str = "no data: no sensor sample was scored (the run ended before its first one)";
 
 /// Run the scenario.
 pub fn run(args: Args) -> Result<()> {
@@ -71,7 +76,12 @@ pub fn run(args: Args) -> Result<()> {
             .filters
             .iter()
             .map(|f| {
-                let s = euler_error_stats_deg(r, f.kind).unwrap_or_default();
+                // No finite error sample (the run ended before its first sensor sample):
+                // `euler_error_deg` is null and `note` says "no data", never a row of zeros.
+                let Some(s) = euler_error_stats_deg(r, f.kind) else {
+                    return json!({"name": f.kind.name(), "in_loop": f.in_loop, "skipped_samples": f.skipped,
+                                  "euler_error_deg": null, "note": NO_DATA});
+                };
                 let axis = |k: usize| json!({"mean_deg": s[k].mean, "std_deg": s[k].std, "mae_deg": s[k].mae});
                 json!({"name": f.kind.name(), "in_loop": f.in_loop, "skipped_samples": f.skipped,
                        "euler_error_deg": {"roll": axis(0), "pitch": axis(1), "yaw": axis(2)}})
@@ -91,9 +101,10 @@ pub fn run(args: Args) -> Result<()> {
     }
     let metrics = json!({"scenario": sc.name, "seeds": args.seeds, "trials": trials});
     if let Some(dir) = &args.out {
+        let stem = safe_file_stem(&sc.name);
         for r in &runs {
             write_atomic(
-                &dir.join(format!("{}_trial{}.csv", sc.name, r.trial)),
+                &dir.join(format!("{stem}_trial{}.csv", r.trial)),
                 r.series.to_csv().as_bytes(),
             )?;
         }
@@ -115,6 +126,10 @@ pub fn run(args: Args) -> Result<()> {
             );
             for f in t["filters"].as_array().into_iter().flatten() {
                 let e = &f["euler_error_deg"];
+                if e.is_null() {
+                    outln!("  {:28} {NO_DATA}", f["name"].as_str().unwrap_or(""));
+                    continue;
+                }
                 outln!(
                     "  {:28} std φ {:.3} θ {:.3} ψ {:.3} deg; mean φ {:.3} θ {:.3} ψ {:.3} deg",
                     f["name"].as_str().unwrap_or(""),
