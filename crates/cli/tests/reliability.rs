@@ -192,3 +192,35 @@ fn a_run_with_no_sample_reports_no_data_never_zero() {
         r.stdout
     );
 }
+
+#[test]
+fn filter_config_values_no_estimator_can_run_with_are_refused_naming_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = data(BROAD_EXCERPT);
+    for (toml, filter, field) in [
+        ("[madgwick]\nbeta = nan\n", "madgwick", "madgwick.beta"),
+        ("[madgwick]\nbeta = 1e308\n", "madgwick", "madgwick.beta"),
+        ("[madgwick]\nbeta = -1.0\n", "madgwick", "madgwick.beta"),
+        ("[mahony]\nkp = inf\n", "mahony", "mahony.kp"),
+        ("[mekf]\ngyr_noise_density = -1.0\n", "mekf", "mekf.gyr_noise_density"),
+    ] {
+        let cfg = dir.path().join("f.toml");
+        std::fs::write(&cfg, toml).unwrap();
+        let r = hoverlab(&[
+            "estimate",
+            "--input",
+            input.to_str().unwrap(),
+            "--filter",
+            filter,
+            "--filter-config",
+            cfg.to_str().unwrap(),
+        ]);
+        no_panic(&r);
+        assert_eq!(r.code, Some(1), "{toml}: {}", r.stdout);
+        assert!(
+            r.stderr.contains(field) && r.stderr.contains("f.toml"),
+            "{toml}: {}",
+            r.stderr
+        );
+    }
+}

@@ -130,11 +130,14 @@ impl Selection {
     }
 }
 
-/// Read a filter-parameter TOML file (sections `[mekf]`, `[ekf]`, …).
+/// Read a filter-parameter TOML file (sections `[mekf]`, `[ekf]`, …), its values checked by
+/// [`crate::filter_config::validate`].
 pub fn load_filter_params(path: &Path) -> Result<FilterParams<f64>> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read filter config {}", path.display()))?;
-    toml::from_str(&text).with_context(|| format!("in filter config {}", path.display()))
+    let params = toml::from_str(&text).with_context(|| format!("in filter config {}", path.display()))?;
+    crate::filter_config::validate(&params).with_context(|| format!("in filter config {}", path.display()))?;
+    Ok(params)
 }
 
 /// The estimators to run on `rec`: `all` leaves out those the recording cannot feed (and says

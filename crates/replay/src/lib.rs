@@ -28,6 +28,7 @@
 
 pub mod consistency;
 pub mod evaluate;
+pub mod filter_config;
 pub mod io;
 pub mod metrics;
 pub mod recording;
