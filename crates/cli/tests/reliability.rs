@@ -224,3 +224,42 @@ fn filter_config_values_no_estimator_can_run_with_are_refused_naming_the_field()
         );
     }
 }
+
+#[test]
+fn unbounded_work_is_refused_with_the_limit_named() {
+    let dir = tempfile::tempdir().unwrap();
+    for (head, field, limit) in [
+        (
+            "name = \"s\"\nduration_s = 1.0\n[rates]\nphysics_hz = 1e9",
+            "rates.physics_hz",
+            "100000",
+        ),
+        ("name = \"s\"\nduration_s = 1e9", "duration_s", "3600"),
+    ] {
+        let sc = scenario(dir.path(), "s.toml", head);
+        let r = hoverlab(&["simulate", sc.to_str().unwrap()]);
+        no_panic(&r);
+        assert_eq!(r.code, Some(1), "{head}");
+        assert!(
+            r.stderr.contains(field) && r.stderr.contains(limit),
+            "{head}: {}",
+            r.stderr
+        );
+    }
+    let sc = scenario(dir.path(), "s.toml", "name = \"s\"\nduration_s = 0.1");
+    let r = hoverlab(&["simulate", sc.to_str().unwrap(), "--seeds", "100000"]);
+    no_panic(&r);
+    assert_eq!(r.code, Some(1));
+    assert!(r.stderr.contains("10000"), "{}", r.stderr);
+    let r = hoverlab(&[
+        "paper",
+        "--seeds",
+        "150",
+        "--out",
+        dir.path().join("p").to_str().unwrap(),
+    ]);
+    no_panic(&r);
+    assert_eq!(r.code, Some(1));
+    assert!(r.stderr.contains("limit is 20"), "{}", r.stderr);
+    assert!(!dir.path().join("p").exists());
+}

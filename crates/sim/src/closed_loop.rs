@@ -103,6 +103,17 @@ pub enum RunError {
     /// the physics step does not resolve the vehicle's fastest dynamics
     #[error("{0}")]
     Unresolved(String),
+    /// more work asked than the documented limits allow
+    #[error("{0}")]
+    Limit(String),
+    /// one trial of many failed (the others' results are not returned)
+    #[error("trial {trial}: {source}")]
+    Trial {
+        /// the trial (seed stream) that failed
+        trial: u64,
+        /// why
+        source: Box<RunError>,
+    },
 }
 
 /// The physics step must be no longer than the motor time constant

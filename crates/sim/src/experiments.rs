@@ -239,8 +239,13 @@ pub struct HeldResult {
     pub error: [ErrorStats; 3],
 }
 
+/// Most trials [`run_trials`] runs at once (`simulate --seeds`): every trial's output is held
+/// until the report, about 20 KB per trial without series and 16 KB per simulated second with.
+pub const MAX_TRIALS: u64 = 10_000;
+
 /// Run a scenario over `trials` (0..n) in parallel; results in trial order, so
-/// they do not depend on the thread count.
+/// they do not depend on the thread count. More than [`MAX_TRIALS`] is an error, and a failing
+/// trial's error names it ([`RunError::Trial`]).
 pub fn run_trials(
     sc: &Scenario,
     vehicle: &Vehicle,
@@ -250,10 +255,18 @@ pub fn run_trials(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunOutput>, RunError> {
     use rayon::prelude::*;
+    if trials > MAX_TRIALS {
+        return Err(RunError::Limit(format!(
+            "{trials} trials asked; the limit is {MAX_TRIALS} (seeds) per run"
+        )));
+    }
     (0..trials)
         .into_par_iter()
         .map(|t| {
-            let r = run(sc, vehicle, designed, t, opts);
+            let r = run(sc, vehicle, designed, t, opts).map_err(|e| RunError::Trial {
+                trial: t,
+                source: Box::new(e),
+            });
             progress();
             r
         })

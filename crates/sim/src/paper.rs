@@ -230,13 +230,20 @@ pub fn run_count(seeds: u64) -> u64 {
     seeds * (1 + 2 + 2 + 7 + 1 + 2)
 }
 
-/// Run every experiment with `seeds` trials each.
+/// Most seeds [`run_paper`] runs: every experiment's runs are held until the report, about
+/// 10 MB per seed, so 20 seeds stay near 200 MB.
+pub const MAX_PAPER_SEEDS: u64 = 20;
+
+/// Run every experiment with `seeds` trials each (at most [`MAX_PAPER_SEEDS`]).
 pub fn run_paper(
     vehicle: &Vehicle,
     seeds: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Summary, FigureRuns), PaperError> {
     let start = std::time::Instant::now();
+    if seeds > MAX_PAPER_SEEDS {
+        return Err(RunError::Limit(format!("{seeds} seeds asked; the limit is {MAX_PAPER_SEEDS}")).into());
+    }
     let seeds = seeds.max(1);
     let fig7_sc = experiments::fig7();
     let designed = Designed::paper(vehicle, fig7_sc.rates.control_hz)?;

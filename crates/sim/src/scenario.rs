@@ -167,6 +167,14 @@ pub struct LimitsConfig {
     pub tilt_limit_deg: f64,
 }
 
+/// Longest scenario (s): a run records its series in memory, about 16 KB per simulated second,
+/// so an hour is about 60 MB per trial.
+pub const MAX_DURATION_S: f64 = 3600.0;
+
+/// Highest physics rate (Hz): 100 kHz resolves motor time constants down to 10 µs (the
+/// paper's is 0.162 s); above it a run is only slower (1e9 Hz would run for days).
+pub const MAX_PHYSICS_HZ: f64 = 100_000.0;
+
 /// Default tilt limit (deg): beyond 60° a quadrotor's vertical thrust is below half
 /// its thrust and the near-hover controllers of the paper have no model of it.
 pub const TILT_LIMIT_DEFAULT_DEG: f64 = 60.0;
@@ -351,10 +359,23 @@ impl Scenario {
         toml::to_string(self).expect("a Scenario always serializes")
     }
 
-    /// Check rates, durations, names and set-points.
+    /// Check rates, durations, names and set-points, and the limits of bounded work
+    /// ([`MAX_DURATION_S`], [`MAX_PHYSICS_HZ`]).
     pub fn validate(&self) -> Result<(), ScenarioError> {
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
             return Err(invalid("duration_s", "must be a positive number of seconds"));
+        }
+        if self.duration_s > MAX_DURATION_S {
+            return Err(invalid(
+                "duration_s",
+                format!("{} s is above the limit of {MAX_DURATION_S} s", self.duration_s),
+            ));
+        }
+        if self.rates.physics_hz > MAX_PHYSICS_HZ {
+            return Err(invalid(
+                "rates.physics_hz",
+                format!("{} Hz is above the limit of {MAX_PHYSICS_HZ} Hz", self.rates.physics_hz),
+            ));
         }
         if !(self.calibration_s.is_finite() && self.calibration_s >= 0.0) {
             return Err(invalid("calibration_s", "must be zero or a positive number of seconds"));
