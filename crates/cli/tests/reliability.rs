@@ -263,3 +263,58 @@ fn unbounded_work_is_refused_with_the_limit_named() {
     assert!(r.stderr.contains("limit is 20"), "{}", r.stderr);
     assert!(!dir.path().join("p").exists());
 }
+
+/// The BROAD excerpt with column `col` of data row `row` (0-based) set to `value`, written to
+/// `dir/NAME` under BROAD's naming (ENU).
+fn broad_with(dir: &std::path::Path, name: &str, edit: &dyn Fn(usize, usize) -> Option<String>) -> String {
+    let text = std::fs::read_to_string(data(BROAD_EXCERPT)).unwrap();
+    let mut lines = text.lines();
+    let mut out = vec![lines.next().unwrap().to_string()];
+    for (i, l) in lines.enumerate() {
+        let cells: Vec<String> = l
+            .split(',')
+            .enumerate()
+            .map(|(c, v)| edit(i, c).unwrap_or_else(|| v.to_string()))
+            .collect();
+        out.push(cells.join(","));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, out.join("\n") + "\n").unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[test]
+fn an_implausible_gyro_is_skipped_like_nan_and_counted() {
+    // Named as BROAD names its trials (ENU), one folder each; the gyro of data row 3000, after
+    // the 2 s start-up calibration.
+    let (d1, d2) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let name = "07_undisturbed_fast_rotation_B_excerpt_std.csv";
+    let huge = broad_with(d1.path(), name, &|i, c| (i == 3000 && c == 1).then(|| "1e300".into()));
+    let nan = broad_with(d2.path(), name, &|i, c| (i == 3000 && c == 1).then(|| "NaN".into()));
+    let run = |p: &str| hoverlab(&["estimate", "--input", p, "--filter", "madgwick", "--json"]);
+    let (h, n) = (run(&huge), run(&nan));
+    no_panic(&h);
+    assert!(h.ok() && n.ok(), "{}\n{}", h.stderr, n.stderr);
+    assert!(h.stdout.contains("1 implausible gyro reading(s)"), "{}", h.stdout);
+    // Skipped exactly as the NaN cell is: the same scores (all but the timing).
+    let score = |r: &Run| {
+        let mut f = r.json()["filters"][0].clone();
+        f.as_object_mut().unwrap().remove("ns_per_sample");
+        f
+    };
+    assert_eq!(score(&h), score(&n));
+    let total = score(&h)["rmse_deg"]["total"].as_f64().unwrap();
+    assert!(total.is_finite() && total < 20.0, "{total}\n{}", h.stdout);
+}
+
+#[test]
+fn an_all_nan_accelerometer_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = broad_with(dir.path(), "07_undisturbed_fast_rotation_B_excerpt_std.csv", &|_, c| {
+        (4..7).contains(&c).then(|| "NaN".into())
+    });
+    let r = hoverlab(&["estimate", "--input", &p, "--filter", "madgwick"]);
+    no_panic(&r);
+    assert_eq!(r.code, Some(1), "{}", r.stdout);
+    assert!(r.stderr.contains("no finite accelerometer reading"), "{}", r.stderr);
+}

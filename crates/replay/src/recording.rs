@@ -101,4 +101,57 @@ impl Recording {
     pub fn pwm_us(&self) -> Vec<Option<[f64; 4]>> {
         self.samples.iter().map(|s| s.pwm_us).collect()
     }
+
+    /// The plausibility rule, applied by [`crate::io::load`] to every recording: a gyro reading
+    /// with an axis beyond ±[`MAX_GYRO_RAD_S`] or an accelerometer reading with an axis beyond
+    /// ±[`MAX_ACC_M_S2`] (finite, but no IMU measures it: a corrupted cell) becomes NaN, so every
+    /// estimator skips it and counts it as it does a NaN cell, and a note says how many and the
+    /// first time. A recording with no finite accelerometer reading left is an error (no filter
+    /// can start). Returns the number of readings made NaN.
+    pub fn screen_implausible(&mut self) -> anyhow::Result<usize> {
+        let mut count = [0usize; 2];
+        let mut first = [None; 2];
+        for (i, s) in self.samples.iter_mut().enumerate() {
+            for (k, (v, max)) in [(&mut s.gyr_body, MAX_GYRO_RAD_S), (&mut s.acc_body, MAX_ACC_M_S2)]
+                .into_iter()
+                .enumerate()
+            {
+                if v.iter().any(|x| x.is_finite() && x.abs() > max) {
+                    *v = Vector3::repeat(f64::NAN);
+                    count[k] += 1;
+                    first[k].get_or_insert(i);
+                }
+            }
+        }
+        for (k, (what, limit)) in [
+            ("gyro", format!("±{MAX_GYRO_RAD_S} rad/s")),
+            ("accelerometer", format!("±{MAX_ACC_M_S2} m/s²")),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if let Some(i) = first[k] {
+                self.notes.push(format!(
+                    "{} implausible {what} reading(s) (an axis beyond {limit}) skipped like NaN, the first at t = {} s (sample {i})",
+                    count[k],
+                    self.t_s.get(i).copied().unwrap_or(f64::NAN)
+                ));
+            }
+        }
+        if !self.samples.iter().any(|s| s.acc_body.iter().all(|x| x.is_finite())) {
+            anyhow::bail!(
+                "no finite accelerometer reading in {} samples: no estimator can start",
+                self.samples.len()
+            );
+        }
+        Ok(count[0] + count[1])
+    }
 }
+
+/// Largest gyro axis a reading may have (rad/s): 100 rad/s ≈ 5730 °/s, above the ±4000 °/s of
+/// the widest-range MEMS gyros.
+pub const MAX_GYRO_RAD_S: f64 = 100.0;
+
+/// Largest accelerometer axis a reading may have (m/s²): 2000 m/s² ≈ 204 g, above the ±200 g of
+/// high-g IMUs.
+pub const MAX_ACC_M_S2: f64 = 2000.0;

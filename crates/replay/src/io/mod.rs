@@ -117,6 +117,9 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
     if rec.samples.len() < 2 {
         bail!("{}: fewer than two samples", path.display());
     }
+    let mut rec = rec;
+    rec.screen_implausible()
+        .with_context(|| format!("in {}", path.display()))?;
     Ok(rec)
 }
 
@@ -153,6 +156,9 @@ pub fn load_bytes(bytes: Vec<u8>, name: &Path, opts: LoadOptions) -> Result<Reco
     if rec.samples.len() < 2 {
         bail!("{}: fewer than two samples", name.display());
     }
+    let mut rec = rec;
+    rec.screen_implausible()
+        .with_context(|| format!("in {}", name.display()))?;
     Ok(rec)
 }
 
