@@ -141,10 +141,13 @@ pub fn with_design_noise(mut sc: Scenario) -> Scenario {
     sc
 }
 
-/// Error statistics (deg) of one estimator for roll, pitch, yaw.
+/// Error statistics (deg) of one estimator for roll, pitch, yaw; `None` ("no data") when the
+/// estimator did not run or an axis has no finite error sample (a run that ended at once: a
+/// statistic over zero samples is never reported as 0).
 pub fn euler_error_stats_deg(run: &RunOutput, kind: FilterKind) -> Option<[ErrorStats; 3]> {
     let f = run.filter(kind)?;
-    Some([0, 1, 2].map(|k| ErrorStats::of(f.error[k].iter().copied()).scaled(1f64.to_degrees())))
+    let s = [0, 1, 2].map(|k| ErrorStats::of(f.error[k].iter().copied()).scaled(1f64.to_degrees()));
+    s.iter().all(|a| a.n > 0).then_some(s)
 }
 
 /// Height band of the Fig. 15 settling time (m): ±10 % of the 1 m height step.
@@ -236,8 +239,13 @@ pub struct HeldResult {
     pub error: [ErrorStats; 3],
 }
 
+/// Most trials [`run_trials`] runs at once (`simulate --seeds`): every trial's output is held
+/// until the report, about 20 KB per trial without series and 16 KB per simulated second with.
+pub const MAX_TRIALS: u64 = 10_000;
+
 /// Run a scenario over `trials` (0..n) in parallel; results in trial order, so
-/// they do not depend on the thread count.
+/// they do not depend on the thread count. More than [`MAX_TRIALS`] is an error, and a failing
+/// trial's error names it ([`RunError::Trial`]).
 pub fn run_trials(
     sc: &Scenario,
     vehicle: &Vehicle,
@@ -247,10 +255,18 @@ pub fn run_trials(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunOutput>, RunError> {
     use rayon::prelude::*;
+    if trials > MAX_TRIALS {
+        return Err(RunError::Limit(format!(
+            "{trials} trials asked; the limit is {MAX_TRIALS} (seeds) per run"
+        )));
+    }
     (0..trials)
         .into_par_iter()
         .map(|t| {
-            let r = run(sc, vehicle, designed, t, opts);
+            let r = run(sc, vehicle, designed, t, opts).map_err(|e| RunError::Trial {
+                trial: t,
+                source: Box::new(e),
+            });
             progress();
             r
         })

@@ -230,13 +230,20 @@ pub fn run_count(seeds: u64) -> u64 {
     seeds * (1 + 2 + 2 + 7 + 1 + 2)
 }
 
-/// Run every experiment with `seeds` trials each.
+/// Most seeds [`run_paper`] runs: every experiment's runs are held until the report, about
+/// 10 MB per seed, so 20 seeds stay near 200 MB.
+pub const MAX_PAPER_SEEDS: u64 = 20;
+
+/// Run every experiment with `seeds` trials each (at most [`MAX_PAPER_SEEDS`]).
 pub fn run_paper(
     vehicle: &Vehicle,
     seeds: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Summary, FigureRuns), PaperError> {
     let start = std::time::Instant::now();
+    if seeds > MAX_PAPER_SEEDS {
+        return Err(RunError::Limit(format!("{seeds} seeds asked; the limit is {MAX_PAPER_SEEDS}")).into());
+    }
     let seeds = seeds.max(1);
     let fig7_sc = experiments::fig7();
     let designed = Designed::paper(vehicle, fig7_sc.rates.control_hz)?;
@@ -261,7 +268,13 @@ pub fn run_paper(
     let true_max_abs_yaw_deg = fig7_runs.iter().map(|r| max_abs(&r.truth_euler[2])).fold(0.0, f64::max);
     let max_real = designed.eig12.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
     let r0 = &fig7_runs[0];
-    let last = r0.t.len().saturating_sub(1);
+    let Some(last) = r0.t.len().checked_sub(1) else {
+        return Err(RunError::Unresolved(format!(
+            "Fig. 7 trial 0 recorded no sample (its run ended at once: {:?})",
+            r0.outcome
+        ))
+        .into());
+    };
     let final_ref = fig7_sc.reference_at(fig7_sc.duration_s, &[0.0; 12]);
     let table7_hz = experiments::table7(FilterKind::Ekf).rates.control_hz;
     let as_flown = analyze(vehicle, &ControllerConfig::default(), 0.0, table7_hz)?;
