@@ -63,6 +63,10 @@ impl<T: Float> NoiseMeter<T> {
     }
 }
 
+/// The accelerometer is fused once its noise has been measured over this many samples (the
+/// mean of 8 second differences: ±50 %).
+pub const NOISE_METER_MIN_SAMPLES: u32 = 10;
+
 /// The low-passed specific force is fused (instead of the raw sample) while the variance about
 /// the low-pass exceeds this many times the white noise's: there is linear acceleration to average.
 pub const ACC_MOTION_RATIO: f64 = 1.5;
@@ -124,6 +128,11 @@ impl<T: Float> Mekf<T> {
     /// The accelerometer update (module docs); returns whether it was fused.
     pub(super) fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
         self.state.tilt_consistent = false;
+        if self.state.acc_noise.count < NOISE_METER_MIN_SAMPLES {
+            // the accelerometer's noise is not known yet: one sample of a vibrating vehicle (3 m/s²
+            // of noise, 17° of direction) fused at the parameter's noise would throw the tilt off
+            return false;
+        }
         let nrm2 = acc.norm_squared();
         let nrm = nrm2.sqrt();
         // τ changes only with the gyro PSD (learned at rest): computed again only then
@@ -167,7 +176,15 @@ impl<T: Float> Mekf<T> {
             let hp = (w - lp).norm_squared() * c::<T>(1.0 / 3.0);
             st.acc_motion_var += (hp - st.acc_motion_var) * (dt / (c::<T>(ACC_MOTION_TIME) + dt));
             let noise_var = st.acc_noise.psd().max(self.coef.acc_psd) / dt;
-            lowpassed = lowpassed && st.acc_motion_var > c::<T>(ACC_MOTION_RATIO) * noise_var;
+            // with hysteresis (on above ACC_MOTION_RATIO, off below its square root), so that the
+            // choice does not chatter on the threshold
+            let ratio = if st.acc_moving {
+                c::<T>(ACC_MOTION_RATIO).sqrt()
+            } else {
+                c::<T>(ACC_MOTION_RATIO)
+            };
+            st.acc_moving = st.acc_motion_var > ratio * noise_var;
+            lowpassed = lowpassed && st.acc_moving;
             if !lowpassed {
                 // no linear acceleration to average out (at rest, or only white noise): the raw sample, without lag
                 (Vector2::new(w.x, -w.y), T::one() / nrm2)

@@ -260,6 +260,8 @@ struct State<T: Float> {
     acc_nis: T,
     /// low-pass mean of the per-axis variance of the specific force about its low-pass ((m/s²)²)
     acc_motion_var: T,
+    /// the specific force shows linear acceleration (the low-pass is fused)
+    acc_moving: bool,
     /// this step's accelerometer agreed with the tilt (see [`MAG_LEARN_NIS_MAX`])
     tilt_consistent: bool,
     /// the two state vectors (transposed direct form II) of the low-pass filter of the
@@ -360,6 +362,7 @@ impl<T: Float> Mekf<T> {
             tilt_consistent: false,
             acc_nis: T::one(),
             acc_motion_var: T::zero(),
+            acc_moving: false,
             acc_lp_s: [Vector3::zeros(); 2],
             acc_lp_primed: false,
             acc_lp_coef: [T::zero(); 5],
