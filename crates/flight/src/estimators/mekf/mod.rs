@@ -323,9 +323,16 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The gyro white-noise density in use (rad/s/√Hz): [`Params::gyr_noise_density`], or
-    /// less once measured at rest.
+    /// less once measured at rest, but never below what the successive samples show
+    /// (module docs, "Vibration").
     pub fn gyr_noise_density(&self) -> T {
-        self.state.gyr_psd.sqrt()
+        self.gyr_psd_in_use().sqrt()
+    }
+
+    /// The gyro white-noise PSD the propagation uses ((rad/s)²/Hz).
+    #[inline]
+    fn gyr_psd_in_use(&self) -> T {
+        self.state.gyr_psd.max(self.state.gyr_noise.psd())
     }
 
     /// The estimated delay of the magnetometer behind the gyro (s) and its std (module docs,

@@ -59,6 +59,7 @@ impl<T: Float> Mekf<T> {
     /// `P ← Φ P Φᵀ + Q` by 3×3 blocks (module docs, "Propagation"), and `q ← q ⊗ Exp(ω dt)`.
     pub(super) fn propagate(&mut self, omega: &Vector3<T>, dt: T) {
         let (a, b, dq) = error_transition(omega, dt);
+        let gyr_psd = self.gyr_psd_in_use();
         let p = &mut self.state.p;
         let ptt = p.fixed_view::<3, 3>(ATT, ATT).into_owned();
         let ptb = p.fixed_view::<3, 3>(ATT, BIAS).into_owned();
@@ -83,9 +84,7 @@ impl<T: Float> Mekf<T> {
         let mut ptb_new = x;
         let mut pbb_new = pbb;
         let dtc = &self.state.dtc;
-        let q_tt =
-            (self.state.gyr_psd.max(self.state.gyr_noise.psd()) + self.coef.gyr_scale_psd * omega.norm_squared()) * dt
-                + dtc.q_tt_bias;
+        let q_tt = (gyr_psd + self.coef.gyr_scale_psd * omega.norm_squared()) * dt + dtc.q_tt_bias;
         let (q_tb, q_bb) = (dtc.q_tb, dtc.q_bb);
         for i in 0..3 {
             ptt_new[(i, i)] += q_tt;
