@@ -31,6 +31,104 @@ pub fn load_vehicle(path: &Path) -> Result<Vehicle> {
     Vehicle::from_toml(&text).with_context(|| format!("in vehicle file {}", path.display()))
 }
 
+/// `--vehicle FILE` on a command that does not use the vehicle (`estimate`, `evaluate`, `tune`:
+/// the estimators' parameters come from `--filter-config`): accepted by the parser so that the
+/// refusal can say why, instead of clap's "unexpected argument".
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct NoVehicleArg {
+    /// Not used here: the estimators take no vehicle (their parameters come from --filter-config).
+    #[arg(long, value_name = "FILE", hide = true)]
+    pub vehicle: Option<PathBuf>,
+}
+
+impl NoVehicleArg {
+    /// Refuse `--vehicle`, naming what the command takes instead.
+    pub fn refuse(&self, command: &str) -> Result<()> {
+        match &self.vehicle {
+            None => Ok(()),
+            Some(p) => anyhow::bail!(
+                "`hoverlab {command}` does not use a vehicle file ({} given): the estimators' parameters come from \
+                 --filter-config FILE (see docs/architecture.md); --vehicle applies to paper, design, simulate, bench, \
+                 identify and vehicle",
+                p.display()
+            ),
+        }
+    }
+}
+
+/// One recording: the positional `FILE`, or `--input FILE` (the older form, kept as an alias).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct InputArg {
+    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`), BROAD's HDF5 (`.hdf5`, `.h5`), a ROS 2
+    /// bag (`.mcap`) or an ArduPilot DataFlash log (`.bin`); `-` reads standard input.
+    #[arg(value_name = "FILE", conflicts_with = "input")]
+    pub file: Option<PathBuf>,
+    /// The same as FILE (the older form, kept as an alias).
+    #[arg(long = "input", value_name = "FILE")]
+    pub input: Option<PathBuf>,
+}
+
+impl InputArg {
+    /// The recording's path, whichever form named it; none is an error that shows the form.
+    pub fn path(&self, command: &str) -> Result<&Path> {
+        self.file.as_deref().or(self.input.as_deref()).with_context(|| {
+            format!("no recording given: hoverlab {command} FILE [OPTIONS] (or --input FILE; `-` reads stdin)")
+        })
+    }
+}
+
+/// Many recordings or directories: positional paths, and `--input PATH...` (the older form,
+/// kept as an alias); both may be given, positional ones first.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct InputsArg {
+    /// Recordings (any format `estimate` reads), or directories holding them (`*_std.csv`, `TStick_*.csv`,
+    /// `*.ulg`, `*.hdf5`, `*.h5`, `*.mcap`, `*.bin`).
+    #[arg(value_name = "FILES_OR_DIRS")]
+    pub files: Vec<PathBuf>,
+    /// The same as FILES_OR_DIRS (the older form, kept as an alias).
+    #[arg(long = "input", value_name = "FILES_OR_DIRS", num_args = 1..)]
+    pub input: Vec<PathBuf>,
+}
+
+impl InputsArg {
+    /// Every path named, positional ones first; none is an error that shows the form.
+    pub fn paths(&self, usage: &str) -> Result<Vec<PathBuf>> {
+        let paths: Vec<PathBuf> = self.files.iter().chain(&self.input).cloned().collect();
+        anyhow::ensure!(
+            !paths.is_empty(),
+            "no recordings given: hoverlab {usage} (or --input FILES_OR_DIRS...)"
+        );
+        Ok(paths)
+    }
+}
+
+/// An option that the input makes pointless is said on stderr, never silently ignored.
+pub fn warn(text: &str) {
+    eprintln!("warning: {text}");
+}
+
+/// `--skip-s S` is not used for a recording whose `movement` column chooses the scored samples,
+/// and `--frame` applies to CSV and HDF5 only: both said, once per recording.
+pub fn warn_unused_read_options(rec: &hoverlab_replay::io::Recording, skip_s: f64, read: &ReadArgs) {
+    use hoverlab_replay::io::Format;
+    if skip_s > 0.0 && rec.movement.is_some() {
+        warn(&format!(
+            "--skip-s {skip_s} is not used for {}: its movement column chooses the scored samples",
+            rec.source.display()
+        ));
+    }
+    if let Some(frame) = read.frame
+        && !matches!(rec.format, Format::Csv | Format::Hdf5)
+    {
+        warn(&format!(
+            "--frame {} is not used for {}: only CSV and HDF5 recordings take a frame (this format's frames are \
+                 fixed by the format, see docs/conventions.md)",
+            clap::ValueEnum::to_possible_value(&frame).map_or_else(String::new, |v| v.get_name().to_string()),
+            rec.source.display()
+        ));
+    }
+}
+
 /// A name read from a file (a scenario's `name`) made safe as one file name inside `--out`:
 /// every character but ASCII letters, digits, `-`, `_` and `.` becomes `_`, and leading dots
 /// become `_`, so no separator, `..`, absolute path or hidden name survives; an empty name
@@ -62,20 +160,36 @@ pub fn write_stdout(text: &str) -> Result<()> {
     }
 }
 
-/// Write a file atomically: to a temporary name beside it, then renamed, so a
-/// failure never leaves a half-written file.
+/// Write a file atomically: to a temporary file beside it, then renamed, so a failure never
+/// leaves a half-written file (the temporary one is removed on any error). A path that names a
+/// folder (an existing one, or ending in `/`) is refused.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    use std::io::Write as _;
+    let shown = path.display();
+    if path.is_dir() || path.as_os_str().to_string_lossy().ends_with(std::path::MAIN_SEPARATOR) {
+        anyhow::bail!("{shown} is a folder: name a file");
+    }
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp",
-        path.file_name().and_then(|n| n.to_str()).unwrap_or("out")
-    ));
-    std::fs::write(&tmp, contents).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .with_context(|| format!("cannot write {shown}"))?;
+    #[cfg(unix)]
+    {
+        // a plain file's usual mode (tempfile creates 0600)
+        use std::os::unix::fs::PermissionsExt as _;
+        let _ = tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644));
+    }
+    tmp.write_all(contents)
+        .and_then(|()| tmp.flush())
+        .with_context(|| format!("cannot write {shown}"))?;
+    tmp.persist(path).with_context(|| format!("cannot write {shown}"))?;
     Ok(())
 }
 
@@ -96,6 +210,12 @@ pub struct FilterArgs {
 impl FilterArgs {
     /// Parse the names of `--filter`.
     pub fn selection(&self) -> Result<Selection> {
+        if let Some(path) = self.filters.iter().find(|n| Path::new(n.as_str()).exists()) {
+            anyhow::bail!(
+                "`{path}` follows --filter, which takes every word after it as a filter name: put the recordings \
+                 first (hoverlab estimate FILE --filter NAME...) or end the names with -- (--filter NAME -- FILE)"
+            );
+        }
         Selection::from_names(&self.filters)
     }
 

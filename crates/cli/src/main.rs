@@ -21,14 +21,23 @@ macro_rules! outln {
 
 mod commands;
 mod common;
+mod output;
 mod report;
 mod tables;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Estimation and control of a quadrotor attitude: the paper, simulated, designed, and on real logs.
 #[derive(Parser)]
-#[command(name = "hoverlab", version, about)]
+#[command(
+    name = "hoverlab",
+    version,
+    about,
+    after_help = "Examples:
+  hoverlab paper                       (every experiment of the paper, report in out/paper)
+  hoverlab estimate FILE --filter mekf (score an estimator on a recording)
+Docs: docs/ in the repository (architecture, conventions, the paper's equations in the code)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -52,8 +61,14 @@ enum Command {
     Identify(commands::identify::Args),
     /// Run a closed-loop scenario file.
     Simulate(commands::simulate::Args),
+    /// Fly the paper's hover and a waypoint flight under wind and uncertainty for each design; write a report.
+    Robustness(commands::robustness::Args),
     /// Measure the speed of the loop, the estimators and the Riccati solvers.
     Bench(commands::bench::Args),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions(commands::completions::Args),
+    /// Print the man page (roff), or write one page per command into a directory.
+    Man(commands::man::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -67,7 +82,10 @@ fn main() -> std::process::ExitCode {
         Command::Tune(a) => commands::tune::run(a),
         Command::Identify(a) => commands::identify::run(a),
         Command::Simulate(a) => commands::simulate::run(a),
+        Command::Robustness(a) => commands::robustness::run(a),
         Command::Bench(a) => commands::bench::run(a),
+        Command::Completions(a) => commands::completions::run(a, Cli::command()),
+        Command::Man(a) => commands::man::run(a, Cli::command()),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

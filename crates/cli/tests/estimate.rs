@@ -29,7 +29,8 @@ fn broad_excerpt_is_scored_over_its_movement_phase() {
         rmse["heading"].as_f64().unwrap(),
     );
     println!("mekf on the BROAD 07 excerpt: total {t:.2}°, inclination {i:.2}°, heading {h:.2}°");
-    assert!(t.is_finite() && t < 15.0, "total {t}");
+    // measured 1.75° (README); held to 1.3×
+    assert!(t.is_finite() && t < 2.3, "total {t}");
     // total² ≤ inclination² + heading² holds for every sample, hence for the RMSE.
     assert!(
         t <= (i * i + h * h).sqrt() + 1e-9 && t >= i.max(h) - 1e-9,

@@ -34,7 +34,8 @@ fn the_excerpt_is_compared_with_px4s_own_estimate_and_says_so() {
     println!("mekf vs PX4 attitude_estimator_q on the excerpt: total {total:.2}°, inclination {inc:.2}°");
     // Two estimators on the same sensors agree on the tilt to well under a degree.
     assert!(inc < 1.0, "inclination {inc}");
-    assert!(total < 5.0, "total {total}");
+    // measured 0.73°; held to 1.3×
+    assert!(total < 0.95, "total {total}");
     // The table version says it too.
     let t = estimate_mekf(data(ULOG_EXCERPT).to_str().unwrap(), &[]);
     assert!(t.stdout.contains("not ground truth"), "{}", t.stdout);

@@ -56,7 +56,10 @@ fn the_table_lists_every_recording_and_the_mean() {
     assert!(r.ok(), "{}", r.stderr);
     assert!(r.stdout.contains("07_undisturbed_fast_rotation_B_excerpt_std.csv"));
     assert!(r.stdout.contains("sample_excerpt.ulg"));
-    assert!(r.stdout.contains("mean over recordings"));
+    // one mean per dataset, each saying what it averages (issue 18), then the mean over all
+    assert!(r.stdout.contains("mean over 1 BROAD trials"), "{}", r.stdout);
+    assert!(r.stdout.contains("mean over 1 PX4 logs"), "{}", r.stdout);
+    assert!(r.stdout.contains("mean over all 2 recordings"), "{}", r.stdout);
 }
 
 #[test]

@@ -1,5 +1,6 @@
-//! `hoverlab paper` end to end: the report's files, every figure inline in the
-//! HTML, the summary's keys, and bad arguments refused.
+//! `hoverlab paper` end to end: the report's files, every figure an interactive chart in the
+//! self-contained HTML (under 5 MB) and an SVG linked from the Markdown, section II's figures and
+//! tables, the summary's keys, numbers printed for people, and bad arguments refused.
 
 use std::process::Command;
 
@@ -25,12 +26,63 @@ fn paper_writes_the_report_with_every_figure_and_table() {
         .collect();
     // Fig. 7 (3), 8, 9, 12 (2), 14 (2), 15 (2)
     assert!(svgs.len() >= 11, "{} SVG files", svgs.len());
-    // every SVG file is inline in the HTML and linked from the Markdown
-    assert_eq!(html.matches("<svg").count(), svgs.len());
+    // every SVG file is an interactive chart in the HTML (linked to its SVG) and linked from the Markdown
+    assert_eq!(
+        html.matches("type=\"application/json\" class=\"chart-data\"").count(),
+        svgs.len()
+    );
     for s in &svgs {
         let name = s.file_name().into_string().unwrap();
         assert!(md.contains(&format!("]({name})")), "report.md does not link {name}");
+        assert!(
+            html.contains(&format!("<a href=\"{name}\">")),
+            "report.html does not link {name}"
+        );
     }
+    // self-contained and small: uPlot inlined, nothing fetched, under 5 MB
+    assert!(html.len() < 5_000_000, "report.html is {} bytes", html.len());
+    assert!(html.contains("uPlot") && !html.contains("src=\"http") && !html.contains("<link "));
+    // pulldown-cmark renders the Markdown's marks: the paper's title in italics, no literal asterisks
+    assert!(html.contains("<em>Estimation and Control of a Quadrotor Attitude</em>"));
+    assert!(!html.contains("*Estimation"));
+    // section II: the identification from simulated bench data, the paper's numbers beside the fit
+    for f in [
+        "fig3_range_finder.svg",
+        "fig5_motor_static.svg",
+        "fig6_motor_step.svg",
+        "fig13_noise_gyro.svg",
+    ] {
+        assert!(svgs.iter().any(|s| s.file_name() == f), "no {f}");
+    }
+    for t in [
+        "Section II",
+        "simulated",
+        "Fig. 3",
+        "Table I,",
+        "Table II",
+        "Fig. 6",
+        "Fig. 13",
+        "14882",
+        "1179",
+        "1322.9",
+        "0.162",
+        "0.245",
+    ] {
+        assert!(html.contains(t) && md.contains(t), "{t} missing from the report");
+    }
+    // the console prints numbers for people
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("Fig. 15: settling") && !stdout.contains("Some("),
+        "{stdout}"
+    );
+    let settling = stdout.lines().find(|l| l.starts_with("Fig. 15")).unwrap();
+    assert!(
+        !settling
+            .split_whitespace()
+            .any(|w| w.len() > 8 && w.parse::<f64>().is_ok()),
+        "{settling}"
+    );
     for t in [
         "Table III",
         "Table IV",

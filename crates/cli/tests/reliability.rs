@@ -6,14 +6,6 @@ mod helpers;
 use helpers::*;
 use std::process::{Command, Stdio};
 
-fn no_panic(r: &Run) {
-    assert!(
-        !r.stderr.contains("panicked") && !r.stderr.contains("RUST_BACKTRACE"),
-        "{}",
-        r.stderr
-    );
-}
-
 /// The default vehicle file with one line replaced.
 fn vehicle_with(dir: &std::path::Path, line_start: &str, line: &str) -> std::path::PathBuf {
     let v = hoverlab(&["vehicle"]);
@@ -246,41 +238,13 @@ fn unbounded_work_is_refused_with_the_limit_named() {
             r.stderr
         );
     }
-    let sc = scenario(dir.path(), "s.toml", "name = \"s\"\nduration_s = 0.1");
-    let r = hoverlab(&["simulate", sc.to_str().unwrap(), "--seeds", "100000"]);
-    no_panic(&r);
-    assert_eq!(r.code, Some(1));
-    assert!(r.stderr.contains("10000"), "{}", r.stderr);
-    let r = hoverlab(&[
-        "paper",
-        "--seeds",
-        "150",
-        "--out",
-        dir.path().join("p").to_str().unwrap(),
-    ]);
-    no_panic(&r);
-    assert_eq!(r.code, Some(1));
-    assert!(r.stderr.contains("limit is 20"), "{}", r.stderr);
-    assert!(!dir.path().join("p").exists());
+    // The seed limits (simulate 1e6 trials, paper 1000 seeds) are in reliability_outputs.rs.
 }
 
 /// The BROAD excerpt with column `col` of data row `row` (0-based) set to `value`, written to
 /// `dir/NAME` under BROAD's naming (ENU).
 fn broad_with(dir: &std::path::Path, name: &str, edit: &dyn Fn(usize, usize) -> Option<String>) -> String {
-    let text = std::fs::read_to_string(data(BROAD_EXCERPT)).unwrap();
-    let mut lines = text.lines();
-    let mut out = vec![lines.next().unwrap().to_string()];
-    for (i, l) in lines.enumerate() {
-        let cells: Vec<String> = l
-            .split(',')
-            .enumerate()
-            .map(|(c, v)| edit(i, c).unwrap_or_else(|| v.to_string()))
-            .collect();
-        out.push(cells.join(","));
-    }
-    let p = dir.join(name);
-    std::fs::write(&p, out.join("\n") + "\n").unwrap();
-    p.to_str().unwrap().to_string()
+    broad_edit(dir, name, &|h| h.to_string(), edit)
 }
 
 #[test]

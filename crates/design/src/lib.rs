@@ -3,7 +3,7 @@
 //! Control design for hoverlab: continuous and discrete algebraic Riccati
 //! equations ([`riccati`], structure-preserving doubling), zero-order-hold
 //! discretization ([`discretize`]), stabilizability / detectability checks and
-//! capped eigenvalue computations ([`checks`]), LQR and DLQR ([`lqr`](mod@lqr)), and the
+//! capped eigenvalue computations ([`checks`]), LQR and DLQR ([`lqr`](mod@lqr)), LQI with integral action ([`lqi`]), and the
 //! paper's two controllers with their controller file ([`paper`]).
 //!
 //! Everything works on `nalgebra::DMatrix<f64>` of any size; [`fixed`] wraps it
@@ -22,6 +22,7 @@ pub mod checks;
 pub mod discretize;
 pub mod error;
 pub mod fixed;
+pub mod lqi;
 pub mod lqr;
 pub mod paper;
 pub mod riccati;

@@ -23,7 +23,7 @@ use hoverlab_flight::types::Float;
 use hoverlab_flight::{AttitudeEstimator, ImuSample};
 use std::hint::black_box;
 
-/// The prototype's operating point PWM_0 (µs), for the filters that need PWM (DESIGN.md, Table II).
+/// The prototype's operating point PWM_0 (µs), for the filters that need PWM (docs/vehicle.md, Table II).
 const PWM0_US: [f64; 4] = [1254.2, 1250.0, 1265.9, 1322.9];
 
 /// `struct timespec` of Linux on 64-bit targets.

@@ -15,7 +15,7 @@
 //!   +179° seen from −179° is 2° away, not 358°;
 //! * the 12-state gain is designed at ψ = 0, so the position error is
 //!   expressed in the yaw-aligned frame: the NED error `(X − X_ref, Y − Y_ref)`
-//!   rotated by −ψ (DESIGN.md, "Known gaps"). U, V, W are body-frame already.
+//!   rotated by −ψ (docs/paper-gaps.md). U, V, W are body-frame already.
 //!
 //! A non-finite state or reference gives a non-finite command: that motor is
 //! then held at its quantized PWM₀ and [`PwmCommand::invalid`] is raised.
@@ -119,6 +119,11 @@ impl<T: Float> PwmLimits<T> {
             pwm_max_us: c(2000.0),
         }
     }
+
+    /// Finite, with `pwm_min_us < pwm_max_us`.
+    pub fn is_valid(&self) -> bool {
+        self.pwm_min_us.is_finite() && self.pwm_max_us.is_finite() && self.pwm_min_us < self.pwm_max_us
+    }
 }
 
 /// Why a control law could not be built.
@@ -181,7 +186,7 @@ impl<T: Float, const N: usize> LqrLaw<T, N> {
     /// # Errors
     /// [`ControlError`] for non-finite K or PWM₀, or limits not `min < max`.
     pub fn new(gain: SMatrix<T, 4, N>, pwm0_us: [T; 4], limits: PwmLimits<T>) -> Result<Self, ControlError> {
-        if !(limits.pwm_min_us.is_finite() && limits.pwm_max_us.is_finite() && limits.pwm_min_us < limits.pwm_max_us) {
+        if !limits.is_valid() {
             return Err(ControlError::InvalidLimits);
         }
         if !gain.iter().all(|k| k.is_finite()) {

@@ -3,7 +3,8 @@
 //! Everything that runs on the vehicle, `#![no_std]` and without an allocator:
 //! the attitude estimators of the paper (section III) and better ones, the
 //! start-up calibration, the LQR control law `u = u0 − K (x − x_ref)`
-//! (paper section III-A and IV-B), PWM limits, the range-finder conversion
+//! (paper section III-A and IV-B), its LQI form with anti-windup ([`integral`]) and the
+//! thrust-priority mixer ([`mixer`]), PWM limits, the range-finder conversion
 //! (paper Fig. 3) and the high-pass filter for the vertical speed (section IV-B).
 //!
 //! Generic over the float type `T: RealField + Copy` ([`Float`]): `f32` on a
@@ -31,7 +32,7 @@
 //! assert_eq!(pwm_us, [1254, 1250, 1266, 1323]); // PWM₀ rounded to integer µs
 //! ```
 //!
-//! ## Conventions (DESIGN.md)
+//! ## Conventions (docs/conventions.md)
 //! - World frame NED, body frame FRD; quaternions are body-to-world
 //!   (`v_ned = q ⊗ v_body ⊗ q*`), Hamilton, scalar first in [`nalgebra::Quaternion::new`].
 //! - The accelerometer input is the **specific force** in the body frame: level
@@ -58,6 +59,8 @@ pub mod calibration;
 pub mod control;
 pub mod estimators;
 pub mod filters;
+pub mod integral;
+pub mod mixer;
 pub mod range_finder;
 pub mod types;
 

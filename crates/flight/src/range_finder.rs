@@ -8,7 +8,7 @@
 //! `adc` is the raw ADC count, `z_cm` the distance from the centre of mass to
 //! the floor along the body z axis (paper eq. 11), valid near level. The curve
 //! reaches `adc = 0` at `a/b + c ≈ 155.4 cm`: farther the sensor cannot see
-//! (DESIGN.md), so a reading outside `[adc_min_counts, adc_max_counts]` (by
+//! (docs/paper-gaps.md), so a reading outside `[adc_min_counts, adc_max_counts]` (by
 //! default the two rails of the 10-bit ADC, 0 and 1023, are excluded) is
 //! flagged invalid instead of trusted.
 //!

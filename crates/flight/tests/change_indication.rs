@@ -11,7 +11,7 @@
 //! (one unit in the last written digit either way, so a platform whose `libm`
 //! differs in the last bits of a double does not flip a rounded digit into a
 //! failure). The fixture has no PWM column: filters that need one
-//! ([`FilterKind::needs_pwm`]) get the prototype's operating point (DESIGN.md,
+//! ([`FilterKind::needs_pwm`]) get the prototype's operating point (docs/vehicle.md,
 //! Table II), constant.
 
 mod common;
@@ -28,7 +28,7 @@ use std::path::PathBuf;
 const DECIMATION: usize = 10;
 /// Largest accepted difference per value (written to 1e-9).
 const TOL: f64 = 2e-9;
-/// The prototype's operating point PWM_0 (µs), DESIGN.md / paper Table II.
+/// The prototype's operating point PWM_0 (µs), docs/vehicle.md / paper Table II.
 const PWM0_US: [f64; 4] = [1254.2, 1250.0, 1265.9, 1322.9];
 
 fn dir() -> PathBuf {

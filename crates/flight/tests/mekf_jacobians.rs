@@ -1,5 +1,5 @@
 //! Every hand-written Jacobian of the MEKF against central finite differences of
-//! its model function, over random states (STYLE.md practice 8).
+//! its model function, over random states (finite differences, docs/architecture.md).
 //!
 //! Step `H = 1e-6` (rad or rad/s): the central difference's truncation error is
 //! O(H²·f''') ≈ 1e-12 and its rounding error O(ε/H) ≈ 1e-10, so agreement to

@@ -301,19 +301,24 @@ fn fast_rotation_with_linear_acceleration_at_285_hz_is_tracked() {
     let steps = (10.0 / sim.dt) as usize;
     let mut worst: f64 = 0.0;
     let mut sum2 = 0.0;
-    for k in 0..steps {
-        let t = k as f64 * sim.dt;
-        let w = Vector3::new(
+    let t0 = sim.t;
+    // the rate as a function of continuous time: the truth integrates it within each step
+    let rate = |t: f64| {
+        let t = t - t0;
+        Vector3::new(
             4.0 * (2.1 * t).sin(),
             3.0 * (1.3 * t + 1.0).sin(),
             3.5 * (0.9 * t + 2.0).sin(),
-        );
+        )
+    };
+    for k in 0..steps {
+        let t = (k + 1) as f64 * sim.dt;
         let a = Vector3::new(
             8.0 * (3.0 * t).sin(),
             6.0 * (2.3 * t + 0.5).cos(),
             4.0 * (1.7 * t).sin(),
         );
-        let est = f.update(&sim.step_with(w, a));
+        let est = f.update(&sim.step_continuous(rate, a));
         let e = error_deg(&est.q_body_to_world, &sim.q);
         worst = worst.max(e);
         sum2 += e * e;
@@ -327,10 +332,11 @@ fn fast_rotation_with_linear_acceleration_at_285_hz_is_tracked() {
         "swing: rmse {rmse:.3}°, worst {worst:.3}°, after rest {err:.3}°, gated acc {}",
         h.gated_acc
     );
-    // THEN the error stays within a few degrees while swinging and recovers at rest
-    assert!(rmse < 2.0, "rmse while swinging {rmse:.3}°");
-    assert!(worst < 5.0, "worst error while swinging {worst:.3}°");
-    assert!(err < 1.0, "error after 10 s at rest {err:.3}°");
+    // THEN the error stays within 1.3× of the figures measured with the sub-stepped truth
+    // (RMSE 1.46°, worst 1.79°, 0.18° after the rest) while swinging and recovers at rest
+    assert!(rmse < 1.9, "rmse while swinging {rmse:.3}°");
+    assert!(worst < 2.35, "worst error while swinging {worst:.3}°");
+    assert!(err < 0.25, "error after 10 s at rest {err:.3}°");
 }
 
 #[test]
@@ -398,8 +404,7 @@ fn swing_with_delayed_magnetometer(delay_steps: usize, params: Params<f64>) -> (
     drive(&mut f, &mut sim, 30.0, 0.0, swing);
     let (mut sum, mut n) = (0.0, 0);
     for _ in 0..3000 {
-        let w = swing(sim.t);
-        let est = f.update(&sim.step(w));
+        let est = f.update(&sim.step_continuous(swing, Vector3::zeros()));
         sum += heading_error_deg(&est.q_body_to_world, &sim.q).powi(2);
         n += 1;
     }

@@ -93,20 +93,44 @@ fn ekf_bias_default_angle_noise_is_the_prototype_gyro_psd_over_one_step() {
     }
 }
 
+/// Total RMSE (deg, skip 5 s, 3-axis magnetometer) measured on this code for every paper
+/// filter at its paper tuning: `(name, no bias given, bias given at start)`. Held to 1.3× (the
+/// linear KF to ±3° of its 57° heading bound, where 1.3× would say nothing).
+const NOISY_MEASURED: [(&str, f64, f64); 6] = [
+    ("dcm-complementary", 4.061, 0.556),
+    ("passive-complementary", 3.524, 0.463),
+    ("passive-complementary-bias", 0.710, 0.702),
+    ("ekf", 2.584, 2.584),
+    ("ekf-bias", 0.811, 0.714),
+    ("linear-kf", 57.372, 57.372),
+];
+
 #[test]
 fn figures_on_the_noisy_fixture_for_every_paper_filter() {
     // The report's table: every filter at its paper tuning (and the EKFs also at the
-    // sensor-noise tuning). Asserted only to be finite and below a loose sanity
-    // bound (the paper's tunings are noisy, and the linear KF cannot pass 57° of heading).
+    // sensor-noise tuning), each against the figure measured now (NOISY_MEASURED).
     let rows = paper_common::noisy();
-    for name in PAPER_FILTERS {
+    assert_eq!(PAPER_FILTERS.len(), NOISY_MEASURED.len());
+    let mut failures = Vec::new();
+    for (name, want, want_cal) in NOISY_MEASURED {
+        assert!(PAPER_FILTERS.contains(&name), "{name}");
         let rmse = rmse_deg(&run_named::<f64>(name, &rows, Mag::Mag3), &rows, 5.0);
         // the fixture's bias (0.02 rad/s) given at initialization, as a start-up calibration would
         let calibrated = run_named_with_bias::<f64>(name, &rows, Mag::Mag3, Vector3::repeat(0.02));
         let rmse_cal = rmse_deg(&calibrated, &rows, 5.0);
         println!("noisy, skip 5 s, Mag3: {name:<28} total RMSE {rmse:.4}° (bias given at start: {rmse_cal:.4}°)");
-        let sane = |r: f64| r.is_finite() && (name == "linear-kf" || r < 10.0);
-        assert!(sane(rmse) && sane(rmse_cal), "{name}: {rmse}, {rmse_cal}");
+        let ok = |r: f64, w: f64| {
+            if name == "linear-kf" {
+                (r - w).abs() < 3.0
+            } else {
+                r.is_finite() && r <= 1.3 * w
+            }
+        };
+        if !ok(rmse, want) || !ok(rmse_cal, want_cal) {
+            failures.push(format!(
+                "{name}: {rmse:.3}° (measured {want}°), bias given {rmse_cal:.3}° (measured {want_cal}°)"
+            ));
+        }
     }
     // the linear KF's tilt alone (angle between estimated and true down), which the heading bound spares
     let est = run_named::<f64>("linear-kf", &rows, Mag::Mag3);
@@ -122,11 +146,11 @@ fn figures_on_the_noisy_fixture_for_every_paper_filter() {
         .collect();
     let tilt_rmse = (tilt.iter().map(|e| e * e).sum::<f64>() / tilt.len() as f64).sqrt();
     println!("noisy, skip 5 s, Mag3: linear-kf tilt-only RMSE {tilt_rmse:.4}°");
-    assert!(
-        tilt_rmse.is_finite() && tilt_rmse < 10.0,
-        "linear-kf tilt RMSE {tilt_rmse}"
-    );
-    for bias in [false, true] {
+    if tilt_rmse.is_nan() || tilt_rmse > 1.3 * 1.944 {
+        failures.push(format!("linear-kf tilt RMSE {tilt_rmse:.3}° (measured 1.944°)"));
+    }
+    // the EKFs at the sensor-noise tuning: measured 1.204° (no bias states) and 0.334° (bias states)
+    for (bias, want) in [(false, 1.204), (true, 0.334)] {
         let rmse = rmse_deg(
             &if bias {
                 run::<f64, _>(&mut EkfBias::new(sensor_tuning()), &rows, Mag::Mag3)
@@ -137,8 +161,13 @@ fn figures_on_the_noisy_fixture_for_every_paper_filter() {
             5.0,
         );
         println!("noisy, skip 5 s, Mag3: ekf (bias {bias}, sensor-noise tuning) total RMSE {rmse:.4}°");
-        assert!(rmse.is_finite());
+        if rmse.is_nan() || rmse > 1.3 * want {
+            failures.push(format!(
+                "ekf (bias {bias}, sensor-noise tuning): {rmse:.3}° (measured {want}°)"
+            ));
+        }
     }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 #[test]

@@ -55,6 +55,21 @@ pub enum IdentifyError {
         /// the value read
         value: f64,
     },
+    /// A finite value no bench instrument measures (a corrupted cell, e.g. `1e308`): the
+    /// plausibility rule of [`plausible_limit`].
+    #[error(
+        "line {line}, column `{column}`: the value {value:e} is beyond ±{limit:e}, the plausible range of `{column}` (a corrupted cell?)"
+    )]
+    Implausible {
+        /// 1-based line number in the file
+        line: usize,
+        /// column name
+        column: String,
+        /// the value read
+        value: f64,
+        /// the largest magnitude accepted
+        limit: f64,
+    },
     /// Not enough points for the fit.
     #[error("{what}: {got} usable points, at least {need} are needed")]
     TooFewPoints {
@@ -91,8 +106,30 @@ pub enum IdentifyError {
 /// Result of an identification step (paper section II bench data).
 pub type Result<T> = std::result::Result<T, IdentifyError>;
 
-/// Check that `columns` (name, values) all have `lines.len()` finite values:
-/// data built in code (not read by [`crate::Table`]) gets the same messages as a file.
+/// The plausibility rule of bench data (issue 16): the largest magnitude a value of column
+/// `name` may have. A larger finite value is refused like a NaN (one `1e308` cell would
+/// otherwise pull a least-squares fit, or make a residual or PSD infinite): distances 1e5 cm,
+/// ADC counts 1e7, PWM 1e5 µs, rotor speeds 1e5 rad/s, times 1e9 s, gyro 100 rad/s and
+/// accelerometer 2000 m/s² (the replay readers' rule, `hoverlab_replay`'s `MAX_GYRO_RAD_S` /
+/// `MAX_ACC_M_S2`), magnetometer 1e6 (any unit: the Earth's field is ≈ 5e4 nT); other columns
+/// 1e12.
+pub fn plausible_limit(name: &str) -> f64 {
+    match name {
+        "distance_cm" => 1e5,
+        "adc" => 1e7,
+        "pwm_us" => 1e5,
+        "omega_rad_s" => 1e5,
+        "t_s" => 1e9,
+        n if n.starts_with("gyr_") => 100.0,
+        n if n.starts_with("acc_") => 2000.0,
+        n if n.starts_with("mag_") => 1e6,
+        _ => 1e12,
+    }
+}
+
+/// Check that `columns` (name, values) all have `lines.len()` finite values within
+/// [`plausible_limit`]: data built in code (not read by [`crate::Table`]) gets the same
+/// messages as a file.
 pub(crate) fn check_columns(columns: &[(&str, &[f64])], lines: &[usize]) -> Result<()> {
     for (name, values) in columns {
         if values.len() != lines.len() {
@@ -107,6 +144,15 @@ pub(crate) fn check_columns(columns: &[(&str, &[f64])], lines: &[usize]) -> Resu
                 line: lines[i],
                 column: name.to_string(),
                 value: *v,
+            });
+        }
+        let limit = plausible_limit(name);
+        if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| v.abs() > limit) {
+            return Err(IdentifyError::Implausible {
+                line: lines[i],
+                column: name.to_string(),
+                value: *v,
+                limit,
             });
         }
     }

@@ -5,7 +5,7 @@
 //! ```text
 //! ω_ss(PWM) = 0                          PWM < PWM_d         (Table I)
 //! ω_ss(PWM) = c0 + c1 PWM + c2 PWM²      above               (Fig. 5)
-//! ω0 = sqrt(m g0 / (4 K_T))              hover speed (DESIGN.md: the paper omits the root)
+//! ω0 = sqrt(m g0 / (4 K_T))              hover speed (docs/paper-gaps.md: the paper omits the root)
 //! ω_ss(PWM_0) = ω0,  k_i = dω_ss/dPWM at PWM_0              (Table II)
 //! ```
 //!
@@ -14,7 +14,7 @@
 //! When the fitted polynomial crosses zero between the last stopped and the
 //! first spinning point (a curve that starts continuously), that crossing is
 //! the dead zone instead. Points beyond the polynomial's vertex (where the
-//! motor saturates, DESIGN.md) are left out of the fit.
+//! motor saturates, docs/paper-gaps.md) are left out of the fit.
 
 use crate::error::{IdentifyError, Result, check_columns};
 use crate::fragment::{toml_array, toml_float};
@@ -527,7 +527,7 @@ fn fit_one(
 mod tests {
     use super::*;
 
-    /// A curve through (PWM_0, ω0) with slope k, vertex at ω_max (DESIGN.md's form).
+    /// A curve through (PWM_0, ω0) with slope k, vertex at ω_max (the form of docs/paper-gaps.md).
     fn curve(pwm_d: f64, pwm0: f64, k: f64, omega0: f64, w_max: f64) -> impl Fn(f64) -> f64 {
         let delta = 2.0 * (w_max - omega0) / k;
         let a = k / (2.0 * delta);

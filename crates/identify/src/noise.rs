@@ -8,7 +8,7 @@
 //!
 //! - **PSD** by Welch's method: Hann-windowed segments (50 % overlap, each
 //!   segment's mean removed), radix-2 FFT ([`crate::fft`]). The number reported
-//!   is the white level `N` in DESIGN.md's convention, *white noise at rate fs
+//!   is the white level `N` in the convention of docs/conventions.md, *white noise at rate fs
 //!   has variance N · fs*: the two-sided density, averaged over the band
 //!   (bins 2 … L/2 − 1, away from the detrended DC bin and from Nyquist).
 //!   scipy's `welch(..., return_onesided=True)` gives `2 N`.
@@ -152,7 +152,7 @@ impl Default for NoiseOptions {
 pub struct Psd {
     /// Frequencies 0 … fs/2 (Hz).
     pub freq_hz: Vec<f64>,
-    /// One-sided density (unit²/Hz), as scipy's `welch` default; twice DESIGN.md's `N`.
+    /// One-sided density (unit²/Hz), as scipy's `welch` default; twice the `N` of docs/conventions.md.
     pub one_sided: Vec<f64>,
     /// Segments averaged.
     pub segments: usize,

@@ -320,7 +320,7 @@ pub fn noise_svg(report: &NoiseReport, title: &str) -> Result<String> {
         for (r, (prefix, label)) in groups.iter().enumerate() {
             let curves: Vec<_> = report.curves.iter().filter(|c| c.name.starts_with(prefix)).collect();
             let unit = report.units.get(&curves[0].name).map_or("", |u| u.psd);
-            // PSD, two-sided (DESIGN.md's N), DC and Nyquist bins left out
+            // PSD, two-sided (the N of docs/conventions.md), DC and Nyquist bins left out
             let inner = |v: &[f64]| v[1..v.len().saturating_sub(1).max(1)].to_vec();
             let (f0, f1) = log_span(curves.iter().flat_map(|c| inner(&c.psd.freq_hz)));
             let (p0, p1) = log_span(curves.iter().flat_map(|c| inner(&c.psd.one_sided)).map(|p| p / 2.0));

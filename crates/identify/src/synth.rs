@@ -23,7 +23,7 @@ use hoverlab_model::{Actuators, Plant, PlantState, SensorConfig, SensorSuite, Ve
 use rand::SeedableRng;
 use rand_chacha::ChaCha20Rng;
 
-/// Physics step of the step-response simulation (s): DESIGN.md's 1 kHz (paper Fig. 6).
+/// Physics step of the step-response simulation (s): the 1 kHz of docs/paper-gaps.md (paper Fig. 6).
 pub const PHYSICS_DT_S: f64 = 1e-3;
 /// PWM frame (s): the paper's 50 Hz square wave (paper section II-D).
 pub const PWM_FRAME_S: f64 = 0.02;

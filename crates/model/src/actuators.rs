@@ -184,6 +184,12 @@ pub struct Actuators {
     /// Apply the integer-µs quantizer (default `true`). Switch off to drive the
     /// plant with exact, real-valued PWM (e.g. the trim PWM_0 = 1254.2 µs).
     pub quantize: bool,
+    /// Per-motor factor on τ (motor `i` lags with `tau_s · tau_scale[i]`); default 1 (a
+    /// Monte Carlo trial draws them, `hoverlab_sim::uncertainty`).
+    pub tau_scale: [f64; 4],
+    /// Factor on every motor's steady-state speed ω_ss (battery sag: the supply voltage
+    /// falls, and with it the speed each PWM gives); default 1.
+    pub omega_scale: f64,
 }
 
 impl Actuators {
@@ -195,6 +201,8 @@ impl Actuators {
             pwm_max_us: v.motors.pwm_max_us,
             tau_s: v.motors.tau_s,
             quantize: true,
+            tau_scale: [1.0; 4],
+            omega_scale: 1.0,
         }
     }
 
@@ -212,10 +220,15 @@ impl Actuators {
     /// quantizer → clamp → dead zone → static curve. A NaN/inf command stops that motor
     /// (the speed controller sees no valid pulse).
     pub fn omega_command_rad_s(&self, pwm_us: &[f64; 4]) -> [f64; 4] {
-        [0, 1, 2, 3].map(|i| match self.conditioned_pwm_us(i, pwm_us[i]) {
+        let w = [0, 1, 2, 3].map(|i| match self.conditioned_pwm_us(i, pwm_us[i]) {
             Some(p) => self.curves[i].omega_ss(p),
             None => 0.0,
-        })
+        });
+        if self.omega_scale == 1.0 {
+            w
+        } else {
+            w.map(|x| x * self.omega_scale)
+        }
     }
 
     /// Motor lag of eq. (12): `ω̇ = (ω_ss − ω) / τ` (rad/s²).

@@ -6,7 +6,7 @@
 //! ([`plant`], [`integrator`]) and the linearization about hover (eq. 13, 24,
 //! [`linearize()`]).
 //!
-//! Conventions (DESIGN.md): world NED, body FRD, quaternion body-to-world, SI
+//! Conventions (docs/conventions.md): world NED, body FRD, quaternion body-to-world, SI
 //! inside; the accelerometer reads the specific force, `(0, 0, −g)` level at rest.
 //!
 //! # Example: one second of hover

@@ -16,7 +16,7 @@
 //! ([`crate::sensors::accelerometer::paper_quasi_static_reading`]).
 //!
 //! **Accelerometer rows and signs.** Y's ā is the paper's quantity, `ā = −f`
-//! (f the specific force of DESIGN.md), so C's rows ā_x = −g0 θ, ā_y = g0 φ equal
+//! (f the specific force of docs/conventions.md), so C's rows ā_x = −g0 θ, ā_y = g0 φ equal
 //! eq. (13c). The lever-arm term then enters with a minus sign,
 //! `ā = S g − Ω̇ × r − Ω × (Ω × r)`, the physical one for `ā = −f`; the paper's eq. (8)
 //! writes `+Ω̇ × r`, so **our D = −D(13d)**: equal in magnitude, opposite in sign.
@@ -231,7 +231,7 @@ pub fn reduce_lagged_to_12(m: &LinearModel) -> (DMatrix<f64>, DMatrix<f64>) {
 
 impl LinearModel {
     /// The same model with the accelerometer outputs as specific force `f = −ā`
-    /// (DESIGN.md's convention): C and D rows ā_x, ā_y negated, renamed `f_x`, `f_y`.
+    /// (the convention of docs/conventions.md): C and D rows ā_x, ā_y negated, renamed `f_x`, `f_y`.
     /// Its D equals the paper's (13d) including sign.
     pub fn with_specific_force_outputs(&self) -> LinearModel {
         let mut m = self.clone();

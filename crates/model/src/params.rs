@@ -43,6 +43,21 @@ pub struct Vehicle {
     pub compass: Compass,
     /// IR range finder (paper eq. 11, Fig. 3).
     pub range_finder: RangeFinder,
+    /// Rotor / body drag, linear in airspeed. *Assumed*: the paper has none; default zero
+    /// (the paper's drag-free model). Left out of a file, it is zero.
+    #[serde(default)]
+    pub drag: Drag,
+}
+
+/// Rotor and body drag linear in the airspeed (rotor drag, e.g. Faessler et al., "Differential
+/// flatness of quadrotor dynamics subject to rotor drag", IEEE RA-L 2018, eq. 2):
+/// `F_drag^B = −diag(c) (V^B − S W^I)`, `W^I` the wind (NED). Not in the paper: *assumed*.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Drag {
+    /// Drag coefficients along body x, y, z (N·s/m), each ≥ 0. *Assumed*: 0 (the paper's
+    /// model); a 1 kg quadrotor's rotor drag is of the order of 0.3–0.5 N·s/m in x and y.
+    pub linear_n_s_m: [f64; 3],
 }
 
 /// Rigid-body parameters.
@@ -61,7 +76,7 @@ pub struct RigidBody {
     pub inertia_kg_m2: [f64; 3],
     /// Distance d_cm from the centre of mass to each rotor (m). *Assumed*: 0.30,
     /// the smallest round arm for which the paper's ratios d/Ixx = 35.68 and
-    /// K/Izz = 1.604 (eq. 13b) give a rigid body (Izz ≤ Ixx + Iyy; DESIGN.md).
+    /// K/Izz = 1.604 (eq. 13b) give a rigid body (Izz ≤ Ixx + Iyy; docs/vehicle.md).
     pub arm_m: f64,
 }
 
@@ -179,7 +194,7 @@ pub struct RangeFinder {
 }
 
 impl Default for Vehicle {
-    /// The paper's prototype (DESIGN.md's table).
+    /// The paper's prototype (the table of docs/vehicle.md).
     fn default() -> Self {
         let arm_m = 0.30;
         let d_over_i = 35.68;
@@ -230,6 +245,7 @@ impl Default for Vehicle {
                 noise_std_counts: 0.5,
                 ideal_noise_std_m: 0.002,
             },
+            drag: Drag::default(),
         }
     }
 }
@@ -268,7 +284,7 @@ impl Vehicle {
              # Assumed (not in the paper, replace with your vehicle's): rigid_body.inertia_kg_m2,\n\
              # rigid_body.arm_m, motors.omega_max_rad_s, gyro.bias_initial_std_deg_s,\n\
              # gyro.bias_random_walk_deg_s_sqrt_s, compass.hard_iron_bias, range_finder.adc_max,\n\
-             # range_finder.valid_range_cm, range_finder.noise_std_counts, range_finder.ideal_noise_std_m.\n\n",
+             # range_finder.valid_range_cm, range_finder.noise_std_counts, range_finder.ideal_noise_std_m, drag.linear_n_s_m.\n\n",
         );
         for line in body.lines() {
             out.push_str(line);
@@ -390,6 +406,9 @@ impl Vehicle {
         }
         non_negative("range_finder.noise_std_counts", r.noise_std_counts)?;
         non_negative("range_finder.ideal_noise_std_m", r.ideal_noise_std_m)?;
+        for (i, x) in self.drag.linear_n_s_m.iter().enumerate() {
+            non_negative(&format!("drag.linear_n_s_m[{i}]"), *x)?;
+        }
         Ok(())
     }
 
@@ -411,6 +430,7 @@ fn assumed_note(line: &str) -> Option<&'static str> {
         "omega_max_rad_s" => "vertex of the static curve",
         "bias_initial_std_deg_s" | "bias_random_walk_deg_s_sqrt_s" => "the paper gives the bias's form, not its size",
         "hard_iron_bias" => "constant, size not in the paper",
+        "linear_n_s_m" => "the paper has no drag; 0 keeps its drag-free model",
         "adc_max" | "valid_range_cm" | "noise_std_counts" | "ideal_noise_std_m" => "not in the paper",
         _ => return None,
     })
@@ -460,7 +480,7 @@ mod tests {
 
     #[test]
     fn prototype_follows_design_md() {
-        // DESIGN.md: d = 0.30 m, Ixx = Iyy = d / 35.68, K / Izz = 1.604, and a rigid body.
+        // docs/vehicle.md: d = 0.30 m, Ixx = Iyy = d / 35.68, K / Izz = 1.604, and a rigid body.
         let rb = Vehicle::default().rigid_body;
         assert_eq!(rb.arm_m, 0.30);
         assert!((rb.arm_m / rb.inertia_kg_m2[0] - 35.68).abs() < 1e-12);
@@ -470,7 +490,7 @@ mod tests {
 
     #[test]
     fn hover_speed_is_the_square_root_form() {
-        // sqrt(0.987 * 9.81 / (4 * 1.46e-5)) = 407.18 rad/s (DESIGN.md)
+        // sqrt(0.987 * 9.81 / (4 * 1.46e-5)) = 407.18 rad/s (docs/vehicle.md)
         assert!((Vehicle::default().hover_omega_rad_s() - 407.18).abs() < 0.01);
     }
 

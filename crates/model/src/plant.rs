@@ -64,6 +64,10 @@ pub struct Plant {
     pub actuators: Actuators,
     /// Steady-state speed commands ω_ss (rad/s) of the last step (ω0 on every motor before any).
     omega_cmd_rad_s: [f64; 4],
+    /// Wind (velocity of the air, NED, m/s) held through each step; it acts on the body
+    /// through the vehicle's drag only (`Vehicle::drag`), `F^B = −diag(c) (V^B − S W^I)`.
+    /// Default zero.
+    pub wind_ned_m_s: Vector3<f64>,
 }
 
 impl Plant {
@@ -77,6 +81,7 @@ impl Plant {
             state,
             actuators,
             omega_cmd_rad_s: [w0; 4],
+            wind_ned_m_s: Vector3::zeros(),
         }
     }
 
@@ -122,7 +127,7 @@ impl Plant {
         let cmd = omega_cmd_rad_s.map(|w| if w > 0.0 { w } else { 0.0 });
         self.omega_cmd_rad_s = cmd;
         let x = to_flat(&self.state).data.0[0];
-        let coef = Coefficients::new(&self.vehicle, &self.actuators);
+        let coef = Coefficients::new(&self.vehicle, &self.actuators).with_wind(&self.wind_ned_m_s);
         // The classical RK4 of `integrator::rk4_step`, on plain arrays (the hot loop).
         let f = |x: &[f64; flat::LEN]| derivative_with(&coef, &cmd, x);
         let stage = |k: &[f64; flat::LEN], h: f64| core::array::from_fn(|i| x[i] + h * k[i]);
@@ -159,8 +164,17 @@ impl Plant {
     pub fn body_accelerations(&self) -> BodyAccelerations {
         let s = &self.state;
         let r = s.q_body_to_world.to_rotation_matrix().into_inner();
-        let wrench = rotor_wrench(&self.vehicle, &s.motor_omega_rad_s);
+        let mut wrench = rotor_wrench(&self.vehicle, &s.motor_omega_rad_s);
+        wrench.force_body += self.drag_force_body();
         body_accelerations(&self.vehicle, &r, &s.vel_body, &s.omega_body, &wrench)
+    }
+
+    /// The drag force at the current state and wind (N, body): `−diag(c) (V^B − S W^I)`
+    /// (see [`crate::params::Drag`]); zero for a drag-free vehicle.
+    pub fn drag_force_body(&self) -> Vector3<f64> {
+        let s = &self.state;
+        let air = s.vel_body - s.q_body_to_world.inverse_transform_vector(&self.wind_ned_m_s);
+        -Vector3::from(self.vehicle.drag.linear_n_s_m).component_mul(&air)
     }
 }
 
@@ -219,8 +233,14 @@ pub struct Coefficients {
     inv_inertia: [f64; 3],
     /// g0 (m/s²)
     g0: f64,
-    /// 1 / τ (1/s)
-    inv_tau: f64,
+    /// 1 / τ_i (1/s) per motor
+    inv_tau: [f64; 4],
+    /// drag coefficients / m, body x, y, z (1/s)
+    drag_per_mass: [f64; 3],
+    /// any drag at all (the drag-free plant skips the terms: its numbers stay bit for bit)
+    has_drag: bool,
+    /// wind, NED (m/s)
+    wind_ned: [f64; 3],
 }
 
 impl Coefficients {
@@ -235,8 +255,17 @@ impl Coefficients {
             inertia: i,
             inv_inertia: i.map(|x| 1.0 / x),
             g0: v.rigid_body.g0_m_s2,
-            inv_tau: 1.0 / act.tau_s,
+            inv_tau: act.tau_scale.map(|k| 1.0 / (act.tau_s * k)),
+            drag_per_mass: v.drag.linear_n_s_m.map(|c| c / v.rigid_body.mass_kg),
+            has_drag: v.drag.linear_n_s_m.iter().any(|c| *c != 0.0),
+            wind_ned: [0.0; 3],
         }
+    }
+
+    /// The same constants with the wind `w` (NED, m/s) the drag acts against.
+    pub fn with_wind(mut self, w: &Vector3<f64>) -> Self {
+        self.wind_ned = [w.x, w.y, w.z];
+        self
     }
 }
 
@@ -297,6 +326,18 @@ pub fn derivative_with(c: &Coefficients, omega_cmd_rad_s: &[f64; 4], x: &[f64; f
     dx[flat::VEL_BODY] = c.g0 * r20 - (q * w - r * v);
     dx[flat::VEL_BODY + 1] = c.g0 * r21 - (r * u - p * w);
     dx[flat::VEL_BODY + 2] = -thrust * c.inv_mass + c.g0 * r22 - (p * v - q * u);
+    if c.has_drag {
+        // drag: F/m = −(c/m) (V − S W), S W = Rᵀ W (Faessler et al. 2018, eq. 2)
+        let [wn, we, wd] = c.wind_ned;
+        let air = [
+            u - (r00 * wn + r10 * we + r20 * wd),
+            v - (r01 * wn + r11 * we + r21 * wd),
+            w - (r02 * wn + r12 * we + r22 * wd),
+        ];
+        for k in 0..3 {
+            dx[flat::VEL_BODY + k] -= c.drag_per_mass[k] * air[k];
+        }
+    }
     // q̇ = ½ q ⊗ (0, Ω)
     dx[flat::QUAT_WXYZ] = -0.5 * (qx * p + qy * q + qz * r);
     dx[flat::QUAT_WXYZ + 1] = 0.5 * (qw * p + qy * r - qz * q);
@@ -309,7 +350,7 @@ pub fn derivative_with(c: &Coefficients, omega_cmd_rad_s: &[f64; 4], x: &[f64; f
     dx[flat::OMEGA_BODY + 2] = (mz - (p * iyy * q - q * ixx * p)) * c.inv_inertia[2];
     // (12): ω̇ = (ω_ss − ω) / τ
     for i in 0..4 {
-        dx[flat::MOTOR_OMEGA + i] = (omega_cmd_rad_s[i] - motor[i]) * c.inv_tau;
+        dx[flat::MOTOR_OMEGA + i] = (omega_cmd_rad_s[i] - motor[i]) * c.inv_tau[i];
     }
     dx
 }

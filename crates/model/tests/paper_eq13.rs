@@ -4,7 +4,7 @@
 //!
 //! Tolerances: A and C are exact in the paper (0, ±1, ±g0) → 1e-6 absolute.
 //! B is rounded to 3–4 digits in the paper and our ω0 and inertia are derived
-//! (DESIGN.md) → 1.5 % relative on non-zero entries, zeros to 1e-9.
+//! (docs/vehicle.md) → 1.5 % relative on non-zero entries, zeros to 1e-9.
 //! D is B's Ω̇ rows times the 5.2 cm lever arm → same 1.5 %, magnitudes only
 //! (the paper's sign of the lever-arm term is not the physical one: see `linearize`).
 

@@ -6,7 +6,7 @@ use hoverlab_flight::Euler;
 use hoverlab_model::{Plant, PlantState, Vehicle};
 use nalgebra::{UnitQuaternion, Vector3};
 
-const DT: f64 = 1e-3; // physics rate 1 kHz (DESIGN.md)
+const DT: f64 = 1e-3; // physics rate 1 kHz (docs/paper-gaps.md)
 
 fn hover_plant() -> (Vehicle, Plant) {
     let v = Vehicle::default();

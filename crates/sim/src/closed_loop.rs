@@ -10,7 +10,7 @@
 //! Controllers:
 //! - `lqr12` (section III-A, eq. 14) on the true 12 states. The gain is designed
 //!   at ψ = 0, so the position error is applied in the yaw-aligned frame (world
-//!   error rotated by −ψ; U, V, W are already body-frame), as DESIGN.md decides;
+//!   error rotated by −ψ; U, V, W are already body-frame), as docs/paper-gaps.md decides;
 //!   without it the position loop loses stability as ψ grows.
 //! - `dlqr8` (section IV-B, eq. 24–25) on estimates: the feedback estimator's
 //!   attitude, the gyro rates minus its bias estimate (or the start-up
@@ -23,7 +23,7 @@ use crate::scenario::{AccelerometerModel, ControllerKind, RangeFinderChoice, Sce
 use crate::series::{Row, Series};
 use hoverlab_flight::attitude::{euler_from_quaternion, quaternion_from_euler, wrap_pi};
 use hoverlab_flight::calibration::StartupCalibration;
-use hoverlab_flight::control::{select8, state12};
+use hoverlab_flight::control::{error8, error12, select8, state8, state12};
 use hoverlab_flight::estimators::any::{AnyEstimator, FilterParams};
 use hoverlab_flight::estimators::{AttitudeEstimator, FilterKind};
 use hoverlab_flight::filters::FirstOrderFilter;
@@ -31,7 +31,7 @@ use hoverlab_flight::{Euler, ImuSample};
 use hoverlab_model::params::RangeFinderMode;
 use hoverlab_model::sensors::accelerometer::AccelModel;
 use hoverlab_model::{Kinematics, Plant, PlantState, SensorConfig, SensorReadings, SensorSuite, Vehicle};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{SVector, UnitQuaternion, Vector3};
 use std::collections::VecDeque;
 
 /// What to keep from a run.
@@ -85,6 +85,26 @@ pub struct RunOutput {
     pub outcome: Outcome,
     /// the recorded rows (empty unless `RunOptions::record`)
     pub series: Series,
+    /// the vertical channel per sensor sample
+    pub vertical: VerticalTrace,
+    /// the position filter's north, east position (m) and speed (m/s) per sensor
+    /// sample (`[position]`; empty without it)
+    pub position_estimate: Vec<[f64; 4]>,
+}
+
+/// The vertical channel per sensor sample: the truth, what the controller used,
+/// and the vertical filter's estimate (`[barometer]`; empty without it).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct VerticalTrace {
+    /// true NED vertical speed Ż (m/s)
+    pub true_z_dot_m_s: Vec<f64>,
+    /// the vertical speed dlqr8 was given (W ≈ Ż near hover; m/s): the high-pass
+    /// filter of the range finder (section IV-B) or the vertical filter's
+    pub controller_w_m_s: Vec<f64>,
+    /// the vertical filter's Ż (m/s)
+    pub filter_z_dot_m_s: Vec<f64>,
+    /// the vertical filter's Z (m)
+    pub filter_z_m: Vec<f64>,
 }
 
 impl RunOutput {
@@ -106,6 +126,9 @@ pub enum RunError {
     /// more work asked than the documented limits allow
     #[error("{0}")]
     Limit(String),
+    /// a controller the scenario asks for (the LQI of `[integral]`) could not be designed
+    #[error("{0}")]
+    Design(String),
     /// one trial of many failed (the others' results are not returned)
     #[error("trial {trial}: {source}")]
     Trial {
@@ -173,6 +196,30 @@ pub fn build_filter(kind: FilterKind, params: &FilterParams<f64>) -> AnyEstimato
     AnyEstimator::new(kind, params).unwrap_or_else(|| panic!("estimator {} is not built in", kind.name()))
 }
 
+/// The controller of `[position]`, designed on the nominal vehicle at the control rate:
+/// the cascade's outer loop, or the 12-state LQI (with `[integral]`'s anti-windup and mixer).
+fn position_controller(
+    p: &crate::scenario::PositionConfig,
+    sc: &Scenario,
+    vehicle: &Vehicle,
+) -> Result<crate::position::channel::PositionController, RunError> {
+    use crate::position::channel::PositionController;
+    let design = |e: &dyn std::fmt::Display| RunError::Design(e.to_string());
+    Ok(match p.kind {
+        crate::scenario::PositionKind::Cascaded => PositionController::Cascaded(
+            crate::position::outer::OuterLoop::new(&p.outer, 1.0 / sc.rates.control_hz, vehicle.rigid_body.g0_m_s2)
+                .map_err(|e| design(&e))?,
+        ),
+        crate::scenario::PositionKind::Lqi12 => {
+            let cfg = sc.integral.clone().unwrap_or_default();
+            let (law, _) =
+                crate::integral_control::design_lqi12(vehicle, &Default::default(), &cfg, sc.rates.control_hz)
+                    .map_err(|e| design(&e))?;
+            PositionController::Lqi12(Box::new(law))
+        }
+    })
+}
+
 /// The paper's initialization routine over `n` held samples: gyro bias and attitude.
 pub fn calibrate(
     sensors: &mut SensorSuite,
@@ -220,6 +267,7 @@ pub fn run(
         if (i + 1) % n_sensor == 0 {
             let reading = lp.sense();
             let estimates = lp.estimate(&reading, t_after);
+            lp.vertical_step(&reading);
             lp.record(t_after, &reading, estimates);
             lp.last_reading = Some(reading);
         }
@@ -250,9 +298,19 @@ struct Loop<'a> {
     est_height: f64,
     est_w: f64,
     controller: ControllerState,
+    /// the LQI of `[integral]` with its accumulators, in place of the DLQR
+    lqi8: Option<crate::integral_control::Lqi8>,
+    /// barometer and vertical filter (`[barometer]`)
+    vertical_channel: Option<crate::vertical_channel::VerticalChannel>,
+    /// position sensor, filter and controller (`[position]`)
+    position: Option<crate::position::channel::PositionChannel>,
+    vertical: VerticalTrace,
+    position_estimate: Vec<[f64; 4]>,
     /// commands on their way to the motors: (physics step at which they arrive, PWM)
     in_flight: VecDeque<(usize, [f64; 4])>,
     latency_steps: usize,
+    /// the air's velocity (`[disturbance]`)
+    wind: crate::disturbance::WindField,
     /// PWM the motors receive (µs)
     pwm_applied: [f64; 4],
     // outputs
@@ -271,6 +329,19 @@ impl<'a> Loop<'a> {
         trial: u64,
         opts: RunOptions,
     ) -> Result<Self, RunError> {
+        // The LQI is designed on the nominal vehicle, as the DLQR (`designed`) is.
+        let lqi8 = match &sc.integral {
+            Some(cfg) => Some(
+                crate::integral_control::design_lqi8(vehicle, &Default::default(), cfg, sc.rates.control_hz)
+                    .map_err(|e| RunError::Design(e.to_string()))?
+                    .0,
+            ),
+            None => None,
+        };
+        let position_controller = match &sc.position {
+            Some(p) => Some(position_controller(p, sc, vehicle)?),
+            None => None,
+        };
         let mut vehicle = vehicle.clone();
         match sc.controller.range_finder {
             RangeFinderChoice::Vehicle => {}
@@ -298,7 +369,9 @@ impl<'a> Loop<'a> {
             },
             &state,
         );
-        let plant = Plant::new(vehicle.clone(), state);
+        sc.disturbance.check_vehicle(&vehicle).map_err(RunError::Unresolved)?;
+        let (plant, vehicle) = crate::uncertainty::true_plant(&sc.uncertainty, &vehicle, state, sc.seed, trial)
+            .map_err(RunError::Unresolved)?;
         let mut sensors = SensorSuite::new(
             &vehicle,
             SensorConfig {
@@ -341,7 +414,7 @@ impl<'a> Loop<'a> {
         let filters = kinds
             .iter()
             .map(|(k, in_loop)| {
-                let mut f = build_filter(*k, &filter_params(*in_loop));
+                let mut f = build_filter(*k, &sc.filter_params(*in_loop));
                 f.initialize(q0, bias0);
                 f
             })
@@ -377,9 +450,34 @@ impl<'a> Loop<'a> {
             est_height: -init.pos_ned_m[2],
             est_w: 0.0,
             controller: ControllerState::default(),
+            lqi8,
+            vertical_channel: sc.barometer.as_ref().map(|cfg| {
+                crate::vertical_channel::VerticalChannel::new(
+                    cfg,
+                    sc.noise.enabled,
+                    sc.seed,
+                    trial,
+                    -init.pos_ned_m[2],
+                    r.sensor_hz,
+                )
+            }),
+            vertical: VerticalTrace::default(),
+            position_estimate: Vec::new(),
+            position: sc.position.as_ref().zip(position_controller).map(|(cfg, ctrl)| {
+                crate::position::channel::PositionChannel::new(
+                    cfg,
+                    sc.noise.enabled,
+                    sc.seed,
+                    trial,
+                    [init.pos_ned_m[0], init.pos_ned_m[1]],
+                    r.sensor_hz,
+                    ctrl,
+                )
+            }),
             in_flight: VecDeque::new(),
             latency_steps: (sc.actuators.latency_s * r.physics_hz).round() as usize,
             pwm_applied: designed.pwm0_us,
+            wind: crate::disturbance::WindField::new(&sc.disturbance, sc.seed, trial, 1.0 / r.physics_hz),
             t: Vec::new(),
             truth_euler: Default::default(),
             truth_pos: Default::default(),
@@ -401,27 +499,79 @@ impl<'a> Loop<'a> {
             ControllerKind::Lqr12 => self
                 .designed
                 .lqr12_command(&self.plant.state, &x_ref, &mut self.controller),
-            ControllerKind::Dlqr8 if self.sc.controller.feedback == TRUTH_FEEDBACK => {
-                let x8 = select8(&Designed::state12(&self.plant.state));
-                self.designed.dlqr8_command(&x8, &x_ref, &mut self.controller)
-            }
             ControllerKind::Dlqr8 => {
-                let est = self.filters[0].estimate();
-                let bias = est.gyro_bias.unwrap_or(self.bias0);
-                let rates = self
-                    .last_reading
-                    .as_ref()
-                    .map_or(Vector3::zeros(), |s| s.gyr_body - bias);
-                let x8 = state8_of(
-                    self.est_w,
-                    [rates.x, rates.y, rates.z],
-                    -self.est_height,
-                    [est.euler.roll, est.euler.pitch, est.euler.yaw],
-                );
-                self.designed.dlqr8_command(&x8, &x_ref, &mut self.controller)
+                let x8 = self.state8();
+                let mut x_ref = x_ref;
+                let lqi12 = self.position_command(&x8, &mut x_ref);
+                match (lqi12, &mut self.lqi8) {
+                    (Some(pwm), _) => pwm,
+                    (None, Some(lqi)) => {
+                        lqi.command_from_error(&error8(&x8, &select8(&SVector::from(x_ref))))
+                            .pwm_us
+                    }
+                    (None, None) => self.designed.dlqr8_command(&x8, &x_ref, &mut self.controller),
+                }
             }
         };
         self.in_flight.push_back((i + self.latency_steps, pwm));
+    }
+
+    /// The position loop's part of a controller tick: the cascade writes its roll and
+    /// pitch set-points into `x_ref`; the 12-state LQI returns the whole command.
+    fn position_command(&mut self, x8: &SVector<f64, 8>, x_ref: &mut [f64; 12]) -> Option<[f64; 4]> {
+        use crate::position::channel::PositionController;
+        let ch = self.position.as_mut()?;
+        let p = ch.filter.position_m();
+        let v = ch.filter.velocity_m_s();
+        let yaw = x8[state8::PSI];
+        match &mut ch.controller {
+            PositionController::Cascaded(outer) => {
+                let e = [p[0] - x_ref[state12::X], p[1] - x_ref[state12::Y]];
+                let (roll, pitch) = outer.attitude_setpoints(e, v, x8[state8::PHI], x8[state8::THETA], yaw);
+                x_ref[state12::PHI] = roll;
+                x_ref[state12::THETA] = pitch;
+                None
+            }
+            PositionController::Lqi12(lqi) => {
+                // body velocities from the estimated NED ones: v_body = R(q̂)ᵀ v_ned
+                let q = quaternion_from_euler(&Euler {
+                    roll: x8[state8::PHI],
+                    pitch: x8[state8::THETA],
+                    yaw,
+                });
+                let vb = q.inverse_transform_vector(&Vector3::new(v[0], v[1], x8[state8::W]));
+                let mut x12 = SVector::<f64, 12>::zeros();
+                for (i, &j) in state8::IN_12.iter().enumerate() {
+                    x12[j] = x8[i];
+                }
+                x12[state12::U] = vb.x;
+                x12[state12::V] = vb.y;
+                x12[state12::X] = p[0];
+                x12[state12::Y] = p[1];
+                Some(lqi.command_from_error(&error12(&x12, &SVector::from(*x_ref))).pwm_us)
+            }
+        }
+    }
+
+    /// The 8 states dlqr8 sees: the true ones (`feedback = "truth"`), or the feedback
+    /// estimator's attitude, the gyro rates minus its bias estimate, the height and
+    /// the vertical speed.
+    fn state8(&self) -> SVector<f64, 8> {
+        if self.sc.controller.feedback == TRUTH_FEEDBACK {
+            return select8(&Designed::state12(&self.plant.state));
+        }
+        let est = self.filters[0].estimate();
+        let bias = est.gyro_bias.unwrap_or(self.bias0);
+        let rates = self
+            .last_reading
+            .as_ref()
+            .map_or(Vector3::zeros(), |s| s.gyr_body - bias);
+        state8_of(
+            self.est_w,
+            [rates.x, rates.y, rates.z],
+            -self.est_height,
+            [est.euler.roll, est.euler.pitch, est.euler.yaw],
+        )
     }
 
     /// Physics step `i`: the commands whose latency has run out reach the motors; RK4 step.
@@ -433,6 +583,11 @@ impl<'a> Loop<'a> {
             self.pwm_applied = pwm;
             self.in_flight.pop_front();
         }
+        let t = i as f64 * self.dt;
+        if self.sc.disturbance.any() {
+            self.plant.wind_ned_m_s = self.wind.next(t);
+        }
+        self.plant.actuators.omega_scale = self.sc.uncertainty.sag_factor(t, self.sc.duration_s);
         self.plant.step(&self.pwm_applied, self.dt);
     }
 
@@ -447,6 +602,38 @@ impl<'a> Loop<'a> {
         }
         self.est_w = -self.vertical_speed.update(self.est_height, self.dt_sensor); // W ≈ Ż = −ḣ near hover
         s
+    }
+
+    /// The vertical filter's tick (`[barometer]`), after the estimators (their attitude
+    /// turns the accelerometer into a vertical acceleration; the truth without one);
+    /// it replaces the height and vertical speed dlqr8 takes when it feeds the controller.
+    fn vertical_step(&mut self, s: &SensorReadings) {
+        let st = &self.plant.state;
+        self.vertical.true_z_dot_m_s.push(st.vel_ned().z);
+        if let Some(ch) = &mut self.vertical_channel {
+            let q = self
+                .filters
+                .first()
+                .map_or(st.q_body_to_world, |f| f.estimate().q_body_to_world);
+            let g0 = self.plant.vehicle.rigid_body.g0_m_s2;
+            ch.step(s, &q, g0, st.height_m(), self.dt_sensor);
+            self.vertical.filter_z_dot_m_s.push(ch.filter.z_dot_m_s());
+            self.vertical.filter_z_m.push(ch.filter.z_m());
+            if ch.feeds_controller {
+                self.est_height = -ch.filter.z_m();
+                self.est_w = ch.filter.z_dot_m_s();
+            }
+        }
+        self.vertical.controller_w_m_s.push(self.est_w);
+        if let Some(ch) = &mut self.position {
+            let q = self
+                .filters
+                .first()
+                .map_or(st.q_body_to_world, |f| f.estimate().q_body_to_world);
+            ch.step(s, &q, [st.pos_ned.x, st.pos_ned.y], self.dt_sensor);
+            let (p, v) = (ch.filter.position_m(), ch.filter.velocity_m_s());
+            self.position_estimate.push([p[0], p[1], v[0], v[1]]);
+        }
     }
 
     /// Every estimator's update on the readings; their errors against the truth.
@@ -522,6 +709,8 @@ impl<'a> Loop<'a> {
             diverged: outcome.outcome == OutcomeKind::Diverged,
             outcome,
             series: self.series,
+            vertical: self.vertical,
+            position_estimate: self.position_estimate,
         }
     }
 }

@@ -58,13 +58,17 @@ pub fn fig7() -> Scenario {
             kind: ControllerKind::Lqr12,
             feedback: "ekf".into(),
             range_finder: RangeFinderChoice::Vehicle,
+            file: None,
         },
         estimators: Estimators {
             alongside: vec!["all".into()],
+            ..Estimators::default()
         },
         initial: Initial::default(),
         actuators: ActuatorConfig::default(),
         limits: LimitsConfig::default(),
+        disturbance: Default::default(),
+        uncertainty: Default::default(),
         reference: vec![
             sp(0.0, |s| s.z_m = Some(-1.0)),
             sp(3.0, |s| s.x_m = Some(2.0)),
@@ -77,11 +81,14 @@ pub fn fig7() -> Scenario {
             sp(36.0, |s| s.z_m = Some(-1.0)),
             sp(40.0, |s| s.yaw_deg = Some(0.0)),
         ],
+        integral: None,
+        barometer: None,
+        position: None,
     }
 }
 
 /// Fig. 14 / Table VII: the 8-state DLQR with `feedback` in the loop, hover at 1 m
-/// (X_ref of section IV-B with Z = −1, as DESIGN.md reads it).
+/// (X_ref of section IV-B with Z = −1, as docs/paper-gaps.md reads it).
 pub fn table7(feedback: FilterKind) -> Scenario {
     Scenario {
         name: format!("table7-{}", feedback.name()),
@@ -99,12 +106,18 @@ pub fn table7(feedback: FilterKind) -> Scenario {
             kind: ControllerKind::Dlqr8,
             feedback: feedback.name().into(),
             range_finder: RangeFinderChoice::Vehicle,
+            file: None,
         },
         estimators: Estimators::default(),
         initial: Initial::default(),
         actuators: ActuatorConfig::default(),
         limits: LimitsConfig::default(),
+        disturbance: Default::default(),
+        uncertainty: Default::default(),
         reference: vec![sp(0.0, |s| s.z_m = Some(-1.0))],
+        integral: None,
+        barometer: None,
+        position: None,
     }
 }
 
@@ -239,13 +252,29 @@ pub struct HeldResult {
     pub error: [ErrorStats; 3],
 }
 
-/// Most trials [`run_trials`] runs at once (`simulate --seeds`): every trial's output is held
-/// until the report, about 20 KB per trial without series and 16 KB per simulated second with.
-pub const MAX_TRIALS: u64 = 10_000;
+/// Most trials [`run_trials`] or [`for_each_trial`] runs at once (`simulate --seeds`). Memory
+/// does not grow with it ([`for_each_trial`] keeps one run per thread and a chunk of
+/// [`TRIAL_CHUNK`] reduced results), so the limit bounds the time only: about 3 ms of CPU per
+/// trial of a 0.1 s scenario (its 2 s start-up calibration included), 1 000 000 trials ≈ 25 min
+/// on two cores.
+pub const MAX_TRIALS: u64 = 1_000_000;
+
+/// Trials run in parallel before their reduced results are handed on in trial order.
+pub const TRIAL_CHUNK: u64 = 256;
+
+fn check_trial_limit(trials: u64) -> Result<(), RunError> {
+    if trials > MAX_TRIALS {
+        return Err(RunError::Limit(format!(
+            "{trials} trials asked; the limit is {MAX_TRIALS} (seeds) per run"
+        )));
+    }
+    Ok(())
+}
 
 /// Run a scenario over `trials` (0..n) in parallel; results in trial order, so
 /// they do not depend on the thread count. More than [`MAX_TRIALS`] is an error, and a failing
-/// trial's error names it ([`RunError::Trial`]).
+/// trial's error names it ([`RunError::Trial`]). Every run is held: for many trials use
+/// [`for_each_trial`], which reduces each run as it ends.
 pub fn run_trials(
     sc: &Scenario,
     vehicle: &Vehicle,
@@ -254,21 +283,45 @@ pub fn run_trials(
     opts: RunOptions,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunOutput>, RunError> {
+    crate::monte_carlo::map_trials(sc, vehicle, designed, trials, opts, progress, &|r| r)
+}
+
+/// Run a scenario over `trials` (0..n), streamed: each run is reduced by `reduce` on the
+/// thread that made it (so at most one [`RunOutput`] per thread is alive), and the reduced
+/// results reach `sink` in trial order, [`TRIAL_CHUNK`] trials at a time, whatever the thread
+/// count. A trial that fails reaches `sink` as its [`RunError::Trial`] (naming it) and the
+/// others go on. More than [`MAX_TRIALS`] is refused before any run.
+#[allow(clippy::too_many_arguments)]
+pub fn for_each_trial<T: Send>(
+    sc: &Scenario,
+    vehicle: &Vehicle,
+    designed: &Designed,
+    trials: u64,
+    opts: RunOptions,
+    progress: &(dyn Fn() + Sync),
+    reduce: &(dyn Fn(RunOutput) -> T + Sync),
+    sink: &mut dyn FnMut(Result<T, RunError>),
+) -> Result<(), RunError> {
     use rayon::prelude::*;
-    if trials > MAX_TRIALS {
-        return Err(RunError::Limit(format!(
-            "{trials} trials asked; the limit is {MAX_TRIALS} (seeds) per run"
-        )));
+    check_trial_limit(trials)?;
+    let mut start = 0;
+    while start < trials {
+        let end = trials.min(start + TRIAL_CHUNK);
+        let chunk: Vec<Result<T, RunError>> = (start..end)
+            .into_par_iter()
+            .map(|t| {
+                let r = run(sc, vehicle, designed, t, opts)
+                    .map(reduce)
+                    .map_err(|e| RunError::Trial {
+                        trial: t,
+                        source: Box::new(e),
+                    });
+                progress();
+                r
+            })
+            .collect();
+        chunk.into_iter().for_each(&mut *sink);
+        start = end;
     }
-    (0..trials)
-        .into_par_iter()
-        .map(|t| {
-            let r = run(sc, vehicle, designed, t, opts).map_err(|e| RunError::Trial {
-                trial: t,
-                source: Box::new(e),
-            });
-            progress();
-            r
-        })
-        .collect()
+    Ok(())
 }

@@ -5,7 +5,7 @@
 use crate::analysis::{PlantAnalysis, analyze};
 use crate::closed_loop::{RunError, RunOptions, RunOutput};
 use crate::design::{DesignError, Designed};
-use crate::experiments::{self, HeldResult, euler_error_stats_deg, fig15_settling_time_s, held_still, run_trials};
+use crate::experiments::{self, HeldResult, euler_error_stats_deg, fig15_settling_time_s, held_still};
 use crate::metrics::{ErrorStats, OverSeeds};
 use crate::outcome::Outcome;
 use hoverlab_design::paper::{ControllerConfig, DesignPlant};
@@ -132,14 +132,127 @@ pub struct TrialOutcome {
     pub outcome: Outcome,
 }
 
-fn outcomes_of(runs: &[RunOutput]) -> Vec<TrialOutcome> {
-    runs.iter()
-        .map(|r| TrialOutcome {
+/// What the tables need of one trial: every trial but trial 0 is reduced to this as it ends,
+/// so the job's memory does not grow with the seeds (trial 0's run is kept for the figures).
+struct TrialDigest {
+    outcome: TrialOutcome,
+    /// `euler_error_stats_deg` of every estimator that ran and has data
+    stats: Vec<(FilterKind, [ErrorStats; 3])>,
+    /// the largest |ψ̂| of the linear KF (deg), when it ran
+    linear_kf_max_abs_yaw_deg: Option<f64>,
+    /// the largest true |ψ| (deg)
+    true_max_abs_yaw_deg: f64,
+    fig15_settling_time_s: Option<f64>,
+    range_saturated_samples: usize,
+    /// the whole run, for trial 0 only
+    run0: Option<RunOutput>,
+}
+
+fn max_abs_deg(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees()
+}
+
+fn digest(r: RunOutput) -> TrialDigest {
+    let stats = FilterKind::ALL
+        .into_iter()
+        .filter_map(|k| euler_error_stats_deg(&r, k).map(|s| (k, s)))
+        .collect();
+    TrialDigest {
+        outcome: TrialOutcome {
             experiment: r.name.clone(),
             trial: r.trial,
             outcome: r.outcome.clone(),
-        })
-        .collect()
+        },
+        stats,
+        linear_kf_max_abs_yaw_deg: r.filter(FilterKind::LinearKf).map(|f| max_abs_deg(&f.estimate[2])),
+        true_max_abs_yaw_deg: max_abs_deg(&r.truth_euler[2]),
+        fig15_settling_time_s: fig15_settling_time_s(&r),
+        range_saturated_samples: r.range_saturated_samples,
+        run0: (r.trial == 0).then_some(r),
+    }
+}
+
+/// A trial that could not be run (its start-up calibration failed, …): named in
+/// `summary.json` `failed_trials`, left out of the tables, the other trials kept.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FailedTrial {
+    /// experiment (scenario name, or the held-still table)
+    pub experiment: String,
+    /// trial number
+    pub trial: u64,
+    /// why
+    pub error: String,
+}
+
+fn failed_trial(experiment: &str, trial: u64, e: &RunError) -> FailedTrial {
+    let error = match e {
+        RunError::Trial { source, .. } => source.to_string(),
+        e => e.to_string(),
+    };
+    FailedTrial {
+        experiment: experiment.to_string(),
+        trial,
+        error,
+    }
+}
+
+/// Every trial of one experiment, reduced as it ends ([`experiments::for_each_trial`]); a
+/// failing trial goes to `failed` (named), the others are kept. Trial 0 must run (the figures
+/// plot it).
+fn run_digests(
+    sc: &crate::scenario::Scenario,
+    vehicle: &Vehicle,
+    designed: &Designed,
+    seeds: u64,
+    opts: RunOptions,
+    progress: &(dyn Fn() + Sync),
+    failed: &mut Vec<FailedTrial>,
+) -> Result<Vec<TrialDigest>, RunError> {
+    let mut out = Vec::new();
+    let mut trial = 0;
+    let mut first_error = None;
+    experiments::for_each_trial(sc, vehicle, designed, seeds, opts, progress, &digest, &mut |r| {
+        match r {
+            Ok(d) => out.push(d),
+            Err(e) => {
+                failed.push(failed_trial(&sc.name, trial, &e));
+                if trial == 0 {
+                    first_error = Some(e);
+                }
+            }
+        }
+        trial += 1;
+    })?;
+    match first_error {
+        Some(e) => Err(e),
+        None => Ok(out),
+    }
+}
+
+fn outcomes_of(runs: &[TrialDigest]) -> Vec<TrialOutcome> {
+    runs.iter().map(|r| r.outcome.clone()).collect()
+}
+
+/// Per estimator, its statistics over the trials that have data for it.
+fn table_of(runs: &[TrialDigest], kinds: &[FilterKind]) -> BTreeMap<String, EulerTable> {
+    let mut t = BTreeMap::new();
+    for &k in kinds {
+        let per: Vec<[ErrorStats; 3]> = runs
+            .iter()
+            .filter_map(|r| r.stats.iter().find(|(kk, _)| *kk == k).map(|(_, s)| *s))
+            .collect();
+        if !per.is_empty() {
+            t.insert(k.name().to_string(), reduce(&per));
+        }
+    }
+    t
+}
+
+/// Trial 0's whole run.
+fn take_run0(runs: &mut [TrialDigest]) -> Result<RunOutput, RunError> {
+    runs.first_mut()
+        .and_then(|r| r.run0.take())
+        .ok_or_else(|| RunError::Unresolved("trial 0 did not run".into()))
 }
 
 /// Fig. 15's facts for one range-finder model.
@@ -193,8 +306,11 @@ pub struct Summary {
     /// how every closed-loop trial of the paper's experiments ended (Fig. 7, Table VII,
     /// Fig. 15; the design-noise variants are in `design_noise_outcomes`)
     pub outcomes: Vec<TrialOutcome>,
-    /// every entry of `outcomes` is `ok`
+    /// every entry of `outcomes` is `ok` and no trial failed to run
     pub all_ok: bool,
+    /// trials that could not be run (named, with the reason), left out of the tables; the other
+    /// trials' results are complete
+    pub failed_trials: Vec<FailedTrial>,
     /// how the design-noise variants ended (not held to `ok`: they show what the noise does)
     pub design_noise_outcomes: Vec<TrialOutcome>,
     /// number of seeds
@@ -230,13 +346,26 @@ pub fn run_count(seeds: u64) -> u64 {
     seeds * (1 + 2 + 2 + 7 + 1 + 2)
 }
 
-/// Most seeds [`run_paper`] runs: every experiment's runs are held until the report, about
-/// 10 MB per seed, so 20 seeds stay near 200 MB.
-pub const MAX_PAPER_SEEDS: u64 = 20;
+/// Most seeds [`run_paper`] runs. Memory does not grow with the seeds (each trial is reduced to
+/// its table numbers as it ends; peak RSS ≈ 50 MB at 150 seeds), so the limit bounds the time:
+/// about 0.5 s of CPU per seed, 1000 seeds ≈ 4 min on two cores.
+pub const MAX_PAPER_SEEDS: u64 = 1000;
 
-/// Run every experiment with `seeds` trials each (at most [`MAX_PAPER_SEEDS`]).
+/// Run every experiment with `seeds` trials each (at most [`MAX_PAPER_SEEDS`]), the paper's design.
 pub fn run_paper(
     vehicle: &Vehicle,
+    seeds: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Result<(Summary, FigureRuns), PaperError> {
+    run_paper_with(vehicle, &ControllerConfig::default(), seeds, progress)
+}
+
+/// [`run_paper`] with the controllers of `config` (a controller file, `paper --controller`):
+/// every closed-loop experiment and the as-flown analysis use its design; the lag-aware
+/// analysis uses its weights on the lag plant.
+pub fn run_paper_with(
+    vehicle: &Vehicle,
+    config: &ControllerConfig,
     seeds: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Result<(Summary, FigureRuns), PaperError> {
@@ -246,28 +375,22 @@ pub fn run_paper(
     }
     let seeds = seeds.max(1);
     let fig7_sc = experiments::fig7();
-    let designed = Designed::paper(vehicle, fig7_sc.rates.control_hz)?;
+    let designed = Designed::with_config(vehicle, config, fig7_sc.rates.control_hz)?;
     let rec = RunOptions { record: true };
 
     // Fig. 7 and Table III
-    let fig7_runs = run_trials(&fig7_sc, vehicle, &designed, seeds, rec, progress)?;
+    let mut failed = Vec::new();
+    let mut fig7_runs = run_digests(&fig7_sc, vehicle, &designed, seeds, rec, progress, &mut failed)?;
     let mut outcomes = outcomes_of(&fig7_runs);
     let mut design_noise_outcomes = Vec::new();
-    let mut table3 = BTreeMap::new();
-    for k in FilterKind::ALL {
-        let per: Vec<[ErrorStats; 3]> = fig7_runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
-        if !per.is_empty() {
-            table3.insert(k.name().to_string(), reduce(&per));
-        }
-    }
-    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs())).to_degrees();
+    let table3 = table_of(&fig7_runs, &FilterKind::ALL);
     let linear_kf_max_abs_yaw_deg = fig7_runs
         .iter()
-        .filter_map(|r| r.filter(FilterKind::LinearKf).map(|f| max_abs(&f.estimate[2])))
+        .filter_map(|r| r.linear_kf_max_abs_yaw_deg)
         .fold(0.0, f64::max);
-    let true_max_abs_yaw_deg = fig7_runs.iter().map(|r| max_abs(&r.truth_euler[2])).fold(0.0, f64::max);
+    let true_max_abs_yaw_deg = fig7_runs.iter().map(|r| r.true_max_abs_yaw_deg).fold(0.0, f64::max);
     let max_real = designed.eig12.iter().map(|e| e.0).fold(f64::NEG_INFINITY, f64::max);
-    let r0 = &fig7_runs[0];
+    let r0 = take_run0(&mut fig7_runs)?;
     let Some(last) = r0.t.len().checked_sub(1) else {
         return Err(RunError::Unresolved(format!(
             "Fig. 7 trial 0 recorded no sample (its run ended at once: {:?})",
@@ -277,10 +400,10 @@ pub fn run_paper(
     };
     let final_ref = fig7_sc.reference_at(fig7_sc.duration_s, &[0.0; 12]);
     let table7_hz = experiments::table7(FilterKind::Ekf).rates.control_hz;
-    let as_flown = analyze(vehicle, &ControllerConfig::default(), 0.0, table7_hz)?;
+    let as_flown = analyze(vehicle, config, 0.0, table7_hz)?;
     let lag_config = ControllerConfig {
         plant: DesignPlant::Lag,
-        ..ControllerConfig::default()
+        ..config.clone()
     };
     let as_flown_lag = analyze(vehicle, &lag_config, 0.0, table7_hz)?;
     let cont = as_flown
@@ -292,40 +415,45 @@ pub fn run_paper(
         closed_loop_eigenvalues_as_flown: cont.eigenvalues.clone(),
         min_damping_as_flown: cont.min_damping,
         min_damping_frequency_hz_as_flown: cont.min_damping_frequency_hz,
-        closed_loop_stable: max_real < 0.0 && fig7_runs.iter().all(|r| r.outcome.is_ok()),
+        closed_loop_stable: max_real < 0.0 && fig7_runs.iter().all(|r| r.outcome.outcome.is_ok()),
         max_real_eigenvalue: max_real,
         closed_loop_eigenvalues: designed.eig12.iter().map(|e| [e.0, e.1]).collect(),
         final_position_error_m: [0, 1, 2].map(|k| (r0.truth_pos[k][last] - final_ref[6 + k]).abs()),
     };
 
     // Table III with DESIGN's noise reading
-    let runs = run_trials(
+    let runs = run_digests(
         &experiments::with_design_noise(fig7_sc.clone()),
         vehicle,
         &designed,
         seeds,
         RunOptions { record: false },
         progress,
+        &mut failed,
     )?;
     design_noise_outcomes.extend(outcomes_of(&runs));
-    let mut table3_design_noise = BTreeMap::new();
-    for k in FilterKind::ALL {
-        let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
-        if !per.is_empty() {
-            table3_design_noise.insert(k.name().to_string(), reduce(&per));
-        }
-    }
+    let table3_design_noise = table_of(&runs, &FilterKind::ALL);
 
     // Tables IV–VI
+    let failed_held = std::cell::RefCell::new(Vec::new());
     let held = |euler: [f64; 3], trial_base: u64| -> Result<HeldRow, RunError> {
-        let rows = (0..seeds)
-            .map(|s| {
-                let r = held_still(vehicle, euler, 20.0, FilterKind::Ekf, 1, trial_base + s);
-                progress();
-                r
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(reduce_held(&rows))
+        let mut rows = Vec::new();
+        let mut last_error = None;
+        for s in 0..seeds {
+            match held_still(vehicle, euler, 20.0, FilterKind::Ekf, 1, trial_base + s) {
+                Ok(r) => rows.push(r),
+                Err(e) => {
+                    let name = format!("held-still {euler:?}");
+                    failed_held.borrow_mut().push(failed_trial(&name, trial_base + s, &e));
+                    last_error = Some(e);
+                }
+            }
+            progress();
+        }
+        match (rows.is_empty(), last_error) {
+            (true, Some(e)) => Err(e),
+            _ => Ok(reduce_held(&rows)),
+        }
     };
     let mut table4 = BTreeMap::new();
     table4.insert("level".to_string(), held([0.0, 0.0, 0.0], 1000)?);
@@ -344,33 +472,55 @@ pub fn run_paper(
     let mut table7 = BTreeMap::new();
     let mut table7_runs = Vec::new();
     for k in [FilterKind::Ekf, FilterKind::Mekf] {
-        let runs = run_trials(&experiments::table7(k), vehicle, &designed, seeds, rec, progress)?;
+        let mut runs = run_digests(
+            &experiments::table7(k),
+            vehicle,
+            &designed,
+            seeds,
+            rec,
+            progress,
+            &mut failed,
+        )?;
         outcomes.extend(outcomes_of(&runs));
-        let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
-        table7.insert(k.name().to_string(), reduce(&per));
-        table7_runs.push(runs.into_iter().next().expect("at least one seed"));
+        table7.append(&mut table_of(&runs, &[k]));
+        table7_runs.push(take_run0(&mut runs)?);
     }
 
     let mut table7_design_noise = BTreeMap::new();
     let mut table7_design_noise_diverged = Vec::new();
     for k in [FilterKind::Ekf, FilterKind::Mekf] {
         let sc = experiments::with_design_noise(experiments::table7(k));
-        let runs = run_trials(&sc, vehicle, &designed, seeds, RunOptions { record: false }, progress)?;
+        let runs = run_digests(
+            &sc,
+            vehicle,
+            &designed,
+            seeds,
+            RunOptions { record: false },
+            progress,
+            &mut failed,
+        )?;
         design_noise_outcomes.extend(outcomes_of(&runs));
-        if runs.iter().any(|r| !r.outcome.is_ok()) {
+        if runs.iter().any(|r| !r.outcome.outcome.is_ok()) {
             table7_design_noise_diverged.push(k.name().to_string());
         }
-        let per: Vec<[ErrorStats; 3]> = runs.iter().filter_map(|r| euler_error_stats_deg(r, k)).collect();
-        table7_design_noise.insert(k.name().to_string(), reduce(&per));
+        table7_design_noise.append(&mut table_of(&runs, &[k]));
     }
 
     // Fig. 15
     let mut fig15s = Vec::new();
     let mut fig15_runs = Vec::new();
     for ideal in [false, true] {
-        let runs = run_trials(&experiments::fig15(ideal), vehicle, &designed, seeds, rec, progress)?;
+        let mut runs = run_digests(
+            &experiments::fig15(ideal),
+            vehicle,
+            &designed,
+            seeds,
+            rec,
+            progress,
+            &mut failed,
+        )?;
         outcomes.extend(outcomes_of(&runs));
-        let times: Vec<f64> = runs.iter().filter_map(fig15_settling_time_s).collect();
+        let times: Vec<f64> = runs.iter().filter_map(|r| r.fig15_settling_time_s).collect();
         fig15s.push(Fig15Summary {
             settling_time_s: if times.is_empty() {
                 None
@@ -381,9 +531,10 @@ pub fn run_paper(
             range_finder_saturated: runs.iter().any(|r| r.range_saturated_samples > 0),
             saturated_samples_trial0: runs[0].range_saturated_samples,
         });
-        fig15_runs.push(runs.into_iter().next().expect("at least one seed"));
+        fig15_runs.push(take_run0(&mut runs)?);
     }
 
+    failed.extend(failed_held.into_inner());
     let summary = Summary {
         table3,
         linear_kf_max_abs_yaw_deg,
@@ -400,14 +551,15 @@ pub fn run_paper(
         fig15_ideal: fig15s[1],
         as_flown,
         as_flown_lag,
-        all_ok: outcomes.iter().all(|o| o.outcome.is_ok()),
+        all_ok: outcomes.iter().all(|o| o.outcome.is_ok()) && failed.is_empty(),
+        failed_trials: failed,
         outcomes,
         design_noise_outcomes,
         seeds,
         elapsed_s: start.elapsed().as_secs_f64(),
     };
     let figures = FigureRuns {
-        fig7: fig7_runs.into_iter().next().expect("at least one seed"),
+        fig7: r0,
         table7: table7_runs,
         fig15: fig15_runs,
     };

@@ -16,10 +16,15 @@ use std::time::Instant;
 
 /// Arguments of `hoverlab bench`.
 #[derive(clap::Args)]
+#[command(after_help = "Examples:
+  hoverlab bench
+  hoverlab bench --vehicle my_vehicle.toml --json")]
 pub struct Args {
     /// Print the figures as JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    vehicle: crate::common::VehicleArg,
 }
 
 /// Median of `reps` timings of `f`, in seconds.
@@ -37,7 +42,7 @@ fn median_s(reps: usize, mut f: impl FnMut()) -> f64 {
 
 /// Run the benchmarks.
 pub fn run(args: Args) -> Result<()> {
-    let vehicle = hoverlab_model::Vehicle::default();
+    let vehicle = args.vehicle.load()?;
     // The full loop: plant + motors + sensors + EKF + dlqr8, on this thread.
     let sc = hoverlab_sim::experiments::table7(FilterKind::Ekf);
     let designed = Designed::paper(&vehicle, sc.rates.control_hz)?;

@@ -22,6 +22,9 @@ use std::path::PathBuf;
 
 /// Arguments of `hoverlab design`.
 #[derive(clap::Args)]
+#[command(after_help = "Examples:
+  hoverlab design
+  hoverlab design --vehicle my_vehicle.toml --latency-s 0.005 --plots out/design")]
 pub struct Args {
     #[command(flatten)]
     vehicle: VehicleArg,
@@ -114,8 +117,10 @@ pub fn run(args: Args) -> Result<()> {
     }
     let d = design(&args)?;
     if let Some(dir) = &args.plots {
-        crate::report::analysis_plots::write_all(dir, &d.as_flown, "")
+        let o = crate::output::OutputDir::create(dir)?;
+        crate::report::analysis_plots::write_all(o.path(), &d.as_flown, "")
             .with_context(|| format!("cannot write the plots into {}", dir.display()))?;
+        o.commit()?;
     }
     let text = if args.json {
         serde_json::to_string_pretty(&to_json(&d))? + "\n"

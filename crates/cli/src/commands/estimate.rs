@@ -2,7 +2,7 @@
 //! its reference with BROAD's metric ([`hoverlab_replay::metrics`]). The reading, running and
 //! scoring are [`hoverlab_replay`]'s; this command parses its arguments and prints.
 
-use crate::common::{FilterArgs, ReadArgs, write_atomic};
+use crate::common::{FilterArgs, InputArg, NoVehicleArg, ReadArgs, warn_unused_read_options};
 use crate::tables::table;
 use anyhow::{Result, bail};
 use hoverlab_replay::evaluate::{FilterRun, evaluate_recording, filters_for};
@@ -51,11 +51,12 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
 
 /// Arguments of `hoverlab estimate`.
 #[derive(clap::Args)]
+#[command(after_help = "Examples:
+  hoverlab estimate crates/flight/tests/data/synthetic_imu_100hz.csv --skip-s 5 --filter mekf madgwick
+  hoverlab estimate crates/replay/tests/data/px4/sample_excerpt.ulg --json")]
 pub struct Args {
-    /// Recording: `_std.csv`-layout CSV, RepoIMU CSV, PX4 ULog (`.ulg`), BROAD's HDF5 (`.hdf5`, `.h5`), a ROS 2 bag
-    /// (`.mcap`) or an ArduPilot DataFlash log (`.bin`); `-` reads standard input.
-    #[arg(long, value_name = "FILE")]
-    pub input: PathBuf,
+    #[command(flatten)]
+    pub input: InputArg,
     #[command(flatten)]
     pub read: ReadArgs,
     #[command(flatten)]
@@ -66,32 +67,41 @@ pub struct Args {
     /// Write each filter's estimates to DIR/FILTER.csv and the report to DIR/report.json.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Write an interactive HTML report to DIR/report.html (attitude, errors over time, sensor inputs, flags).
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub no_vehicle: NoVehicleArg,
 }
 
 /// Run `hoverlab estimate`.
 pub fn run(args: Args) -> Result<()> {
+    args.no_vehicle.refuse("estimate")?;
     if args.skip_s.is_nan() || args.skip_s < 0.0 {
         bail!("--skip-s must be ≥ 0");
     }
     let selection = args.filters.selection()?;
     let params = args.filters.params()?;
-    let rec = io::load(&args.input, args.read.options())?;
+    let rec = io::load(args.input.path("estimate")?, args.read.options())?;
+    warn_unused_read_options(&rec, args.skip_s, &args.read);
     let mut notes = Vec::new();
     let kinds = filters_for(&selection, &rec, &mut notes)?;
     let ev = evaluate_recording(&rec, &kinds, &params, args.skip_s, args.filters.init, notes)?;
     let report = &ev.report;
     let json = serde_json::to_string_pretty(report)? + "\n";
     if let Some(dir) = &args.out {
+        let o = crate::output::OutputDir::create(dir)?;
         for run in &ev.runs {
-            write_atomic(
-                &dir.join(format!("{}.csv", run.kind.name())),
-                estimates_csv(&rec, run).as_bytes(),
-            )?;
+            o.write(&format!("{}.csv", run.kind.name()), estimates_csv(&rec, run).as_bytes())?;
         }
-        write_atomic(&dir.join("report.json"), json.as_bytes())?;
+        o.write("report.json", json.as_bytes())?;
+        o.commit()?;
+    }
+    if let Some(dir) = &args.report {
+        crate::report::recording::write_estimate_report(dir, &rec, &ev)?;
     }
     if args.json {
         out!("{json}");

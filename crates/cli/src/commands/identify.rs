@@ -23,11 +23,15 @@ use hoverlab_identify::noise::{NoiseData, NoiseOptions, NoiseReport, analyze_noi
 use hoverlab_identify::plot;
 use hoverlab_identify::range_finder::{RangeFinderData, RangeFinderFit, fit_range_finder};
 use hoverlab_model::Vehicle;
+use hoverlab_sim::paper_numbers as paper;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `hoverlab identify`.
 #[derive(clap::Args)]
+#[command(after_help = "Example (simulated bench data, then every step into one vehicle file):
+  cargo run -p hoverlab-identify --example bench_data -- bench/
+  hoverlab identify range-finder bench/range_finder.csv --merge-into my_vehicle.toml")]
 pub struct Args {
     #[command(subcommand)]
     step: Procedure,
@@ -36,9 +40,14 @@ pub struct Args {
 #[derive(clap::Subcommand)]
 enum Procedure {
     /// Range-finder curve z = a / (adc + b) + c (paper Fig. 3) from `distance_cm,adc` points.
+    #[command(after_help = "Examples:
+  hoverlab identify range-finder bench/range_finder.csv --merge-into my_vehicle.toml
+  hoverlab identify range-finder bench/range_finder.csv --json --no-plot")]
     RangeFinder(Common),
     /// Dead zone (Table I), static polynomial (Fig. 5) and hover linearization PWM_0, k_i
     /// (Table II) from tachometer points `motor,pwm_us,omega_rad_s`.
+    #[command(after_help = "Example:
+  hoverlab identify motor-static bench/motor_static.csv --vehicle my_vehicle.toml --merge-into my_vehicle.toml")]
     MotorStatic {
         #[command(flatten)]
         common: Common,
@@ -47,9 +56,13 @@ enum Procedure {
         spin_threshold: f64,
     },
     /// First-order time constant τ (paper Fig. 6, eq. 12) from a PWM step `t_s,pwm_us,omega_rad_s`.
+    #[command(after_help = "Example:
+  hoverlab identify motor-step bench/motor_step.csv --json")]
     MotorStep(Common),
     /// Noise PSD (Welch), Allan deviation and bias check (paper section II-C) from IMU samples at
     /// rest `t_s,gyr_x..z,acc_x..z[,mag_x..z]` (rad/s, m/s²).
+    #[command(after_help = "Example:
+  hoverlab identify noise bench/imu_motors_on.csv --motors-off bench/imu_motors_off.csv")]
     Noise {
         #[command(flatten)]
         common: Common,
@@ -66,7 +79,17 @@ enum Procedure {
 #[derive(clap::Args)]
 struct Common {
     /// Measurements (CSV with a header; columns found by name).
-    #[arg(long, value_name = "FILE.csv")]
+    #[arg(
+        value_name = "FILE.csv",
+        required_unless_present = "input_flag",
+        conflicts_with = "input_flag"
+    )]
+    file: Option<PathBuf>,
+    /// The same as FILE.csv (the older form, kept as an alias).
+    #[arg(long = "input", id = "input_flag", value_name = "FILE.csv")]
+    input_flag: Option<PathBuf>,
+    /// The measurement file, whichever form named it (set by [`Common::resolve`]).
+    #[arg(skip)]
     input: PathBuf,
     /// Print one JSON object on stdout instead of text.
     #[arg(long)]
@@ -84,17 +107,25 @@ struct Common {
     merge_into: Option<PathBuf>,
 }
 
+impl Common {
+    /// The positional file or `--input` (clap makes one of them required).
+    fn resolve(mut self) -> Self {
+        self.input = self.file.take().or(self.input_flag.take()).unwrap_or_default();
+        self
+    }
+}
+
 /// Run `hoverlab identify`.
 pub fn run(args: Args) -> Result<()> {
     match args.step {
-        Procedure::RangeFinder(c) => range_finder(&c),
-        Procedure::MotorStatic { common, spin_threshold } => motor_static(&common, spin_threshold),
-        Procedure::MotorStep(c) => motor_step(&c),
+        Procedure::RangeFinder(c) => range_finder(&c.resolve()),
+        Procedure::MotorStatic { common, spin_threshold } => motor_static(&common.resolve(), spin_threshold),
+        Procedure::MotorStep(c) => motor_step(&c.resolve()),
         Procedure::Noise {
             common,
             motors_off,
             segment,
-        } => noise(&common, motors_off.as_deref(), segment),
+        } => noise(&common.resolve(), motors_off.as_deref(), segment),
     }
 }
 
@@ -121,9 +152,13 @@ struct Outcome {
 }
 
 fn finish(c: &Common, base_text: &str, out: Outcome) -> Result<()> {
-    let plot_path = (!c.no_plot).then(|| c.plot.clone().unwrap_or_else(|| c.input.with_extension("svg")));
-    if let Some(p) = &plot_path {
-        write_atomic(p, out.svg.as_bytes()).with_context(|| format!("cannot write the plot {}", p.display()))?;
+    let mut plot_path = (!c.no_plot).then(|| c.plot.clone().unwrap_or_else(|| c.input.with_extension("svg")));
+    // The fit is the result; a plot that cannot be written (a read-only folder) is a warning.
+    if let Some(p) = &plot_path
+        && let Err(e) = write_atomic(p, out.svg.as_bytes())
+    {
+        eprintln!("warning: the plot was not written ({e:#}); the fit follows");
+        plot_path = None;
     }
     if let Some(p) = &c.merge_into {
         let merged =
@@ -180,6 +215,11 @@ fn sig(x: f64) -> String {
     }
 }
 
+/// `a, b, c`: the paper's figures as it prints them (shortest round-trip form).
+fn list(values: &[f64]) -> String {
+    values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", ")
+}
+
 fn in_file<T>(r: hoverlab_identify::Result<T>, path: &Path) -> Result<T> {
     r.with_context(|| format!("in {}", path.display()))
 }
@@ -190,17 +230,20 @@ fn range_finder(c: &Common) -> Result<()> {
     let fit: RangeFinderFit = in_file(fit_range_finder(&data), &c.input)?;
     let text = format!(
         "range finder, paper Fig. 3: z_cm = a / (adc + b) + c, {} points from {}\n\
-         \x20 a = {} cm·count   (paper 14882)\n\
-         \x20 b = {} counts     (paper 91.8)\n\
-         \x20 c = {} cm         (paper -6.7)\n\
+         \x20 a = {} cm·count   (paper {})\n\
+         \x20 b = {} counts     (paper {})\n\
+         \x20 c = {} cm         (paper {})\n\
          \x20 correlation (a,b) {:.3}, (a,c) {:.3}, (b,c) {:.3}\n\
          \x20 residuals: rms {:.3} cm, max {:.3} cm\n\
          \x20 fit: hand-written Levenberg-Marquardt, {} iterations; ± is one standard error from the Jacobian\n",
         fit.n_points,
         c.input.display(),
         pm(fit.a, fit.a_std),
+        paper::FIG3_RANGE_FINDER.a_cm,
         pm(fit.b, fit.b_std),
+        paper::FIG3_RANGE_FINDER.b_counts,
         pm(fit.c, fit.c_std),
+        paper::FIG3_RANGE_FINDER.c_cm,
         fit.correlation_ab_ac_bc[0],
         fit.correlation_ab_ac_bc[1],
         fit.correlation_ab_ac_bc[2],
@@ -277,9 +320,12 @@ fn motor_static(c: &Common, spin_threshold: f64) -> Result<()> {
             ));
         }
     }
-    text.push_str(
-        "  paper: PWM_d 1179, 1184, 1190, 1260; PWM_0 1254.2, 1250.0, 1265.9, 1322.9; k_i 2.53, 2.56, 3.47, 2.53\n",
-    );
+    text.push_str(&format!(
+        "  paper: PWM_d {}; PWM_0 {}; k_i {}\n",
+        list(&paper::TABLE1_DEAD_ZONE_US),
+        list(&paper::TABLE2.map(|m| m.pwm0_us)),
+        list(&paper::TABLE2.map(|m| m.gain_rad_s_per_us)),
+    ));
     let svg = plot::motor_static_svg(&data, &fit)?;
     let out = Outcome {
         json: serde_json::to_value(&fit)?,
@@ -297,7 +343,7 @@ fn motor_step(c: &Common) -> Result<()> {
     let text = format!(
         "motor step response, paper Fig. 6 / eq. (12), {} samples from {}\n\
          \x20 step {} -> {} us at t = {} s\n\
-         \x20 tau = {} s   (paper 0.162)\n\
+         \x20 tau = {} s   (paper {})\n\
          \x20 omega {:.2} -> {:.2} rad/s, secant gain {:.4} (rad/s)/us\n\
          \x20 onset {} s (delay {:.4} s after the step sample)\n\
          \x20 rms residual {:.3} rad/s{}\n",
@@ -307,6 +353,7 @@ fn motor_step(c: &Common) -> Result<()> {
         fit.pwm_final_us,
         fit.step_time_s,
         pm(fit.tau_s, fit.tau_std_s),
+        paper::FIG6_MOTOR_TAU_S,
         fit.omega_initial_rad_s,
         fit.omega_final_rad_s,
         fit.gain_rad_s_per_us,
@@ -376,7 +423,7 @@ fn noise_text(r: &NoiseReport, label: &str) -> String {
     }
     t.push_str(
         "  units: gyro PSD (deg/s)^2/Hz, N_w (deg/s)/sqrt(Hz), bias deg/s, rate RW (deg/s)/sqrt(s); the accelerometer\n\
-         \x20 the same with m/s^2, the heading with deg, mag_* in the file's unit. N follows DESIGN.md: white noise at fs\n\
+         \x20 the same with m/s^2, the heading with deg, mag_* in the file's unit. N follows docs/conventions.md: white noise at fs\n\
          \x20 has variance N fs (scipy's one-sided welch gives 2N); N_w is the Allan -1/2 line at tau = 1 s (N_w^2 = N).\n\
          \x20 '<': an upper bound, the Allan curve still falls at the longest tau. Expected means: gyro 0, accelerometer\n\
          \x20 (0, 0, -g0) level; a bias is flagged beyond 3 standard errors (batch means).\n",
@@ -393,11 +440,21 @@ fn noise(c: &Common, motors_off: Option<&Path>, segment: usize) -> Result<()> {
     };
     let data = in_file(NoiseData::from_csv(&read(&c.input)?), &c.input)?;
     let on = in_file(analyze_noise(&data, &options), &c.input)?;
+    if on.segment_len != segment {
+        crate::common::warn(&format!(
+            "--segment {segment} became {}: Welch segments are powers of two, at most half the record",
+            on.segment_len
+        ));
+    }
     let mut text = format!("sensor noise, paper section II-C ({})\n", c.input.display());
     text.push_str(&noise_text(&on, "motors on (or the only record)"));
-    text.push_str(
-        "  paper, motors on: gyro 0.245, 0.301, 0.196; accelerometer 0.0932, 0.0885, 0.0302; heading 0.125\n",
-    );
+    let psd = paper::SECTION2C_NOISE;
+    text.push_str(&format!(
+        "  paper, motors on: gyro {}; accelerometer {}; heading {}\n",
+        list(&psd.gyro_deg2_s2_hz),
+        list(&psd.accelerometer_m2_s4_hz),
+        psd.compass_heading_deg2_hz,
+    ));
     let mut json = serde_json::to_value(&on)?;
     if let Some(off_path) = motors_off {
         let off_data = in_file(NoiseData::from_csv(&read(off_path)?), off_path)?;

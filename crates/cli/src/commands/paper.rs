@@ -8,6 +8,9 @@ use std::path::PathBuf;
 
 /// Arguments of `hoverlab paper`.
 #[derive(clap::Args)]
+#[command(after_help = "Examples:
+  hoverlab paper
+  hoverlab paper --seeds 20 --out out/paper20 --vehicle my_vehicle.toml")]
 pub struct Args {
     #[command(flatten)]
     vehicle: VehicleArg,
@@ -20,11 +23,18 @@ pub struct Args {
     /// Print summary.json to standard output.
     #[arg(long)]
     json: bool,
+    /// Controller file (TOML, as `hoverlab design --controller`); default: the paper's design.
+    #[arg(long, value_name = "FILE")]
+    controller: Option<PathBuf>,
 }
 
 /// Run the paper's experiments and write the report.
 pub fn run(args: Args) -> Result<()> {
     let vehicle = args.vehicle.load()?;
+    let config = match &args.controller {
+        None => hoverlab_design::paper::ControllerConfig::default(),
+        Some(p) => crate::commands::simulate::load_controller(p)?,
+    };
     anyhow::ensure!(args.seeds >= 1, "--seeds must be at least 1");
     let total = hoverlab_sim::paper::run_count(args.seeds);
     let bar = ProgressBar::new(total).with_style(
@@ -44,10 +54,18 @@ pub fn run(args: Args) -> Result<()> {
         bar.inc(1);
     };
     let (summary, figures) =
-        hoverlab_sim::paper::run_paper(&vehicle, args.seeds, &tick).context("paper experiments")?;
+        hoverlab_sim::paper::run_paper_with(&vehicle, &config, args.seeds, &tick).context("paper experiments")?;
     bar.finish_and_clear();
-    crate::report::write_report(&args.out, &summary, &figures, &vehicle)
+    for f in &summary.failed_trials {
+        eprintln!(
+            "warning: {} trial {} failed ({}); the tables are over the other trials",
+            f.experiment, f.trial, f.error
+        );
+    }
+    let o = crate::output::OutputDir::create(&args.out)?;
+    crate::report::write_report(o.path(), &summary, &figures, &vehicle)
         .with_context(|| format!("writing the report into {}", args.out.display()))?;
+    o.commit()?;
     if args.json {
         outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
@@ -77,21 +95,34 @@ fn print_euler_table(
 }
 
 fn print_tables(s: &hoverlab_sim::paper::Summary) -> Result<()> {
+    use crate::report::format::{seconds_or, sig};
+    use hoverlab_sim::paper_numbers::{self as paper, std_mean_words};
     print_euler_table(
-        "Table III (std / mean, deg; paper EKF 2.02/0.33 1.78/0.12 1.02/0.13, linear KF 4.80/2.62 3.09/0.40 7.38/7.06):",
+        &format!(
+            "Table III (std / mean, deg; paper EKF {}, linear KF {}):",
+            std_mean_words(&paper::TABLE3_EKF),
+            std_mean_words(&paper::TABLE3_LINEAR_KF)
+        ),
         &s.table3,
     )?;
     outln!(
-        "  linear KF max |ψ̂| {:.1}° (true max {:.1}°)",
-        s.linear_kf_max_abs_yaw_deg,
-        s.true_max_abs_yaw_deg
+        "  linear KF max |ψ̂| {}° (true max {}°)",
+        sig(s.linear_kf_max_abs_yaw_deg, 3),
+        sig(s.true_max_abs_yaw_deg, 3)
     );
-    print_euler_table("Table VII (paper 2.26/0.25 1.75/0.10 0.70/0.11):", &s.table7)?;
+    print_euler_table(
+        &format!("Table VII (paper {}):", std_mean_words(&paper::TABLE7_EKF)),
+        &s.table7,
+    )?;
     outln!(
-        "Fig. 15: settling {:?} s (real range finder, saturated: {}), {:?} s (idealized)",
-        s.fig15.settling_time_s,
-        s.fig15.range_finder_saturated,
-        s.fig15_ideal.settling_time_s
+        "Fig. 15: settling {} (real range finder, {}), {} (idealized)",
+        seconds_or(s.fig15.settling_time_s, "never"),
+        if s.fig15.range_finder_saturated {
+            "saturated at the start"
+        } else {
+            "never saturated"
+        },
+        seconds_or(s.fig15_ideal.settling_time_s, "never")
     );
     let ok = s.outcomes.iter().filter(|o| o.outcome.is_ok()).count();
     outln!("outcomes: {ok} of {} closed-loop trials ok", s.outcomes.len());
@@ -99,19 +130,22 @@ fn print_tables(s: &hoverlab_sim::paper::Summary) -> Result<()> {
         outln!("  {} trial {}: {}", o.experiment, o.trial, o.outcome);
     }
     let c = s.as_flown.lqr12.continuous.as_ref();
+    let ms = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{} ms", sig(v * 1e3, 3)));
     outln!(
-        "on the plant as flown (motor lag): Fig. 7's least damping {:.3} at {:.2} Hz; DLQR delay margin {:.1} ms (lag-aware design: {:.1} ms)",
-        c.map_or(f64::NAN, |c| c.min_damping),
-        c.map_or(f64::NAN, |c| c.min_damping_frequency_hz),
-        s.as_flown.dlqr8.margins.all_inputs.delay_margin_s.unwrap_or(f64::NAN) * 1e3,
-        s.as_flown_lag
-            .dlqr8
-            .margins
-            .all_inputs
-            .delay_margin_s
-            .unwrap_or(f64::NAN)
-            * 1e3
+        "on the plant as flown (motor lag): Fig. 7's least damping {} at {} Hz; DLQR delay margin {} (lag-aware design: {})",
+        c.map_or("—".into(), |c| sig(c.min_damping, 2)),
+        c.map_or("—".into(), |c| sig(c.min_damping_frequency_hz, 3)),
+        ms(s.as_flown.dlqr8.margins.all_inputs.delay_margin_s),
+        ms(s.as_flown_lag.dlqr8.margins.all_inputs.delay_margin_s)
     );
+    for f in &s.failed_trials {
+        outln!(
+            "  {} trial {}: failed, left out of the tables: {}",
+            f.experiment,
+            f.trial,
+            f.error
+        );
+    }
     outln!("{} seed(s), {:.1} s", s.seeds, s.elapsed_s);
     Ok(())
 }

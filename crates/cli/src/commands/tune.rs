@@ -5,7 +5,7 @@
 //! positive floating-point parameters (all of them, or those named by `--param`); deterministic
 //! and bounded by `--max-evals`.
 
-use crate::common::ReadArgs;
+use crate::common::{InputsArg, NoVehicleArg, ReadArgs, warn_unused_read_options};
 use anyhow::{Context, Result, bail};
 use hoverlab_flight::estimators::FilterKind;
 use hoverlab_flight::estimators::any::FilterParams;
@@ -18,10 +18,13 @@ use std::path::PathBuf;
 
 /// Arguments of `hoverlab tune`.
 #[derive(clap::Args)]
+#[command(after_help = "Examples:
+  hoverlab tune crates/replay/tests/data/broad --filter madgwick --max-evals 20
+  hoverlab tune my_recordings/ --filter mekf --param acc_noise_density > mekf.toml")]
 pub struct Args {
     /// Recordings (or directories of them) to tune on.
-    #[arg(long, value_name = "FILES", num_args = 1.., required = true)]
-    pub input: Vec<PathBuf>,
+    #[command(flatten)]
+    pub input: InputsArg,
     /// The estimator to tune.
     #[arg(long, value_name = "NAME")]
     pub filter: String,
@@ -45,6 +48,8 @@ pub struct Args {
     /// Print the result as JSON (the TOML is in its `toml` field).
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub no_vehicle: NoVehicleArg,
 }
 
 #[derive(Serialize)]
@@ -61,6 +66,7 @@ struct TuneJson {
 
 /// Run `hoverlab tune`.
 pub fn run(args: Args) -> Result<()> {
+    args.no_vehicle.refuse("tune")?;
     let kind = FilterKind::from_name(&args.filter).with_context(|| format!("unknown filter {:?}", args.filter))?;
     let start = match &args.filter_config {
         Some(p) => load_filter_params(p)?,
@@ -69,9 +75,10 @@ pub fn run(args: Args) -> Result<()> {
     if args.max_evals == 0 {
         bail!("--max-evals must be at least 1");
     }
-    let paths = io::expand_inputs(&args.input)?.files;
+    let paths = io::expand_inputs(&args.input.paths("tune FILES_OR_DIRS... --filter NAME [OPTIONS]")?)?.files;
     let recs = load_all(&paths, &args.read.options())?;
     for rec in &recs {
+        warn_unused_read_options(rec, args.skip_s, &args.read);
         if kind.needs_pwm() && !rec.has_pwm {
             bail!(
                 "{} needs pwm_1..pwm_4 columns, which {} lacks",

@@ -5,6 +5,9 @@ use anyhow::Result;
 
 /// Arguments of `hoverlab vehicle`.
 #[derive(clap::Args)]
+#[command(after_help = "Examples:
+  hoverlab vehicle > my_vehicle.toml
+  hoverlab vehicle --vehicle my_vehicle.toml   (checks the file, prints it normalized)")]
 pub struct Args {
     #[command(flatten)]
     vehicle: VehicleArg,

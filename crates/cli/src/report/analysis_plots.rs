@@ -232,8 +232,8 @@ fn step(
 pub struct Written {
     /// file name inside the directory
     pub file: String,
-    /// the SVG text
-    pub svg: String,
+    /// the interactive version of the plot (HTML reports)
+    pub chart: super::chart::Chart,
     /// caption
     pub caption: String,
 }
@@ -246,7 +246,8 @@ pub fn write_all(dir: &Path, a: &PlantAnalysis, prefix: &str) -> Result<Vec<Writ
         let file = format!("{prefix}{file}");
         let svg = render_svg(&p)?;
         write_atomic(&dir.join(&file), svg.as_bytes())?;
-        out.push(Written { file, svg, caption });
+        let chart = super::chart::Chart::from_plot(&p);
+        out.push(Written { file, chart, caption });
         Ok(())
     };
     let deg = 1f64.to_degrees();

@@ -1,18 +1,45 @@
-//! One report, two renderings: Markdown (`report.md`) and HTML (`report.html`,
-//! the same content with the SVG plots inline, so it opens in any browser).
+//! One report, two renderings: Markdown (`report.md`, figures as their SVG files) and HTML
+//! (`report.html`): the same Markdown rendered by pulldown-cmark, each figure an interactive
+//! chart ([`super::chart`]), uPlot and the page script inlined so the file opens offline.
+
+use super::chart::Chart;
+
+/// uPlot 1.6.32 (MIT, npm `uplot`), minified; see `crates/cli/assets/uplot/README.md`.
+const UPLOT_JS: &str = include_str!("../../assets/uplot/uPlot.iife.min.js");
+/// uPlot's stylesheet.
+const UPLOT_CSS: &str = include_str!("../../assets/uplot/uPlot.min.css");
+/// The page script: charts from their JSON, sortable tables.
+const REPORT_JS: &str = include_str!("../../assets/report.js");
+
+const STYLE: &str = "body{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.45;color:#222}\
+table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
+th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}figure{margin:1.5em 0}\
+figcaption{font-style:italic;color:#555}code{background:#f4f4f4;padding:0 3px}\
+.chart{min-height:380px}.readout{font:12px monospace;color:#333;min-height:1.2em}\
+th[data-dir=asc]::after{content:' ▲'}th[data-dir=desc]::after{content:' ▼'}";
+
+/// A figure: its interactive chart, its caption and (for the Markdown report) its SVG file.
+pub struct Figure {
+    /// the SVG file beside the report, if one is written
+    pub file: Option<String>,
+    /// the interactive chart of the HTML report
+    pub chart: Chart,
+    /// the caption (inline Markdown)
+    pub caption: String,
+}
 
 /// A block of the report.
 pub enum Block {
     /// a heading of level 1–3
     Heading(u8, String),
-    /// a paragraph of plain text (Markdown inline marks are kept as they are)
+    /// a paragraph (inline Markdown: `code`, **bold**, *italic*, `[links](url)`)
     Paragraph(String),
     /// a bulleted list
     List(Vec<String>),
     /// a table: header and rows
     Table(Vec<String>, Vec<Vec<String>>),
-    /// a figure: the SVG file name (beside the report), its SVG text and a caption
-    Figure { file: String, svg: String, caption: String },
+    /// a figure
+    Figure(Figure),
 }
 
 /// The report's blocks, in order.
@@ -23,39 +50,60 @@ pub struct Doc {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
-/// Inline Markdown marks used in the report: `code` and **bold**.
-fn inline_html(s: &str) -> String {
-    let e = escape(s);
+/// A table cell's text with the `|` that would end the cell escaped.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+/// The Markdown of one block (figures: the SVG if written, then the caption).
+fn block_markdown(b: &Block) -> String {
+    match b {
+        Block::Heading(l, t) => format!("{} {t}\n\n", "#".repeat(*l as usize)),
+        Block::Paragraph(t) => format!("{t}\n\n"),
+        Block::List(items) => {
+            let mut out: String = items.iter().map(|i| format!("- {i}\n")).collect();
+            out.push('\n');
+            out
+        }
+        Block::Table(h, rows) => {
+            let row = |r: &[String]| format!("| {} |\n", r.iter().map(|c| cell(c)).collect::<Vec<_>>().join(" | "));
+            let mut out = row(h);
+            out.push_str(&format!("|{}\n", " --- |".repeat(h.len())));
+            for r in rows {
+                out.push_str(&row(r));
+            }
+            out.push('\n');
+            out
+        }
+        Block::Figure(f) => match &f.file {
+            Some(file) => format!("![{}]({file})\n\n*{}*\n\n", f.chart.title, f.caption),
+            None => format!("*{}*\n\n", f.caption),
+        },
+    }
+}
+
+/// Markdown rendered to HTML (tables on).
+pub fn markdown_to_html(md: &str) -> String {
+    let parser = pulldown_cmark::Parser::new_ext(md, pulldown_cmark::Options::ENABLE_TABLES);
     let mut out = String::new();
-    let mut code = false;
-    for (i, part) in e.split('`').enumerate() {
-        if i > 0 {
-            out.push_str(if code { "</code>" } else { "<code>" });
-            code = !code;
-        }
-        if code {
-            out.push_str(part);
-        } else {
-            let mut bold = false;
-            for (j, p) in part.split("**").enumerate() {
-                if j > 0 {
-                    out.push_str(if bold { "</b>" } else { "<b>" });
-                    bold = !bold;
-                }
-                out.push_str(p);
-            }
-            if bold {
-                out.push_str("</b>");
-            }
-        }
-    }
-    if code {
-        out.push_str("</code>");
-    }
+    pulldown_cmark::html::push_html(&mut out, parser);
     out
+}
+
+/// One line of inline Markdown as HTML, without the paragraph around it.
+fn inline_html(md: &str) -> String {
+    let html = markdown_to_html(md);
+    let t = html.trim();
+    t.strip_prefix("<p>")
+        .and_then(|t| t.strip_suffix("</p>"))
+        .unwrap_or(t)
+        .to_string()
 }
 
 impl Doc {
@@ -66,80 +114,41 @@ impl Doc {
 
     /// The Markdown rendering; figures refer to their SVG files.
     pub fn to_markdown(&self) -> String {
-        let mut out = String::new();
-        for b in &self.blocks {
-            match b {
-                Block::Heading(l, t) => out.push_str(&format!("{} {t}\n\n", "#".repeat(*l as usize))),
-                Block::Paragraph(t) => out.push_str(&format!("{t}\n\n")),
-                Block::List(items) => {
-                    for i in items {
-                        out.push_str(&format!("- {i}\n"));
-                    }
-                    out.push('\n');
-                }
-                Block::Table(h, rows) => {
-                    out.push_str(&format!("| {} |\n", h.join(" | ")));
-                    out.push_str(&format!("|{}\n", " --- |".repeat(h.len())));
-                    for r in rows {
-                        out.push_str(&format!("| {} |\n", r.join(" | ")));
-                    }
-                    out.push('\n');
-                }
-                Block::Figure { file, caption, .. } => {
-                    out.push_str(&format!("![{caption}]({file})\n\n*{caption}*\n\n"))
-                }
-            }
-        }
-        out
+        self.blocks.iter().map(block_markdown).collect()
     }
 
-    /// The HTML rendering, self-contained (plots inline).
+    /// The HTML rendering: the same Markdown through pulldown-cmark, figures interactive, every
+    /// script and style inlined (no request leaves the file).
     pub fn to_html(&self, title: &str) -> String {
-        let mut out = format!(
-            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n<style>\
-             body{{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.45;color:#222}}\
-             table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:3px 8px;text-align:right}}\
-             th{{background:#f0f0f0}}td:first-child,th:first-child{{text-align:left}}figure{{margin:1.5em 0}}\
-             figcaption{{font-style:italic;color:#555}}code{{background:#f4f4f4;padding:0 3px}}</style></head><body>\n",
-            escape(title)
-        );
+        let mut body = String::new();
+        let mut pending = String::new();
+        let mut n = 0;
         for b in &self.blocks {
-            match b {
-                Block::Heading(l, t) => out.push_str(&format!("<h{l}>{}</h{l}>\n", inline_html(t))),
-                Block::Paragraph(t) => out.push_str(&format!("<p>{}</p>\n", inline_html(t))),
-                Block::List(items) => {
-                    out.push_str("<ul>\n");
-                    for i in items {
-                        out.push_str(&format!("<li>{}</li>\n", inline_html(i)));
-                    }
-                    out.push_str("</ul>\n");
-                }
-                Block::Table(h, rows) => {
-                    out.push_str("<table><tr>");
-                    for c in h {
-                        out.push_str(&format!("<th>{}</th>", inline_html(c)));
-                    }
-                    out.push_str("</tr>\n");
-                    for r in rows {
-                        out.push_str("<tr>");
-                        for c in r {
-                            out.push_str(&format!("<td>{}</td>", inline_html(c)));
-                        }
-                        out.push_str("</tr>\n");
-                    }
-                    out.push_str("</table>\n");
-                }
-                Block::Figure { svg, caption, .. } => {
-                    let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
-                    out.push_str(&format!(
-                        "<figure>{body}<figcaption>{}</figcaption></figure>\n",
-                        inline_html(caption)
-                    ));
-                }
-            }
+            let Block::Figure(f) = b else {
+                pending.push_str(&block_markdown(b));
+                continue;
+            };
+            body.push_str(&markdown_to_html(&std::mem::take(&mut pending)));
+            n += 1;
+            let svg = f.file.as_ref().map_or(String::new(), |file| {
+                format!(" (<a href=\"{0}\">{0}</a>)", escape(file))
+            });
+            body.push_str(&format!(
+                "<figure><div class=\"chart\" id=\"chart-{n}\"></div>\
+                 <script type=\"application/json\" class=\"chart-data\" data-for=\"chart-{n}\">{}</script>\
+                 <figcaption>{}{svg}</figcaption></figure>\n",
+                f.chart.to_json(),
+                inline_html(&f.caption)
+            ));
         }
-        out.push_str("</body></html>\n");
-        out
+        body.push_str(&markdown_to_html(&pending));
+        format!(
+            "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+             <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>{}</title>\n\
+             <style>{UPLOT_CSS}\n{STYLE}</style>\n<script>{UPLOT_JS}</script></head><body>\n{body}\
+             <script>{REPORT_JS}</script>\n</body></html>\n",
+            escape(title)
+        )
     }
 }
 
@@ -148,9 +157,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn markdown_and_html_carry_the_same_table() {
+    fn markdown_and_html_carry_the_same_table_and_marks() {
         let mut d = Doc::default();
         d.push(Block::Heading(2, "Table III".into()));
+        d.push(Block::Paragraph(
+            "B. S. M. Henriques, *Estimation and Control of a Quadrotor Attitude*".into(),
+        ));
         d.push(Block::Table(
             vec!["filter".into(), "std".into()],
             vec![vec!["`ekf`".into(), "2.02".into()]],
@@ -158,6 +170,20 @@ mod tests {
         let md = d.to_markdown();
         assert!(md.contains("## Table III") && md.contains("| `ekf` | 2.02 |"), "{md}");
         let html = d.to_html("r");
-        assert!(html.contains("<td><code>ekf</code></td><td>2.02</td>"), "{html}");
+        assert!(html.contains("<td><code>ekf</code></td>"), "{html}");
+        assert!(
+            html.contains("<em>Estimation and Control of a Quadrotor Attitude</em>"),
+            "italic kept"
+        );
+        assert!(!html.contains("*Estimation"), "no literal asterisks");
+    }
+
+    #[test]
+    fn the_page_requests_nothing_outside_the_file() {
+        let html = Doc::default().to_html("r");
+        for needle in ["src=\"http", "href=\"http", "<link ", "src=\"//"] {
+            assert!(!html.contains(needle), "{needle}");
+        }
+        assert!(html.contains("uPlot") && html.contains("chart-data"));
     }
 }

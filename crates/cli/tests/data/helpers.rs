@@ -210,3 +210,36 @@ pub fn ulog_without_topic(buf: &[u8], name: &str) -> Vec<u8> {
     }
     out
 }
+
+/// No panic text reached the user.
+pub fn no_panic(r: &Run) {
+    assert!(
+        !r.stderr.contains("panicked") && !r.stderr.contains("RUST_BACKTRACE"),
+        "{}",
+        r.stderr
+    );
+}
+
+/// The BROAD excerpt with its header line mapped by `header` and each data cell by
+/// `edit(row, column)` (0-based; `None` keeps it), written to `dir/name`; the path.
+pub fn broad_edit(
+    dir: &Path,
+    name: &str,
+    header: &dyn Fn(&str) -> String,
+    edit: &dyn Fn(usize, usize) -> Option<String>,
+) -> String {
+    let text = std::fs::read_to_string(data(BROAD_EXCERPT)).unwrap();
+    let mut lines = text.lines();
+    let mut out = vec![header(lines.next().unwrap())];
+    for (i, l) in lines.enumerate() {
+        let cells: Vec<String> = l
+            .split(',')
+            .enumerate()
+            .map(|(c, v)| edit(i, c).unwrap_or_else(|| v.to_string()))
+            .collect();
+        out.push(cells.join(","));
+    }
+    let p = dir.join(name);
+    std::fs::write(&p, out.join("\n") + "\n").unwrap();
+    p.to_str().unwrap().to_string()
+}

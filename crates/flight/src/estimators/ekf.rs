@@ -50,7 +50,7 @@
 //! ([`super::kalman::scalar_update`], shared with `linear-kf`).
 //!
 //! # Units of Q_k and R_k, and the sample time
-//! The paper's values are per step at its (unstated) sample rate; DESIGN.md
+//! The paper's values are per step at its (unstated) sample rate; docs/paper-gaps.md
 //! fixes 100 Hz, so `q_k` is the per-step process variance at
 //! [`Params::reference_dt`] = 0.01 s (rad² for the angles, (rad/s)² for the
 //! biases), and a step of `dt` adds `q_k · dt / reference_dt` (a random walk:
@@ -149,7 +149,7 @@ pub struct Params<T> {
     pub p0: [T; 3],
     /// Initial variance of each gyro bias ((rad/s)²), `ekf-bias` only. Default (1 °/s)² ≈ 3.05e-4.
     pub bias_p0: T,
-    /// The sample time the per-step `q_k` refer to (s). Default 0.01 (DESIGN.md: 100 Hz).
+    /// The sample time the per-step `q_k` refer to (s). Default 0.01 (docs/paper-gaps.md: 100 Hz).
     pub reference_dt: T,
     /// Gravity g0 (m/s²) that scales the accelerometer measurement. Default 9.81.
     pub gravity: T,

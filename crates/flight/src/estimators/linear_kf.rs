@@ -16,7 +16,7 @@
 //! φ gives `−g0 φ` on y; the lever-arm term `Ω̇ × r`, `r = (0, 0, −0.052)` m,
 //! gives D's rows as the paper prints them (`−0.0559 u1 + 0.0765 u3`,
 //! `0.0564 u2 − 0.0559 u4`). (The paper's C uses its `ā = S g` sign, opposite to
-//! its own D: DESIGN.md, "follow the physics".) The compass output is
+//! its own D: docs/paper-gaps.md, "follow the physics".) The compass output is
 //! `N̄_y = −sin ψ ≈ −ψ` (eq. 10): measured as `y/√(x² + y²)` of the compass
 //! (2-axis) or of the magnetometer's body x, y (3-axis).
 //!
@@ -39,7 +39,7 @@
 //! states then follow the gyro as a random walk.
 //!
 //! # Noise covariances
-//! `q_k` are per-step variances at [`Params::reference_dt`] (0.01 s; DESIGN.md's
+//! `q_k` are per-step variances at [`Params::reference_dt`] (0.01 s; docs/paper-gaps.md's
 //! 100 Hz, as the paper gives no rate) and scale as `q_k dt/reference_dt`; `r_k`
 //! are per-measurement variances. Measurements are fused as scalar updates in
 //! Joseph form (exactly the batch update: the model is linear and R diagonal),

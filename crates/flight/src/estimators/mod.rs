@@ -1,6 +1,6 @@
 //! The attitude estimators, one module each, behind one interface.
 //!
-//! Each estimator is split as in `STYLE.md`: `Params` (user tuning in physical
+//! Each estimator is split as docs/architecture.md describes: `Params` (user tuning in physical
 //! units, `Default` = the paper's tuning), coefficients derived once, and the
 //! evolving state; `reset()` returns to the state after construction, and the
 //! estimator is `Clone`, so a clone is a snapshot that continues the run exactly.

@@ -192,6 +192,9 @@ impl Noise {
     };
 }
 
+/// Truth sub-steps per sensor sample in [`Sim::step_continuous`].
+pub const TRUTH_SUBSTEPS: usize = 20;
+
 /// A rigid body driven by body rates, with an IMU: every `step` moves the truth by
 /// `Exp(ω dt)` and returns the sample at the end of the step (the fixture's convention).
 #[derive(Clone, Debug)]
@@ -235,6 +238,34 @@ impl Sim {
     pub fn step_with(&mut self, omega: Vector3<f64>, acc_ned: Vector3<f64>) -> ImuSample<f64> {
         self.q *= UnitQuaternion::from_scaled_axis(omega * self.dt);
         self.t += self.dt;
+        self.read(omega, acc_ned)
+    }
+
+    /// Move along the continuous body rate `omega(t)` (absolute time) over one step, with the
+    /// world linear acceleration `acc_ned`, and return the sample at the end of the step. The
+    /// truth integrates `q̇ = ½ q ⊗ ω(t)` by [`TRUTH_SUBSTEPS`] midpoint sub-steps, a finer step
+    /// than the filter's one `Exp(ω dt)` per sample (the truth's error is 1/400 of a single
+    /// step's), so a time-varying rate gives the filter a propagation error of its own (coning,
+    /// the rate's change within the step) instead of none by construction. The gyro reads the mean
+    /// rate over the step, as an integrating MEMS gyro does.
+    pub fn step_continuous(
+        &mut self,
+        mut omega: impl FnMut(f64) -> Vector3<f64>,
+        acc_ned: Vector3<f64>,
+    ) -> ImuSample<f64> {
+        let h = self.dt / TRUTH_SUBSTEPS as f64;
+        let mut mean = Vector3::zeros();
+        for i in 0..TRUTH_SUBSTEPS {
+            let w = omega(self.t + (i as f64 + 0.5) * h);
+            self.q *= UnitQuaternion::from_scaled_axis(w * h);
+            mean += w / TRUTH_SUBSTEPS as f64;
+        }
+        self.t += self.dt;
+        self.read(mean, acc_ned)
+    }
+
+    /// The sample of the current truth for a true body rate `omega` and world acceleration `acc_ned`.
+    fn read(&mut self, omega: Vector3<f64>, acc_ned: Vector3<f64>) -> ImuSample<f64> {
         let gyr = omega + self.bias + self.rng.vec(self.noise.gyr);
         let f_ned = acc_ned - Vector3::new(0.0, 0.0, G);
         let acc = self.q.inverse_transform_vector(&f_ned) + self.rng.vec(self.noise.acc);
@@ -270,7 +301,7 @@ impl Sim {
     }
 }
 
-/// Drive `f` for `seconds` at the body rate `omega(t)`; returns the last estimate
+/// Drive `f` for `seconds` at the body rate `omega(t)` ([`Sim::step_continuous`]); returns the last estimate
 /// and the largest error (deg) over the last `tail_s` seconds.
 pub fn drive<E: AttitudeEstimator<f64>>(
     f: &mut E,
@@ -283,8 +314,8 @@ pub fn drive<E: AttitudeEstimator<f64>>(
     let mut worst: f64 = 0.0;
     let mut last = f.estimate();
     for k in 0..steps {
-        let w = omega(sim.t);
-        let s = sim.step(w);
+        // the truth follows ω(t) within the step too (finer than the filter's propagation)
+        let s = sim.step_continuous(&mut omega, Vector3::zeros());
         last = f.update(&s);
         if (steps - k) as f64 * sim.dt <= tail_s + 1e-9 {
             worst = worst.max(error_deg(&last.q_body_to_world, &sim.q));

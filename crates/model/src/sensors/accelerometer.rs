@@ -1,4 +1,4 @@
-//! Accelerometer model, paper eq. (8), in the specific-force convention of DESIGN.md.
+//! Accelerometer model, paper eq. (8), in the specific-force convention of docs/conventions.md.
 //!
 //! The sensor sits at `r` from the centre of mass (paper: (0, 0, −5.2 cm), body).
 //! It reads the specific force of its own point, body frame:

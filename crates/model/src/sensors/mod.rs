@@ -36,7 +36,7 @@ pub struct SensorConfig {
 }
 
 impl Default for SensorConfig {
-    /// Noise on, 100 Hz (DESIGN.md).
+    /// Noise on, 100 Hz (docs/paper-gaps.md).
     fn default() -> Self {
         SensorConfig {
             noise: true,

@@ -3,7 +3,7 @@
 //!
 //! A continuous white noise of (two-sided, as the paper measures it) power
 //! spectral density `N` sampled at `fs` has discrete variance `N · fs`
-//! (DESIGN.md). Streams: `ChaCha20Rng::seed_from_u64(seed)` then
+//! (docs/conventions.md). Streams: `ChaCha20Rng::seed_from_u64(seed)` then
 //! `set_stream(trial · 16 + sensor)`, so the same `(seed, trial)` gives the same
 //! bytes on every platform and rand version that keeps ChaCha20.
 

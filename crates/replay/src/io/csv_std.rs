@@ -95,6 +95,19 @@ pub fn parse_bytes(bytes: &[u8], frame: Frame, path: &Path) -> Result<Recording>
     let pwm = group(&header, PWM, false)?;
     let movement = header.iter().position(|h| h == "movement");
     let width = header.len();
+    // A column named twice: the first is read, and a warning names both.
+    let mut duplicates = Vec::new();
+    for (j, h) in header.iter().enumerate() {
+        if let Some(first) = header[..j].iter().position(|x| x == h && !h.is_empty()) {
+            duplicates.push(format!(
+                "warning: line 1: column {} ({h}) repeats column {}: column {} is read, column {} ignored",
+                j + 1,
+                first + 1,
+                first + 1,
+                j + 1
+            ));
+        }
+    }
 
     let mut t_s = Vec::new();
     let mut raw = Vec::new();
@@ -178,7 +191,7 @@ pub fn parse_bytes(bytes: &[u8], frame: Frame, path: &Path) -> Result<Recording>
     }
     let dt = steps_from_times(&t_s);
     let (samples, note) = to_project_convention(frame, &raw, &dt, &mut reference);
-    let notes = note.into_iter().collect();
+    let notes = note.into_iter().chain(duplicates).collect();
     let beside_ulog = path
         .with_extension("")
         .to_str()

@@ -22,8 +22,9 @@
 //!
 //! Why the crate: it is maintained, pure Rust (only `thiserror`), builds with this toolchain, and
 //! is fuzzed upstream. Its one fragile spot, an FMT record declaring a length below its 3-byte
-//! header (`msg_len - 3` underflows), is guarded by catching a panic into an error, as the ULog
-//! reader does.
+//! header (`msg_len - 3` underflows: a panic, found by `fuzz/`), is refused before the crate sees
+//! the file (`check_formats`, as the ULog reader checks its records), and any other panic inside
+//! the crate is caught into an error.
 
 use super::frames::resample_reference;
 use super::{
@@ -46,8 +47,48 @@ struct Messages {
     whole_end: usize,
 }
 
+/// The FMT message's type byte and its length (header included), as every DataFlash log has it.
+const FMT_TYPE: u8 = 128;
+const FMT_LEN: u8 = 89;
+
+/// Walk the messages from the first byte by their formats' lengths before the crate sees the
+/// file, so that what would make it panic (an FMT record declaring a length below the 3-byte
+/// header: its `msg_len - 3` underflows) is refused naming the byte, and no panic text is
+/// printed. The messages must lie back to back (the rule `parse` checks again on the crate's
+/// messages): bytes that are not a message, or a type without a format, are an error naming the
+/// byte; the walk ends at a message the file ends inside (a truncated log).
+fn check_formats(bytes: &[u8]) -> Result<()> {
+    let mut lengths: BTreeMap<u8, u8> = BTreeMap::from([(FMT_TYPE, FMT_LEN)]);
+    let mut pos = 0usize;
+    while pos + 3 <= bytes.len() {
+        if bytes[pos..pos + 2] != HEADER {
+            bail!(
+                "DataFlash log is corrupted at byte {pos}: no message header (A3 95) starts there (the bytes up to the next message header are not a message)"
+            );
+        }
+        let t = bytes[pos + 2];
+        let Some(&len) = lengths.get(&t) else {
+            bail!("DataFlash log is corrupted at byte {pos}: message type {t} has no FMT record before it");
+        };
+        if t == FMT_TYPE {
+            let (Some(&def_type), Some(&def_len)) = (bytes.get(pos + 3), bytes.get(pos + 4)) else {
+                return Ok(());
+            };
+            if def_len < 3 {
+                bail!(
+                    "DataFlash log is corrupted at byte {pos}: its FMT record gives message type {def_type} a length of {def_len} bytes, less than the 3-byte header"
+                );
+            }
+            lengths.insert(def_type, def_len);
+        }
+        pos += usize::from(len);
+    }
+    Ok(())
+}
+
 /// Parse every message, and check they cover the file from its first byte.
 fn parse(bytes: &[u8]) -> Result<Messages> {
+    check_formats(bytes)?;
     let owned = bytes.to_vec();
     let walk = std::panic::catch_unwind(move || -> Result<(Vec<Entry>, Vec<usize>)> {
         let mut reader = Reader::new(std::io::Cursor::new(owned));

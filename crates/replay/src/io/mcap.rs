@@ -171,12 +171,50 @@ fn record_length_limit(file_len: usize) -> usize {
     file_len.saturating_mul(64).max(256 << 20)
 }
 
+/// The summary section, read by the sans-io reader with the file's size and the record length
+/// limit; `None` when the file has none or it is unreadable (the linear read then decides).
+fn read_summary(bytes: &[u8]) -> Option<mcap::Summary> {
+    use mcap::sans_io::{SummaryReadEvent, SummaryReader, SummaryReaderOptions};
+    let options = SummaryReaderOptions::default()
+        .with_file_size(bytes.len() as u64)
+        .with_record_length_limit(record_length_limit(bytes.len()));
+    let mut reader = SummaryReader::new_with_options(options);
+    let mut pos: usize = 0;
+    while let Some(event) = reader.next_event() {
+        match event.ok()? {
+            SummaryReadEvent::ReadRequest(n) => {
+                let rest = bytes.get(pos..).unwrap_or(&[]);
+                let k = n.min(rest.len());
+                reader.insert(k).copy_from_slice(&rest[..k]);
+                reader.notify_read(k);
+                pos += k;
+            }
+            SummaryReadEvent::SeekRequest(to) => {
+                pos = match to {
+                    std::io::SeekFrom::Start(p) => usize::try_from(p).ok()?,
+                    std::io::SeekFrom::End(d) => usize::try_from(bytes.len() as i64 + d).ok()?,
+                    std::io::SeekFrom::Current(d) => usize::try_from(pos as i64 + d).ok()?,
+                };
+                if pos > bytes.len() {
+                    // a footer pointing past the file's end: the reader would ask for the same
+                    // seek for ever if told it landed elsewhere (found by the mcap fuzz target)
+                    return None;
+                }
+                reader.notify_seeked(pos as u64);
+            }
+        }
+    }
+    reader.finish()
+}
+
 /// Every channel's messages by topic. The mcap crate walks the records (decompressing chunks and
 /// checking their CRCs before use); a structural error stops the read.
 fn read_channels(bytes: &[u8]) -> Result<BTreeMap<String, Channel>> {
     let mut channels: BTreeMap<String, Channel> = BTreeMap::new();
     // Channels declared in the summary but without messages still count as topics of the bag.
-    if let Ok(Some(summary)) = mcap::Summary::read(bytes) {
+    // (read with the record length limit: `mcap::Summary::read` sets none, and a corrupted length
+    // in the summary section then asks for gigabytes, an abort rather than an error)
+    if let Some(summary) = read_summary(bytes) {
         for c in summary.channels.values() {
             channels.entry(c.topic.clone()).or_insert_with(|| Channel {
                 schema: c.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default(),

@@ -16,6 +16,7 @@
 //! `NN_disturbed_…_std.csv`) or lying beside BROAD's `trials.json` ([`detect_frame`]).
 //! An HDF5 file is BROAD's, so ENU unless `--frame` says otherwise.
 
+pub mod checks;
 pub mod csv_std;
 pub mod dataflash;
 pub mod frames;
@@ -134,6 +135,8 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Recording> {
     let mut rec = rec;
     rec.screen_implausible()
         .with_context(|| format!("in {}", path.display()))?;
+    let guessed = opts.frame.is_none() && matches!(format, Format::Csv | Format::Hdf5);
+    checks::check(&mut rec, guessed).with_context(|| format!("in {}", path.display()))?;
     Ok(rec)
 }
 
@@ -175,6 +178,8 @@ pub fn load_bytes(bytes: Vec<u8>, name: &Path, opts: LoadOptions) -> Result<Reco
     let mut rec = rec;
     rec.screen_implausible()
         .with_context(|| format!("in {}", name.display()))?;
+    let guessed = opts.frame.is_none() && matches!(format, Format::Csv | Format::Hdf5);
+    checks::check(&mut rec, guessed).with_context(|| format!("in {}", name.display()))?;
     Ok(rec)
 }
 

@@ -125,21 +125,34 @@ fn align_reference(
     samples: &[ImuSample<f64>],
     reference: &mut [Option<UnitQuaternion<f64>>],
 ) -> Result<String> {
-    let t0 = t_s[0];
-    let rest_end = t_s
-        .iter()
-        .zip(samples)
-        .position(|(&t, s)| t - t0 > REST_MAX_S || s.gyr_body.norm() >= REST_GYR_MAX)
-        .unwrap_or(t_s.len());
-    let rest_s = if rest_end == 0 { 0.0 } else { t_s[rest_end - 1] - t0 };
-    if rest_s < REST_MIN_S {
+    // The rest starts at the first sample whose gyro, accelerometer and magnetometer are all
+    // usable (finite and within the plausibility rule): NaN or corrupted first rows must not
+    // make the offsets NaN. Within the rest, only usable samples enter the means.
+    let usable = |s: &ImuSample<f64>| {
+        let ok = |v: &Vector3<f64>, max: f64| v.iter().all(|x| x.is_finite() && x.abs() <= max);
+        let mag_ok = matches!(s.mag, MagReading::Mag3(m) if m.iter().all(|x| x.is_finite()));
+        ok(&s.gyr_body, crate::recording::MAX_GYRO_RAD_S) && ok(&s.acc_body, crate::recording::MAX_ACC_M_S2) && mag_ok
+    };
+    let start = samples.iter().position(usable).ok_or_else(|| {
+        anyhow::anyhow!("cannot align the reference: no sample has a finite gyro, accelerometer and magnetometer")
+    })?;
+    let t0 = t_s[start];
+    let rest_end = start
+        + t_s[start..]
+            .iter()
+            .zip(&samples[start..])
+            .position(|(&t, s)| t - t0 > REST_MAX_S || s.gyr_body.norm() >= REST_GYR_MAX)
+            .unwrap_or(t_s.len() - start);
+    let rest: Vec<&ImuSample<f64>> = samples[start..rest_end].iter().filter(|s| usable(s)).collect();
+    let rest_s = if rest_end == start { 0.0 } else { t_s[rest_end - 1] - t0 };
+    if rest_s < REST_MIN_S || rest.len() < 2 {
         bail!(
-            "cannot align the reference: the first {rest_s:.2} s are at rest (|gyr| < {REST_GYR_MAX} rad/s), need {REST_MIN_S} s"
+            "cannot align the reference: the {rest_s:.2} s from t = {t0} s (the first usable sample) are at rest (|gyr| < {REST_GYR_MAX} rad/s), need {REST_MIN_S} s"
         );
     }
-    let n = rest_end as f64;
-    let acc = samples[..rest_end].iter().map(|s| s.acc_body).sum::<Vector3<f64>>() / n;
-    let mag = samples[..rest_end]
+    let n = rest.len() as f64;
+    let acc = rest.iter().map(|s| s.acc_body).sum::<Vector3<f64>>() / n;
+    let mag = rest
         .iter()
         .map(|s| match s.mag {
             MagReading::Mag3(m) => m,
@@ -149,8 +162,9 @@ fn align_reference(
         / n;
     let q_sensors = hoverlab_flight::calibration::attitude_from_acc_mag(&acc, &MagReading::Mag3(mag))
         .map(|(q, _)| q)
+        .filter(|q| q.coords.iter().all(|c| c.is_finite()))
         .ok_or_else(|| anyhow::anyhow!("cannot align the reference: no usable accelerometer in the rest phase"))?;
-    let refs: Vec<UnitQuaternion<f64>> = reference[..rest_end].iter().flatten().copied().collect();
+    let refs: Vec<UnitQuaternion<f64>> = reference[start..rest_end].iter().flatten().copied().collect();
     let q_ref = mean_attitude(&refs)
         .ok_or_else(|| anyhow::anyhow!("cannot align the reference: no reference in the rest phase"))?;
     // q_NS = q_NW ⊗ q_WB ⊗ q_BS with q_WB ≈ q_ref at rest: split the constant offset into a heading
@@ -162,6 +176,9 @@ fn align_reference(
         *q = q_nw * *q * q_bs;
     }
     let tilt = q_bs.angle();
+    if !tilt.is_finite() || !q_nw.coords.iter().all(|c| c.is_finite()) {
+        bail!("cannot align the reference: the offsets over the rest are not finite");
+    }
     Ok(format!(
         "reference aligned to magnetic NED over the rest {:.2}–{:.2} s: heading offset {:.1}° (world), tilt offset {:.2}° (sensor vs Vicon body) removed",
         t0,
@@ -224,6 +241,32 @@ mod tests {
         let m_ned = q * m;
         assert!(m_ned.y.abs() < 1e-9 && m_ned.x > 0.0, "{m_ned}");
         assert!(r.notes[1].contains("heading offset"), "{:?}", r.notes);
+    }
+
+    #[test]
+    fn nan_first_rows_leave_the_offsets_finite() {
+        // The first 30 rows' sensors NaN: the rest starts at the first usable row.
+        let mut s = String::from(HEAD);
+        for (k, line) in rest_file(30.0).lines().skip(2).enumerate() {
+            let mut f: Vec<String> = line.split(';').map(String::from).collect();
+            if k < 30 {
+                for c in f.iter_mut().take(14).skip(5) {
+                    *c = "NaN".into();
+                }
+            }
+            s.push_str(&f.join(";"));
+            s.push('\n');
+        }
+        let r = parse(&s, Path::new("TStick.csv")).unwrap();
+        assert!(!r.notes[1].contains("NaN"), "{:?}", r.notes);
+        let q = r.reference[50].unwrap();
+        let f = q * r.samples[50].acc_body;
+        assert!((f - Vector3::new(0.0, 0.0, -9.8)).norm() < 1e-9, "{f}");
+        // All rows NaN: an error, not NaN offsets.
+        let nan: String = s.lines().take(2).map(|l| format!("{l}\n")).collect::<String>()
+            + &s.lines().skip(2).take(30).map(|l| format!("{l}\n")).collect::<String>();
+        let e = parse(&nan, Path::new("TStick.csv")).unwrap_err().to_string();
+        assert!(e.contains("cannot align the reference"), "{e}");
     }
 
     #[test]

@@ -187,7 +187,15 @@ fn read_quietly(path: String) -> Result<px4_ulog::full_parser::ParsedData> {
     IN_PARSER.with(|f| f.set(false));
     parsed
         .map_err(|_| anyhow!("the ULog parser failed on this file (corrupted?)"))?
-        .map_err(|e| anyhow!("not a readable ULog: {e}"))
+        .map_err(|e| anyhow!("not a readable ULog: {}", parser_reason(&e.to_string())))
+}
+
+/// px4-ulog wraps its parse error in an `io::Error` with Rust debug text
+/// (`err: UlogParseError { error_type: …, description: "…" }`): only the description reaches users.
+fn parser_reason(text: &str) -> String {
+    text.split_once("description: \"")
+        .and_then(|(_, rest)| rest.rsplit_once('"'))
+        .map_or_else(|| text.to_string(), |(d, _)| d.replace("\\\"", "\""))
 }
 
 /// Parse the log: a complete one, or a truncated one up to its last whole record (with a note

@@ -124,6 +124,14 @@ pub fn acc_model<T: Float>(q: &UnitQuaternion<T>, e1: &Vector3<T>, e2: &Vector3<
     Vector2::new(e1.dot(&h), e2.dot(&h))
 }
 
+/// The tangent basis `(e₁, e₂)` of the predicted specific force `ĥ = −R̂ᵀ e_D` that
+/// [`Mekf::fuse_acc`] projects on: `e₁ = R̂ᵀ e_N`, `e₂ = −R̂ᵀ e_E`, the first two rows of
+/// `R̂ = r_bw` (body to world; orthonormal at every attitude, `e₂ = ĥ × e₁`). Its rows
+/// `H_θ` are [`acc_jacobian`] of this basis.
+pub(super) fn acc_basis<T: Float>(r_bw: &Matrix3<T>) -> (Vector3<T>, Vector3<T>) {
+    (r_bw.row(0).transpose(), -r_bw.row(1).transpose())
+}
+
 impl<T: Float> Mekf<T> {
     /// The accelerometer update (module docs); returns whether it was fused.
     pub(super) fn fuse_acc(&mut self, acc: &Vector3<T>, r_bw: &Matrix3<T>, dt: T, rows: &mut Rows<T>) -> bool {
@@ -200,8 +208,7 @@ impl<T: Float> Mekf<T> {
         }
         // the tangent basis of ĥ = −R̂ᵀ e_D in the world's horizontal axes: e₁ = R̂ᵀ e_N and
         // −e₂ = R̂ᵀ e_E are the first two rows of R̂ (orthonormal at every attitude); H_θ = [−e₂ᵀ; e₁ᵀ]
-        let e1 = r_bw.row(0).transpose();
-        let e2 = -r_bw.row(1).transpose();
+        let (e1, e2) = acc_basis(r_bw);
         // the accelerometer's white noise: the parameter's, or more as measured (vibration)
         let r0 = self
             .state
@@ -258,8 +265,59 @@ impl<T: Float> Mekf<T> {
             return false;
         }
         let y = v_h * inv_v2.sqrt();
-        rows.push(-e2, y.x, r);
-        rows.push(e1, y.y, r);
+        let h = acc_jacobian(&e1, &e2);
+        rows.push(h.row(0).transpose(), y.x, r);
+        rows.push(h.row(1).transpose(), y.y, r);
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// Attitudes over the whole sphere, inverted ones included.
+    fn attitudes() -> impl Iterator<Item = UnitQuaternion<f64>> {
+        (0..7).flat_map(|i| {
+            (0..7).flat_map(move |j| {
+                (0..5).map(move |k| {
+                    UnitQuaternion::from_euler_angles(
+                        -3.0 + 0.9 * i as f64,
+                        -1.5 + 0.47 * j as f64,
+                        -3.1 + 1.4 * k as f64,
+                    )
+                })
+            })
+        })
+    }
+
+    /// The rows `fuse_acc` fuses (the basis it builds and [`acc_jacobian`] of it) are the
+    /// derivative of the model it predicts, `(e₁·h, e₂·h)` with `h = −R(q ⊗ Exp(δθ))ᵀ e_D`,
+    /// by central finite differences (step 1e-6: truncation ≈ 1e-12, rounding ≈ 1e-10); and
+    /// the basis spans the plane normal to `ĥ` with `e₂ = ĥ × e₁`.
+    #[test]
+    fn fused_accelerometer_rows_match_finite_differences() {
+        const H: f64 = 1e-6;
+        for q in attitudes() {
+            let r_bw = q.to_rotation_matrix().into_inner();
+            let (e1, e2) = acc_basis(&r_bw);
+            let h = specific_force_direction(&q);
+            assert!(e1.dot(&h).abs() < 1e-12 && e2.dot(&h).abs() < 1e-12 && e1.dot(&e2).abs() < 1e-12);
+            assert!((h.cross(&e1) - e2).amax() < 1e-12, "e₂ = ĥ × e₁ at {q:?}");
+            let jac = acc_jacobian(&e1, &e2);
+            for j in 0..3 {
+                let mut d = Vector3::zeros();
+                d[j] = H;
+                let fp = acc_model(&(q * UnitQuaternion::from_scaled_axis(d)), &e1, &e2);
+                let fm = acc_model(&(q * UnitQuaternion::from_scaled_axis(-d)), &e1, &e2);
+                let col = (fp - fm) / (2.0 * H);
+                assert!(
+                    (col - jac.column(j)).amax() < 1e-7,
+                    "column {j} at {q:?}: fd {col} vs {}",
+                    jac.column(j)
+                );
+            }
+        }
     }
 }

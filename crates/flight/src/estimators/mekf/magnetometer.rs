@@ -186,6 +186,15 @@ pub(super) fn compass_jacobian_of_north<T: Float>(n: &Vector3<T>) -> Vector3<T> 
     Vector3::new(n.x * n.z / h2, n.y * n.z / h2, -T::one())
 }
 
+/// The heading row `H_θ = (∂α/∂φ) R̂` that [`Mekf::fuse_mag3`] fuses for the field `w = R̂ m`
+/// in the world frame (`R̂ = r_bw`, body to world), with `∂α/∂φ = (−w_z w_x/n, −w_z w_y/n, 1)`,
+/// and `1/n`, `n = w_x² + w_y²`: [`mag_heading_jacobian`] from the rotation matrix.
+pub(super) fn mag_heading_row<T: Float>(w: &Vector3<T>, r_bw: &Matrix3<T>) -> (Vector3<T>, T) {
+    let inv_n = T::one() / (w.x * w.x + w.y * w.y);
+    let g_world = Vector3::new(-w.z * w.x * inv_n, -w.z * w.y * inv_n, T::one());
+    (r_bw.transpose() * g_world, inv_n)
+}
+
 impl<T: Float> Mekf<T> {
     /// The 3-axis magnetometer update (module docs); returns whether it was fused.
     pub(super) fn fuse_mag3(
@@ -221,9 +230,7 @@ impl<T: Float> Mekf<T> {
         let (rc, rs) = (st.mag.heading_cos, st.mag.heading_sin);
         let y = atan2_near_zero(w.x * rs - w.y * rc, w.x * rc + w.y * rs);
         // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
-        let inv_n = T::one() / n;
-        let g_world = Vector3::new(-w.z * w.x * inv_n, -w.z * w.y * inv_n, T::one());
-        let h = r_bw.transpose() * g_world;
+        let (h, inv_n) = mag_heading_row(&w, r_bw);
         let ts = self.params.mag_timing_std;
         let r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
         // innovation gate: a field that passes the norm and dip tests but disagrees with the
@@ -359,5 +366,60 @@ impl<T: Float> Mekf<T> {
         let r = st.dtc.compass_r;
         rows.push(h, innovation, r);
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::UnitQuaternion;
+
+    /// The row `fuse_mag3` fuses is the derivative of the heading `α(R(q ⊗ Exp(δθ)) m)` it
+    /// predicts, by central finite differences, tilt part included (step 1e-6), at attitudes over
+    /// the whole sphere and fields of several dips.
+    #[test]
+    fn fused_magnetometer_row_matches_finite_differences() {
+        const H: f64 = 1e-6;
+        let fields = [
+            Vector3::new(0.4, 0.05, 0.9),
+            Vector3::new(-0.2, 0.6, -0.3),
+            Vector3::new(0.7, -0.5, 0.1),
+        ];
+        let mut checked = 0;
+        for i in 0..7 {
+            for j in 0..7 {
+                for k in 0..5 {
+                    let q = UnitQuaternion::from_euler_angles(
+                        -3.0 + 0.9 * i as f64,
+                        -1.5 + 0.47 * j as f64,
+                        -3.1 + 1.4 * k as f64,
+                    );
+                    let r_bw = q.to_rotation_matrix().into_inner();
+                    for m in &fields {
+                        let w = r_bw * m;
+                        let n = w.x * w.x + w.y * w.y;
+                        if n < 0.05 * w.norm_squared() {
+                            continue;
+                        }
+                        let (row, inv_n) = mag_heading_row(&w, &r_bw);
+                        assert!((inv_n * n - 1.0).abs() < 1e-12);
+                        for a in 0..3 {
+                            let mut d = Vector3::zeros();
+                            d[a] = H;
+                            let fp = mag_heading(&(q * UnitQuaternion::from_scaled_axis(d)), m);
+                            let fm = mag_heading(&(q * UnitQuaternion::from_scaled_axis(-d)), m);
+                            let fd = crate::attitude::wrap_pi(fp - fm) / (2.0 * H);
+                            assert!(
+                                (fd - row[a]).abs() < 1e-6,
+                                "component {a} at {q:?}, m {m}: fd {fd} vs {}",
+                                row[a]
+                            );
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert!(checked > 400, "only {checked} cases had a horizontal field");
     }
 }

@@ -181,6 +181,22 @@
 //!   `ω_m = b + n_g` (`H = [0, I]`), which learns the bias on all three axes,
 //!   heading included, even without a magnetometer.
 //!
+//! # Fusion rate
+//! An IMU faster than [`Params::fusion_period`] (default 10 ms, 100 Hz) is down-sampled before
+//! the Kalman steps, as PX4 EKF2 and ArduPilot's EKF3 do: the bias-corrected gyro steps of an
+//! interval are composed exactly into one rotation `ΔR` (eq. (3) one step at a time), the
+//! accelerometer and 3-axis magnetometer readings are averaged after turning each into the
+//! interval's first body frame, and one sample of the interval's length `T` — rate `Log(ΔR)/T`,
+//! readings turned into the frame at the interval's end — goes through propagation and the
+//! updates. Between fusions the output is the last fused attitude turned by the gyro since
+//! (`q ⊗ ΔR`), with the last fusion's `P` and flags. The noise meters see every raw sample. All
+//! noise is given as densities, so the average's variance (`PSD/T`) is what the updates use; the
+//! attitude error's own time constants are a second and more, so a 100 Hz fusion loses nothing
+//! the filter could use, and every term of `R` that does not shrink with `dt` (the magnetometer's
+//! timing term, the innovation-consistency inflation) counts the same whatever the IMU's rate.
+//! An interval of one sample (a 100 Hz IMU) fuses that sample unchanged, to the bit. The
+//! per-sample cost falls with the rate: on BROAD's 286 Hz, three samples make a fusion.
+//!
 //! # Start-up
 //! On the first sample with a usable accelerometer the attitude is set by TRIAD
 //! (accelerometer + magnetometer/compass, [`crate::calibration::attitude_from_acc_mag`])
@@ -214,6 +230,7 @@ use crate::types::{
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
 mod accelerometer;
+mod downsample;
 mod fusion;
 mod mag_delay;
 mod magnetometer;
@@ -227,6 +244,7 @@ pub use accelerometer::{
     ACC_MOTION_RATIO, ACC_MOTION_TIME, ACC_NIS_NOMINAL, ACC_NIS_SAMPLE_MAX, NOISE_METER_TIME, acc_jacobian, acc_model,
     specific_force_direction, tangent_basis,
 };
+use downsample::Downsample;
 pub use fusion::{ATT_VAR_MAX, ATT_VAR_MIN, BIAS_VAR_MAX, BIAS_VAR_MIN};
 use fusion::{Rows, condition_covariance, fuse_batch, fuse_heading, fuse_rows, mul3, mul3_bt, mul3v};
 use mag_delay::MagDelay;
@@ -242,6 +260,11 @@ pub use params::Params;
 use params::{Coefficients, DtCache};
 pub use propagation::{EXP_SERIES_HALF_ANGLE, SERIES_ANGLE, error_transition, exp_rotation};
 pub use rest::RestDetector;
+
+/// A fusion runs once the gathered samples span this fraction of [`Params::fusion_period`]
+/// (so that a sample period just below the fusion period, as 100 Hz timestamps that jitter,
+/// still fuses every sample).
+pub const FUSION_PERIOD_FILL: f64 = 0.9;
 
 /// First index of the attitude error δθ (body rotation vector, rad) in the error state.
 pub const ATT: usize = 0;
@@ -292,6 +315,8 @@ struct State<T: Float> {
     dtc: DtCache<T>,
     mag: MagReference<T>,
     rest: RestDetector<T>,
+    /// the samples gathered since the last fusion
+    down: Downsample<T>,
     flags: EstimateFlags,
     health: Health,
 }
@@ -384,6 +409,7 @@ impl<T: Float> Mekf<T> {
             dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
             rest: RestDetector::new(),
+            down: Downsample::new(),
             flags: EstimateFlags::default(),
             health: Health::default(),
         }
@@ -430,11 +456,13 @@ impl<T: Float> Mekf<T> {
     fn output(&self) -> AttitudeEstimate<T> {
         let st = &self.state;
         let p = &st.p;
+        // between fusions, the attitude turned by the gyro since the last one
+        let q = if st.down.n == 0 { st.q } else { st.q * st.down.dq };
         let heading_observable = st.mag.ever_fused
             && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
         AttitudeEstimate {
-            q_body_to_world: st.q,
-            euler: euler_zyx(&st.q),
+            q_body_to_world: q,
+            euler: euler_zyx(&q),
             gyro_bias: Some(st.bias),
             attitude_std: Some(Vector3::new(
                 p[(ATT, ATT)].sqrt(),
@@ -455,14 +483,9 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
 
     fn update(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
         let mut flags = EstimateFlags::default();
-        let dt = sample.dt;
         let gyr_ok = usable_gyro_step(sample);
         let acc_ok = usable_vector(&sample.acc_body);
-        let mag_valid = match sample.mag {
-            MagReading::None => None,
-            MagReading::Compass2 { x, y } => Some(x.is_finite() && y.is_finite() && x * x + y * y > c(1e-20)),
-            MagReading::Mag3(m) => Some(usable_vector(&m)),
-        };
+        let mag_valid = mag_usable(&sample.mag);
         if !acc_ok {
             self.state.health.skipped_acc += 1;
         }
@@ -485,18 +508,69 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
             self.state.flags = flags;
             return self.output();
         }
+        // the white-noise meters see every sample
+        self.state.gyr_noise.push(&sample.gyr_body, sample.dt);
+        if acc_ok {
+            self.state.acc_noise.push(&sample.acc_body, sample.dt);
+        }
+        let bias = self.state.bias;
+        self.state.down.push(sample, &bias, acc_ok, mag_valid == Some(true));
+        if self.state.down.t < self.params.fusion_period * c::<T>(FUSION_PERIOD_FILL) {
+            // between fusions the attitude follows the gyro; flags and P are the last fusion's
+            return self.output();
+        }
+        let fused = self.state.down.take(&bias);
+        self.fuse(&fused)
+    }
 
+    fn estimate(&self) -> AttitudeEstimate<T> {
+        self.output()
+    }
+
+    fn initialize(&mut self, q_body_to_world: UnitQuaternion<T>, gyro_bias: Vector3<T>) {
+        let health = self.state.health;
+        self.state = Self::initial_state(&self.params, q_body_to_world, gyro_bias, true);
+        self.state.health = health;
+    }
+
+    fn reset(&mut self) {
+        self.state = Self::initial_state(&self.params, UnitQuaternion::identity(), Vector3::zeros(), false);
+    }
+
+    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        Some(AttitudeCovariance::BodyRotation(
+            self.state.p.fixed_view::<3, 3>(ATT, ATT).into_owned(),
+        ))
+    }
+    fn health(&self) -> Health {
+        self.state.health
+    }
+}
+
+/// `Some(usable)` for a reading, `None` when the sample has none.
+fn mag_usable<T: Float>(mag: &MagReading<T>) -> Option<bool> {
+    match *mag {
+        MagReading::None => None,
+        MagReading::Compass2 { x, y } => Some(x.is_finite() && y.is_finite() && x * x + y * y > c(1e-20)),
+        MagReading::Mag3(m) => Some(usable_vector(&m)),
+    }
+}
+
+impl<T: Float> Mekf<T> {
+    /// One fusion step on a sample of the fusion interval (a raw sample, or the interval's
+    /// down-sampled one): propagation, the accelerometer and magnetometer updates, rest.
+    fn fuse(&mut self, sample: &ImuSample<T>) -> AttitudeEstimate<T> {
+        let mut flags = EstimateFlags::default();
+        let dt = sample.dt;
+        let acc_ok = usable_vector(&sample.acc_body);
+        let mag_valid = mag_usable(&sample.mag);
         self.state.dtc.refresh(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
-        self.state.gyr_noise.push(&sample.gyr_body, dt);
         self.propagate(&omega, dt);
 
         let mut dx = Vector6::zeros();
         let mut rows = Rows::new();
         let r_bw = self.state.q.to_rotation_matrix().into_inner();
-        if acc_ok {
-            self.state.acc_noise.push(&sample.acc_body, dt);
-        }
         let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
         flags.acc_rejected = !acc_fused;
 
@@ -545,28 +619,5 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         self.apply_correction(&dx, &r_bw);
         self.state.flags = flags;
         self.output()
-    }
-
-    fn estimate(&self) -> AttitudeEstimate<T> {
-        self.output()
-    }
-
-    fn initialize(&mut self, q_body_to_world: UnitQuaternion<T>, gyro_bias: Vector3<T>) {
-        let health = self.state.health;
-        self.state = Self::initial_state(&self.params, q_body_to_world, gyro_bias, true);
-        self.state.health = health;
-    }
-
-    fn reset(&mut self) {
-        self.state = Self::initial_state(&self.params, UnitQuaternion::identity(), Vector3::zeros(), false);
-    }
-
-    fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
-        Some(AttitudeCovariance::BodyRotation(
-            self.state.p.fixed_view::<3, 3>(ATT, ATT).into_owned(),
-        ))
-    }
-    fn health(&self) -> Health {
-        self.state.health
     }
 }

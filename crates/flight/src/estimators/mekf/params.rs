@@ -20,7 +20,7 @@ pub struct Params<T> {
     pub gyr_scale_error: T,
     /// Gyro bias random walk σ_b (rad/s/√s). Default 1e-4.
     pub gyr_bias_random_walk: T,
-    /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, DESIGN.md).
+    /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, docs/vehicle.md).
     pub gyr_bias_init_std: T,
     /// Initial attitude std per axis after TRIAD or [`AttitudeEstimator::initialize`] (rad). Default 0.0873 (5°).
     pub attitude_init_std: T,
@@ -118,6 +118,12 @@ pub struct Params<T> {
     /// Std of the true rate allowed at rest, added to the gyro noise of the
     /// zero-rate pseudo-measurement (rad/s). Default 0.002.
     pub rest_rate_std: T,
+    /// Shortest interval between two fusions (s): the samples of a faster IMU are down-sampled
+    /// to it (module docs, "Fusion rate"); 0 fuses every sample. Default 0.01 (100 Hz, the
+    /// paper's loop rate): the attitude error's own time constants (tilt, heading) are a second
+    /// and more, so fusing a 10 ms average instead of each sample loses nothing the filter could
+    /// use, while a 1 kHz IMU costs a tenth of the updates.
+    pub fusion_period: T,
 }
 
 impl<T: Float> Default for Params<T> {
@@ -156,6 +162,7 @@ impl<T: Float> Default for Params<T> {
             rest_acc_std: c(0.2),
             rest_rate_max: c(2f64.to_radians()),
             rest_rate_std: c(0.002),
+            fusion_period: c(0.01),
         }
     }
 }

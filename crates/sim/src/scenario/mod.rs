@@ -31,10 +31,25 @@
 //! z_m = -1.0
 //! ```
 
+mod aids;
+mod barometer;
+mod error;
+mod integral;
+mod position;
+mod sections;
+mod setpoint;
+
+pub use barometer::BarometerConfig;
+pub use error::ScenarioError;
+pub(crate) use error::invalid;
+pub use integral::{AntiWindupChoice, IntegralConfig, MixerChoice};
+pub use position::{MAX_POSITION_DELAY_S, PositionConfig, PositionKind};
+pub use sections::*;
+pub use setpoint::Setpoint;
+
 use hoverlab_flight::estimators::FilterKind;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
-use thiserror::Error;
 
 /// One closed-loop run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,9 +94,24 @@ pub struct Scenario {
     /// The limits that decide the run's outcome (`crate::outcome`).
     #[serde(default)]
     pub limits: LimitsConfig,
+    /// Wind, turbulence and gusts (`crate::disturbance`); none by default.
+    #[serde(default)]
+    pub disturbance: crate::disturbance::DisturbanceConfig,
+    /// Parameter spreads of the true vehicle and battery sag (`crate::uncertainty`); none by default.
+    #[serde(default)]
+    pub uncertainty: crate::uncertainty::UncertaintyConfig,
     /// Timed set-points; each holds until the next, and a field left out keeps its previous value.
     #[serde(default)]
     pub reference: Vec<Setpoint>,
+    /// The LQI in place of the DLQR (`[integral]`, [`IntegralConfig`]); off when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integral: Option<IntegralConfig>,
+    /// A barometer and the vertical Kalman filter (`[barometer]`, [`BarometerConfig`]); off when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub barometer: Option<BarometerConfig>,
+    /// The position loop (`[position]`, [`PositionConfig`]); off when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<PositionConfig>,
 }
 
 fn default_seed() -> u64 {
@@ -89,261 +119,6 @@ fn default_seed() -> u64 {
 }
 fn default_calibration_s() -> f64 {
     2.0
-}
-
-/// Loop rates (DESIGN: physics 1 kHz, sensors 100 Hz, control 50 Hz).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Rates {
-    /// physics (RK4) rate (Hz)
-    pub physics_hz: f64,
-    /// sensor and estimator rate (Hz)
-    pub sensor_hz: f64,
-    /// controller and PWM rate (Hz)
-    pub control_hz: f64,
-}
-
-impl Default for Rates {
-    fn default() -> Self {
-        Rates {
-            physics_hz: 1000.0,
-            sensor_hz: 100.0,
-            control_hz: 50.0,
-        }
-    }
-}
-
-/// Sensor noise.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Noise {
-    /// noise and bias on every sensor
-    pub enabled: bool,
-    /// Equivalent noise bandwidth (Hz): each white-noise sample has variance
-    /// `PSD · bandwidth_hz`. Left out, it is the sensor rate (DESIGN: a PSD sampled at
-    /// fs has variance `PSD · fs`). The paper's simulation implies 1 Hz (variance =
-    /// the PSD number; see `SensorSuite::with_noise_bandwidth_hz`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub bandwidth_hz: Option<f64>,
-}
-
-impl Default for Noise {
-    fn default() -> Self {
-        Noise {
-            enabled: true,
-            bandwidth_hz: None,
-        }
-    }
-}
-
-/// The accelerometer's centre-of-mass term (see `hoverlab_model::sensors::accelerometer::AccelModel`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AccelerometerModel {
-    /// specific force of the vehicle's motion: a drag-free quadrotor reads ≈ (0, 0, −T/m) at any tilt
-    #[default]
-    Physical,
-    /// gravity only, `−S g` (paper eq. 8 near hover, as the paper simulates it)
-    QuasiStatic,
-}
-
-/// Actuator delay (scenario `[actuators]`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ActuatorConfig {
-    /// Input latency (s): each command reaches the motors this long after the
-    /// controller computed it (compute + ESC). Applied at the physics step, so it is
-    /// rounded to a whole number of physics periods. Default 0 (the paper's).
-    pub latency_s: f64,
-}
-
-/// The limits of a run (scenario `[limits]`; see `crate::outcome`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LimitsConfig {
-    /// Ground plane (NED z, m); default 0 (height 0).
-    pub ground_z_m: f64,
-    /// Tilt limit (deg), in (0, 180]; default 60.
-    pub tilt_limit_deg: f64,
-}
-
-/// Longest scenario (s): a run records its series in memory, about 16 KB per simulated second,
-/// so an hour is about 60 MB per trial.
-pub const MAX_DURATION_S: f64 = 3600.0;
-
-/// Highest physics rate (Hz): 100 kHz resolves motor time constants down to 10 µs (the
-/// paper's is 0.162 s); above it a run is only slower (1e9 Hz would run for days).
-pub const MAX_PHYSICS_HZ: f64 = 100_000.0;
-
-/// Default tilt limit (deg): beyond 60° a quadrotor's vertical thrust is below half
-/// its thrust and the near-hover controllers of the paper have no model of it.
-pub const TILT_LIMIT_DEFAULT_DEG: f64 = 60.0;
-
-impl Default for LimitsConfig {
-    fn default() -> Self {
-        LimitsConfig {
-            ground_z_m: 0.0,
-            tilt_limit_deg: TILT_LIMIT_DEFAULT_DEG,
-        }
-    }
-}
-
-/// Which controller closes the loop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ControllerKind {
-    /// The 12-state continuous LQR of eq. (14) on the true (ideal) states.
-    Lqr12,
-    /// The 8-state discrete LQR of eq. (25) on estimates.
-    Dlqr8,
-}
-
-/// Which range-finder model feeds the height.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RangeFinderChoice {
-    /// the vehicle file's model (the real sensor by default)
-    Vehicle,
-    /// the real sensor: Fig. 3 curve, integer counts, limited range
-    Real,
-    /// the paper's idealized sensor
-    Ideal,
-}
-
-/// The controller in the loop.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerConfig {
-    /// `lqr12` or `dlqr8`
-    pub kind: ControllerKind,
-    /// Estimator feeding `dlqr8` (attitude and bias-corrected rates). Default: `ekf`
-    /// with the paper's feedback tuning, eq. (26). [`TRUTH_FEEDBACK`] feeds the true
-    /// states instead (no estimator in the loop).
-    #[serde(default = "default_feedback")]
-    pub feedback: String,
-    /// Range finder feeding the height for `dlqr8`.
-    #[serde(default = "default_range_finder")]
-    pub range_finder: RangeFinderChoice,
-}
-
-/// `controller.feedback` value that feeds `dlqr8` the true 8 states.
-pub const TRUTH_FEEDBACK: &str = "truth";
-
-fn default_feedback() -> String {
-    "ekf".into()
-}
-fn default_range_finder() -> RangeFinderChoice {
-    RangeFinderChoice::Vehicle
-}
-
-/// Estimators run alongside the loop.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Estimators {
-    /// names (`ekf`, `mekf`, …) or `["all"]`
-    #[serde(default)]
-    pub alongside: Vec<String>,
-}
-
-/// Initial condition.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Initial {
-    /// position NED (m); height is −z
-    pub pos_ned_m: [f64; 3],
-    /// body velocity (m/s)
-    pub vel_body_m_s: [f64; 3],
-    /// roll, pitch, yaw (deg)
-    pub euler_deg: [f64; 3],
-    /// body rates (deg/s)
-    pub omega_body_deg_s: [f64; 3],
-}
-
-impl Default for Initial {
-    fn default() -> Self {
-        Initial {
-            pos_ned_m: [0.0, 0.0, -1.0],
-            vel_body_m_s: [0.0; 3],
-            euler_deg: [0.0; 3],
-            omega_body_deg_s: [0.0; 3],
-        }
-    }
-}
-
-/// A set-point from `t_s` on; any subset of the 12 states of eq. (13).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Setpoint {
-    /// time from which it holds (s)
-    pub t_s: f64,
-    /// body velocity U (m/s)
-    pub u_m_s: Option<f64>,
-    /// body velocity V (m/s)
-    pub v_m_s: Option<f64>,
-    /// body velocity W (m/s)
-    pub w_m_s: Option<f64>,
-    /// roll rate P (deg/s)
-    pub p_deg_s: Option<f64>,
-    /// pitch rate Q (deg/s)
-    pub q_deg_s: Option<f64>,
-    /// yaw rate R (deg/s)
-    pub r_deg_s: Option<f64>,
-    /// north X (m)
-    pub x_m: Option<f64>,
-    /// east Y (m)
-    pub y_m: Option<f64>,
-    /// down Z (m); hover at 1 m is −1
-    pub z_m: Option<f64>,
-    /// roll φ (deg)
-    pub roll_deg: Option<f64>,
-    /// pitch θ (deg)
-    pub pitch_deg: Option<f64>,
-    /// yaw ψ (deg)
-    pub yaw_deg: Option<f64>,
-}
-
-impl Setpoint {
-    /// The fields in the paper's state order (eq. 13), SI units (rad, rad/s).
-    pub fn fields_si(&self) -> [Option<f64>; 12] {
-        let d = |x: Option<f64>| x.map(f64::to_radians);
-        [
-            self.u_m_s,
-            self.v_m_s,
-            self.w_m_s,
-            d(self.p_deg_s),
-            d(self.q_deg_s),
-            d(self.r_deg_s),
-            self.x_m,
-            self.y_m,
-            self.z_m,
-            d(self.roll_deg),
-            d(self.pitch_deg),
-            d(self.yaw_deg),
-        ]
-    }
-}
-
-/// Why a scenario was refused.
-#[derive(Debug, Error, PartialEq)]
-pub enum ScenarioError {
-    /// TOML syntax, unknown or missing field, wrong type.
-    #[error("scenario: {0}")]
-    Parse(String),
-    /// A value breaks a rule.
-    #[error("scenario field `{field}`: {rule}")]
-    Invalid {
-        /// the field
-        field: String,
-        /// what is wrong
-        rule: String,
-    },
-}
-
-fn invalid(field: &str, rule: impl Into<String>) -> ScenarioError {
-    ScenarioError::Invalid {
-        field: field.into(),
-        rule: rule.into(),
-    }
 }
 
 impl Scenario {
@@ -477,7 +252,9 @@ impl Scenario {
         {
             return Err(invalid("initial", "values must be finite"));
         }
-        Ok(())
+        self.disturbance.validate()?;
+        self.uncertainty.validate()?;
+        self.validate_aids()
     }
 
     /// Estimators to run alongside, with `all` expanded (linear-kf included: in
@@ -494,6 +271,15 @@ impl Scenario {
         out.sort();
         out.dedup();
         out
+    }
+
+    /// The parameters of an estimator in the loop (`in_loop`: `estimators.feedback_params` when
+    /// loaded, else the paper's feedback tuning, eq. 26) or alongside it (the paper's tuning).
+    pub fn filter_params(&self, in_loop: bool) -> hoverlab_flight::estimators::any::FilterParams<f64> {
+        match (&self.estimators.feedback_params, in_loop) {
+            (Some(p), true) => p.clone(),
+            _ => crate::closed_loop::filter_params(in_loop),
+        }
     }
 
     /// The reference in the paper's state order (SI) at time `t`.

@@ -1,0 +1,167 @@
+//! The README's figures measured on the full BROAD trials of the developer data set
+//! (`../shared/data/broad`, or `$HOVERLAB_DATA/broad`), which the repository does not hold: the
+//! `mekf` / VQF table (every cell), its mean row, the Madgwick and Mahony means, and the tune
+//! example. Run by `.ci/real-data` (`--include-ignored`) when the data set is there; the README
+//! says which figures are checked here. VQF's figures come from the data set's
+//! `vqf_reference.json` (VQF 2.1.2, the PyPI package), not from this code.
+
+#[path = "data/helpers.rs"]
+mod helpers;
+
+use helpers::{hoverlab, shared_data};
+use serde_json::Value;
+use std::collections::BTreeMap;
+
+fn readme() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap()
+}
+
+/// `a / b / c` → [a, b, c].
+fn triple(cell: &str) -> Vec<f64> {
+    cell.replace("**", "")
+        .split('(')
+        .next()
+        .unwrap()
+        .split('/')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .unwrap_or_else(|_| panic!("not a number in {cell:?}"))
+        })
+        .collect()
+}
+
+/// One row of the table: `mekf`'s and VQF's total / inclination / heading.
+type Row = (Vec<f64>, Vec<f64>);
+
+/// The README's BROAD table: trial number → row, and the mean row.
+fn table(md: &str) -> (BTreeMap<String, Row>, Row) {
+    let mut rows = BTreeMap::new();
+    let mut mean = None;
+    for line in md.lines().filter(|l| l.starts_with("| ")) {
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        if cells.len() != 3 {
+            continue;
+        }
+        let name = cells[0];
+        if name.starts_with("**mean of 14**") {
+            mean = Some((triple(cells[1]), triple(cells[2])));
+        } else if name.len() > 3 && name.as_bytes()[..2].iter().all(u8::is_ascii_digit) && cells[1].contains(" / ") {
+            rows.insert(name[..2].to_string(), (triple(cells[1]), triple(cells[2])));
+        }
+    }
+    (rows, mean.expect("the README's BROAD table has its mean row"))
+}
+
+fn close(readme: f64, measured: f64, what: &str) {
+    // the README prints two decimals: one unit of the last digit
+    assert!(
+        (readme - measured).abs() <= 0.010_001,
+        "{what}: README {readme}, measured {measured:.4}"
+    );
+}
+
+fn after(md: &str, key: &str) -> f64 {
+    let rest = &md[md.find(key).unwrap_or_else(|| panic!("README has no {key:?}")) + key.len()..];
+    let num: String = rest
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    num.parse().unwrap_or_else(|_| panic!("no number after {key:?}"))
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn the_readme_broad_figures_are_what_evaluate_and_vqf_give_on_the_14_trials() {
+    let md = readme();
+    let (rows, mean) = table(&md);
+    assert_eq!(rows.len(), 14, "{rows:?}");
+    let broad = shared_data().join("broad");
+    let r = hoverlab(&[
+        "evaluate",
+        broad.to_str().unwrap(),
+        "--filter",
+        "mekf",
+        "madgwick",
+        "mahony",
+        "--json",
+    ]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let vqf: Value = serde_json::from_str(&std::fs::read_to_string(broad.join("vqf_reference.json")).unwrap()).unwrap();
+    let mut worst: f64 = 0.0;
+    for rec in j["recordings"].as_array().unwrap() {
+        let file = rec["input"].as_str().unwrap().rsplit('/').next().unwrap();
+        let trial = file.trim_end_matches("_std.csv").trim_end_matches(".hdf5");
+        let (want_mekf, want_vqf) = rows
+            .get(&trial[..2])
+            .unwrap_or_else(|| panic!("{trial} not in the README"));
+        let f = rec["filters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == "mekf")
+            .unwrap();
+        let got = ["total", "inclination", "heading"].map(|k| f["rmse_deg"][k].as_f64().unwrap());
+        worst = worst.max(got[0]);
+        let peer = &vqf["trials"][trial]["vqf_online"];
+        for (k, key) in ["total", "inclination", "heading"].iter().enumerate() {
+            close(want_mekf[k], got[k], &format!("{trial} mekf {key}"));
+            close(want_vqf[k], peer[key].as_f64().unwrap(), &format!("{trial} vqf {key}"));
+        }
+    }
+    let m = &j["mean"]["mekf"];
+    for (k, key) in ["total", "inclination", "heading"].iter().enumerate() {
+        close(mean.0[k], m[key].as_f64().unwrap(), &format!("mean mekf {key}"));
+    }
+    close(
+        {
+            // the worst trial, in parentheses after the bold mean of the mean row
+            let key = "| **mean of 14** (worst) | **";
+            let row = &md[md.find(key).expect("the README's mean row") + key.len()..];
+            after(row, "** (")
+        },
+        worst,
+        "worst mekf trial",
+    );
+    close(
+        after(&md, "). Madgwick "),
+        j["mean"]["madgwick"]["total"].as_f64().unwrap(),
+        "Madgwick mean",
+    );
+    close(
+        after(&md, ", Mahony "),
+        j["mean"]["mahony"]["total"].as_f64().unwrap(),
+        "Mahony mean",
+    );
+    close(
+        after(&md, "BROAD's 14 trials mean total RMSE **"),
+        m["total"].as_f64().unwrap(),
+        "prose mean",
+    );
+}
+
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn the_readme_tune_example_on_the_14_trials() {
+    let md = readme();
+    let broad = shared_data().join("broad");
+    let r = hoverlab(&["tune", broad.to_str().unwrap(), "--filter", "madgwick", "--json"]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let key = "takes Madgwick\nfrom ";
+    close(
+        after(&md, key),
+        j["initial_mean_total_rmse_deg"].as_f64().unwrap(),
+        "tune start",
+    );
+    close(
+        after(&md, "° to "),
+        j["best_mean_total_rmse_deg"].as_f64().unwrap(),
+        "tune best",
+    );
+    let beta = j["params"]["beta"].as_f64().unwrap();
+    assert!((after(&md, "(β ") - beta).abs() <= 0.001_001, "β {beta}");
+    assert_eq!(after(&md, "(β 0.107, ") as u64, j["evaluations"].as_u64().unwrap());
+}
