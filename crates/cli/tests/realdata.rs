@@ -61,10 +61,33 @@ fn broad_07_and_16_score_every_filter_over_the_movement_phase() {
     assert_eq!(recs[0]["reference_nan_samples"], 1594);
     assert_eq!(recs[1]["reference_nan_samples"], 3268);
     // Published baseline (BROAD repo, Madgwick β = 0.12 at TAGP): 5.00° / 4.82° total. Ours, with its
-    // own defaults, must be in the same range — a frame or sign error gives tens of degrees.
-    for rec in recs {
+    // own defaults, within 1.3× of it — a frame or sign error gives tens of degrees.
+    for (rec, published) in recs.iter().zip([5.00, 4.82]) {
         let m = rmse(filter(rec, "madgwick"), "total");
-        assert!(m < 10.0, "madgwick {m}");
+        assert!(
+            m < 1.3 * published,
+            "madgwick {m} against BROAD's published {published}"
+        );
+    }
+    // Every filter held to 1.3× its total RMSE measured on 2026-12-22 (issue 19: a bound a
+    // regression crosses). The paper's filters are tuned for the prototype's 2-axis compass and
+    // noise (paper eq. 26), not BROAD's IMU: their large errors are theirs, and a bound keeps them
+    // from growing unnoticed. mekf and madgwick have the peer references above and below.
+    let measured: [(&str, [f64; 2]); 8] = [
+        ("dcm-complementary", [28.03, 62.90]),
+        ("passive-complementary", [4.60, 17.56]),
+        ("passive-complementary-bias", [15.10, 44.02]),
+        ("ekf", [57.34, 93.74]),
+        ("ekf-bias", [12.27, 100.08]),
+        ("mekf", [1.55, 0.71]),
+        ("madgwick", [5.23, 5.03]),
+        ("mahony", [11.62, 45.93]),
+    ];
+    for (name, totals) in measured {
+        for (rec, was) in recs.iter().zip(totals) {
+            let now = rmse(filter(rec, name), "total");
+            assert!(now < 1.3 * was, "{name}: {now:.2}° against {was:.2}° measured");
+        }
     }
 }
 
@@ -223,12 +246,31 @@ fn repoimu_is_aligned_and_every_filter_tracks_the_inclination() {
         let (heading, tilt) = (num("heading offset"), num("tilt offset"));
         assert!((1.4..1.9).contains(&tilt), "tilt {tilt}");
         assert!((50.0..66.0).contains(&heading.abs()), "heading {heading}");
-        for f in rec["filters"].as_array().unwrap() {
-            let inc = rmse(f, "inclination");
-            assert!(inc.is_finite(), "{}", f["name"]);
-        }
         let inc = rmse(filter(rec, "mekf"), "inclination");
         assert!(inc < 5.0, "mekf inclination {inc}");
+    }
+    // Every filter's inclination held to 1.3× its figure measured on 2026-12-22 (Test04, Test08):
+    // the T-stick's inclination is what every filter can track (its heading is the recording's
+    // field, README); a bound a regression crosses (issue 19).
+    let measured: [(&str, [f64; 2]); 8] = [
+        ("dcm-complementary", [2.16, 3.85]),
+        ("passive-complementary", [2.07, 3.04]),
+        ("passive-complementary-bias", [2.19, 4.08]),
+        ("ekf", [2.90, 28.34]),
+        ("ekf-bias", [2.18, 10.51]),
+        ("mekf", [2.11, 0.28]),
+        ("madgwick", [2.29, 2.34]),
+        ("mahony", [2.22, 3.30]),
+    ];
+    let recs = j["recordings"].as_array().unwrap();
+    for (name, incs) in measured {
+        for (rec, was) in recs.iter().zip(incs) {
+            let now = rmse(filter(rec, name), "inclination");
+            assert!(
+                now < 1.3 * was,
+                "{name}: inclination {now:.2}° against {was:.2}° measured"
+            );
+        }
     }
 }
 

@@ -83,7 +83,9 @@ impl MotorStepData {
 pub struct MotorStepFit {
     /// Time constant τ (s). Paper: 0.162.
     pub tau_s: f64,
-    /// Standard error of τ (s), from the Jacobian at the optimum.
+    /// Standard error of τ (s), from the Jacobian at the optimum. It assumes white residuals:
+    /// tachometer noise correlated over a few samples makes it optimistic (the true scatter was
+    /// 2.8× it for noise with a 50 ms correlation time at 100 Hz, `tests/model_mismatch.rs`).
     pub tau_std_s: f64,
     /// Speed before the step ω_i (rad/s).
     pub omega_initial_rad_s: f64,
