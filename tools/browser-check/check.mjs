@@ -1,7 +1,8 @@
 // Opens each hoverlab HTML report from disk (file://) in Debian's headless Chromium (through
 // playwright-core, no browser download) and fails unless, on every page:
 //   - every figure rendered (each chart holder has a drawn canvas; a report.md beside it names
-//     as many figures as the page rendered),
+//     as many figures as the page rendered), and every aligned figure opens framed on its data
+//     (the x axis spans its x values, with a margin of at most one unit or a tenth of the span),
 //   - on every figure: a click on a legend entry hides (or shows) that series and a second one
 //     undoes it, the value read-out changes when the mouse moves over the plot, and a drag on
 //     the plot zooms the x axis (the first figure is left zoomed for the screenshot),
@@ -101,6 +102,19 @@ for (const file of pages) {
   const named = figuresNamedInMarkdown(file);
   if (named !== null && named !== state.drawn)
     fail(file, `report.md names ${named} figures, the page rendered ${state.drawn}`);
+
+  // every aligned chart opens on its data: the x axis spans the data's x values with at most a
+  // margin of one unit or a tenth of their span (a bar chart of one group once opened on 0–100,
+  // its bars squeezed against the left edge)
+  const framing = await page.evaluate(() => window.hoverlabCharts.map((u, k) => {
+    if (u.mode === 2) return null;
+    const xs = u.data[0].filter((v) => v != null);
+    if (xs.length === 0) return null;
+    const lo = Math.min(...xs), hi = Math.max(...xs), margin = Math.max(1, 0.1 * (hi - lo));
+    const { min, max } = u.scales.x;
+    return min <= lo && max >= hi && lo - min <= margin && max - hi <= margin ? null : `figure ${k + 1}: x axis ${min}–${max} for data ${lo}–${hi}`;
+  }).filter((m) => m !== null));
+  for (const m of framing) fail(file, `${m} (the figure does not open on its data)`);
 
   // the page as it opens (title, first table), before any interaction
   await page.screenshot({ path: path.join(screens, screenshotName(file).replace(/\.png$/, "-top.png")) });

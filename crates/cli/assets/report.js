@@ -100,9 +100,12 @@
     if (c.kind === "bars") {
       data = [c.xs[0]].concat(c.series.map(function (s) { return s.y; }));
       var last = c.categories.length - 1;
-      // the whole set of groups at first; a zoom (drag, wheel) keeps what was asked for
+      // the whole set of groups at first; a zoom (drag, wheel) keeps what was asked for. The
+      // first call has the data's range, 0 to last, except for a single group, whose range
+      // uPlot widens from (0, 0) to (0, 100) before asking (which put its bars at the left edge)
       opts.scales.x = { time: false, range: function (u, min, max) {
-        return min === 0 && max === last ? [-0.6, last + 0.6] : [min, max];
+        var all = min === 0 && (max === last || (last === 0 && max === 100));
+        return all ? [-0.6, last + 0.6] : [min, max];
       } };
       opts.scales.y = { range: function (u, min, max) { return [0, max * 1.08 || 1]; } };
       opts.axes[0] = {
