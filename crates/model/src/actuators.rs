@@ -268,6 +268,92 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_curves_ends_are_the_closed_forms_of_table_ii() {
+        // α = k² / (4 (ω_max − ω0)), vertex p_v = PWM_0 + k / (2α): the lowest spinning speed is
+        // ω_max − α (PWM_d − p_v)², reached at PWM_d; ω_max is reached at the vertex
+        let v = Vehicle::default();
+        let a = Actuators::new(&v);
+        let (w0, wmax) = (v.hover_omega_rad_s(), v.motors.omega_max_rad_s);
+        for i in 0..4 {
+            let (k, p0, d) = (
+                v.motors.gain_rad_s_per_us[i],
+                v.motors.pwm0_us[i],
+                v.motors.dead_zone_us[i],
+            );
+            let alpha = k * k / (4.0 * (wmax - w0));
+            let pv = p0 + k / (2.0 * alpha);
+            let c = &a.curves[i];
+            let w_min = wmax - alpha * (d - pv).powi(2);
+            assert!(w_min > 100.0, "{w_min}");
+            assert!((c.omega_min_spinning_rad_s() - w_min).abs() < 1e-9 * wmax);
+            assert!((c.pwm_for_omega_us(w_min).unwrap() - d).abs() < 1e-6);
+            assert!((c.pwm_for_omega_us(wmax).unwrap() - pv).abs() < 1e-9);
+            assert!(c.pwm_for_omega_us(wmax * (1.0 + 1e-12)).is_err());
+        }
+        // Table II's k_i, the slopes at trim
+        assert_eq!(
+            a.static_gains_at_trim().map(|g| (g * 1e9).round()),
+            v.motors.gain_rad_s_per_us.map(|g| (g * 1e9).round())
+        );
+    }
+
+    #[test]
+    fn conditioning_refuses_a_fifth_motor_and_the_speed_scale_scales_every_command() {
+        let v = Vehicle::default();
+        let mut a = Actuators::new(&v);
+        assert_eq!(a.conditioned_pwm_us(4, 1300.0), None);
+        assert_eq!(a.conditioned_pwm_us(0, f64::NAN), None);
+        let pwm = [1300.0, 1350.0, 1400.0, 1450.0];
+        let full = a.omega_command_rad_s(&pwm);
+        a.omega_scale = 0.9;
+        let sagged = a.omega_command_rad_s(&pwm);
+        for i in 0..4 {
+            assert!(
+                full[i] > 0.0 && (sagged[i] - 0.9 * full[i]).abs() < 1e-9 * full[i],
+                "motor {}",
+                i + 1
+            );
+        }
+    }
+
+    #[test]
+    fn each_curve_is_labelled_with_its_motor_number() {
+        let v = Vehicle::default();
+        for i in 0..4 {
+            assert_eq!(MotorCurve::from_vehicle(&v, i).motor, i + 1);
+        }
+    }
+
+    #[test]
+    fn slope_is_the_curves_derivative_from_the_dead_zone_edge_to_past_the_vertex() {
+        // against one-sided finite differences of omega_ss (h = 1e-4 µs, error α h ≈ 1e-7)
+        let v = Vehicle::default();
+        let h = 1e-4;
+        for i in 0..4 {
+            let c = MotorCurve::from_vehicle(&v, i);
+            let fd = |p: f64| (c.omega_ss(p + h) - c.omega_ss(p)) / h;
+            let d = c.dead_zone_us;
+            // at the dead zone's edge the motor spins: the rising branch's slope, > 0
+            assert!(
+                c.slope(d) > 0.0 && (c.slope(d) - fd(d)).abs() < 1e-5,
+                "motor {}: {} vs {}",
+                i + 1,
+                c.slope(d),
+                fd(d)
+            );
+            // inside the dead zone and past the vertex the curve is flat
+            for p in [d - 10.0, c.vertex_us + 1.0, c.vertex_us + 300.0] {
+                assert_eq!(fd(p), 0.0);
+                assert_eq!(c.slope(p), 0.0, "motor {} at {p} us", i + 1);
+            }
+            for p in [d + 1.0, c.pwm0_us, 0.5 * (c.pwm0_us + c.vertex_us)] {
+                assert!((c.slope(p) - fd(p)).abs() < 1e-5, "motor {} at {p} us", i + 1);
+            }
+            assert_eq!(c.slope(f64::NAN), 0.0);
+        }
+    }
+
+    #[test]
     fn curve_passes_through_trim_with_table_ii_slope() {
         let v = Vehicle::default();
         let w0 = v.hover_omega_rad_s();

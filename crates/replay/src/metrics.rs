@@ -189,6 +189,56 @@ mod tests {
         UnitQuaternion::from_scaled_axis(axis.normalize() * angle_deg.to_radians())
     }
 
+    fn recording_at(t_s: Vec<f64>, movement: Option<Vec<bool>>) -> Recording {
+        Recording {
+            source: "test.csv".into(),
+            format: crate::io::Format::Csv,
+            frame: crate::io::Frame::Ned,
+            t_s,
+            samples: Vec::new(),
+            reference: Vec::new(),
+            movement,
+            has_mag: false,
+            has_pwm: false,
+            reference_kind: crate::io::ReferenceKind::None,
+            notes: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_scoring_window_skips_the_first_seconds_from_the_first_sample_or_follows_movement() {
+        // a log that starts at t = 100 s, a sample every 0.5 s: with skip 2 s the first four
+        // samples (100.0 … 101.5 s) are left out, 102.0 s (exactly 2 s in) counts
+        let t: Vec<f64> = (0..10).map(|k| 100.0 + 0.5 * k as f64).collect();
+        let w = scoring_window(&recording_at(t.clone(), None), 2.0);
+        assert_eq!(w, [vec![false; 4], vec![true; 6]].concat());
+        assert_eq!(scoring_window(&recording_at(t.clone(), None), 0.0), vec![true; 10]);
+        // BROAD's movement column wins over skip_s
+        let m = vec![true, false, true, false, false, true, true, false, true, true];
+        assert_eq!(scoring_window(&recording_at(t, Some(m.clone())), 2.0), m);
+    }
+
+    #[test]
+    fn euler_errors_are_estimate_minus_reference_per_angle_and_bad_estimates_are_counted() {
+        // the estimate is the reference's Euler angles plus (a, b, c): the mean errors are exactly
+        // those, with their signs, and the std is 0
+        let (r0, p0, y0) = (0.1, -0.2, 2.9);
+        let (a, b, c) = (0.02, -0.03, 0.5);
+        let q_ref = UnitQuaternion::from_euler_angles(r0, p0, y0);
+        let q_est = UnitQuaternion::from_euler_angles(r0 + a, p0 + b, y0 + c);
+        let nan = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+        let est = [q_est, nan, q_est, q_est];
+        let refs = [Some(q_ref), Some(q_ref), None, Some(q_ref)];
+        let s = score(&est, &refs, &[true; 4]);
+        assert_eq!((s.scored_samples, s.skipped_samples), (2, 2), "{s:?}");
+        let e = s.euler_error_deg.unwrap();
+        // yaw wraps: 2.9 + 0.5 rad passes π, the error is still +0.5 rad
+        for (got, want) in [(e.roll, a), (e.pitch, b), (e.yaw, c)] {
+            assert_relative_eq!(got.mean, want.to_degrees(), epsilon = 1e-9);
+            assert!(got.std < 1e-6, "{got:?}");
+        }
+    }
+
     #[test]
     fn a_rotation_about_the_vertical_is_pure_heading_error() {
         let q_ref = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
