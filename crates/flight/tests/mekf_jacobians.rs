@@ -158,4 +158,14 @@ proptest! {
         prop_assert!((atan2_near_zero(y, x) - y.atan2(x)).abs() < 1e-15);
         prop_assert!((atan2_near_zero(y, -x) - y.atan2(-x)).abs() < 1e-15);
     }
+
+    /// `Exp` on either side of the series' threshold (half angles up to 0.4 rad, ten times it)
+    /// equals the library's quaternion component by component to f64 rounding (a series used
+    /// beyond its threshold is off by its first dropped term, `x⁸/40320`: 4e-11 at 0.19 rad).
+    #[test]
+    fn exp_matches_the_library_component_by_component(phi in vec3(0.45)) {
+        let q = exp_rotation(&phi);
+        let want = UnitQuaternion::from_scaled_axis(phi);
+        prop_assert!((q.coords - want.coords).amax() < 1e-15, "Exp({}) = {:?}, library {:?}", phi, q, want);
+    }
 }

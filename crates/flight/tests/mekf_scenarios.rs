@@ -464,3 +464,191 @@ fn zero_magnetometer_noise_parameters_at_rest_keep_the_state_finite() {
     assert!(delay.abs() < 1e-6, "delay {delay}");
     assert!(est.q_body_to_world.coords.iter().all(|x| x.is_finite()), "{est:?}");
 }
+
+#[test]
+fn a_filter_is_initialized_by_its_first_sample_and_a_compass_facing_south_is_read() {
+    // GIVEN a level vehicle at rest facing 170° (nearly south: the compass reads x < 0) with a
+    // 2-axis compass, and a filter that has seen no sample
+    let mut sim = Sim::new(12, Noise::FIXTURE, MagMode::Compass2);
+    sim.q = UnitQuaternion::from_euler_angles(0.0, 0.0, 170.0 * DEG);
+    let mut f = mekf();
+    assert!(!f.is_initialized(), "a new filter has no attitude yet");
+    // WHEN its first sample arrives, and 10 s pass
+    start(&mut f, &mut sim);
+    assert!(f.is_initialized(), "the first sample (TRIAD) initializes the filter");
+    let (est, worst_last_5s) = drive(&mut f, &mut sim, 10.0, 5.0, |_| Vector3::zeros());
+    // THEN the heading is 170° within 1° (a reading pointing south is as usable as any)
+    let heading = heading_deg(&est.q_body_to_world);
+    println!("compass facing south: heading {heading:.3}° (true 170°), worst over the last 5 s {worst_last_5s:.3}°");
+    assert!((heading - 170.0).abs() < 1.0, "heading {heading:.3}°");
+    assert!(worst_last_5s < 1.0, "worst error {worst_last_5s:.3}°");
+}
+
+/// Inclination RMSE (deg) of a filter with `params` over 20 s of a hand-held translation at
+/// 285 Hz: a slow turn while the body is shaken horizontally by ±4 m/s² at 1.5 Hz.
+fn shaken_inclination_rmse(params: Params<f64>) -> f64 {
+    let noise = Noise {
+        gyr: 0.01,
+        acc: 0.1,
+        mag: 0.01,
+    };
+    let mut sim = Sim::new(21, noise, MagMode::Mag3);
+    sim.dt = 1.0 / 285.0;
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    let mut f = Mekf::new(params);
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    let t0 = sim.t;
+    let rate = |t: f64| {
+        let t = t - t0;
+        Vector3::new(0.3 * (0.4 * t).sin(), 0.25 * (0.3 * t + 1.0).sin(), 0.3)
+    };
+    let steps = (20.0 / sim.dt) as usize;
+    let mut sum2 = 0.0;
+    for k in 0..steps {
+        let t = (k + 1) as f64 * sim.dt;
+        let w = 2.0 * std::f64::consts::PI * 1.5;
+        let a = Vector3::new(4.0 * (w * t).sin(), 4.0 * (w * t + 1.0).cos(), 0.0);
+        let est = f.update(&sim.step_continuous(rate, a));
+        let e = tilt_error_deg(&est.q_body_to_world, &sim.q);
+        sum2 += e * e;
+    }
+    (sum2 / steps as f64).sqrt()
+}
+
+#[test]
+fn a_shaken_body_keeps_its_inclination_through_the_world_frame_low_pass() {
+    // GIVEN a BROAD-like IMU shaken horizontally by ±4 m/s² (a fifth of the raw sample's tilt
+    // would be 22°) while turning slowly
+    // WHEN the default filter (low-pass of the specific force in the world frame) and one
+    // fusing the raw sample (acc_lowpass_time = 0) run on the same motion
+    let lowpassed = shaken_inclination_rmse(Params::default());
+    let raw = shaken_inclination_rmse(Params {
+        acc_lowpass_time: 0.0,
+        ..Params::default()
+    });
+    println!("shaken: inclination RMSE {lowpassed:.3}° low-passed, {raw:.3}° raw");
+    // THEN the low-pass keeps the inclination within 1.3× of its measured figure (0.57°; raw 2.15°), and well
+    // below the raw sample's
+    assert!(lowpassed < 0.74, "low-passed {lowpassed:.3}°");
+    assert!(lowpassed < 0.5 * raw, "low-passed {lowpassed:.3}° vs raw {raw:.3}°");
+}
+
+/// A filter settled for 10 s at rest, level, with a 3-axis magnetometer (field dip 60°) and a
+/// good MEMS gyro, and its simulator.
+fn settled_with_dip_60() -> (Mekf<f64>, Sim) {
+    let noise = Noise {
+        gyr: 0.005,
+        ..Noise::FIXTURE
+    };
+    let mut sim = Sim::new(31, noise, MagMode::Mag3);
+    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    let mut f = mekf();
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 10.0, 0.0, |_| Vector3::zeros());
+    (f, sim)
+}
+
+/// Run `seconds` at rest; returns (fraction of samples fused after the gates' transient of
+/// five MAG_CURRENT_TIME, worst error in deg).
+fn rest_and_count_fused(f: &mut Mekf<f64>, sim: &mut Sim, seconds: f64) -> (f64, f64) {
+    let transient = (5.0 * hoverlab_flight::estimators::mekf::MAG_CURRENT_TIME / sim.dt).ceil() as usize;
+    let steps = (seconds / sim.dt).round() as usize;
+    let (mut fused, mut worst) = (0usize, 0.0f64);
+    for k in 0..steps {
+        let est = f.update(&sim.step(Vector3::zeros()));
+        if k >= transient && !est.flags.mag_rejected {
+            fused += 1;
+        }
+        worst = worst.max(error_deg(&est.q_body_to_world, &sim.q));
+    }
+    (fused as f64 / (steps - transient) as f64, worst)
+}
+
+#[test]
+fn the_norm_gate_is_relative_to_the_horizontal_field() {
+    // GIVEN a settled filter, field dip 60° (the horizontal field is half the norm, so the
+    // norm gate of 20 % of the horizontal field is 10 % of the norm)
+    for (scale, expect_fused) in [(1.15, false), (1.05, true)] {
+        let (mut f, mut sim) = settled_with_dip_60();
+        let gate = f.params().mag_norm_gate * 0.5;
+        // WHEN the field's norm grows by `scale` (direction unchanged) for 5 s
+        sim.field_ned *= scale;
+        let gated_before = f.health().gated_mag;
+        let (fused, worst) = rest_and_count_fused(&mut f, &mut sim, 5.0);
+        let gated = f.health().gated_mag - gated_before;
+        println!(
+            "norm x{scale} (gate {:.0} % of the norm): {:.0} % fused, worst {worst:.3}°",
+            gate * 100.0,
+            fused * 100.0
+        );
+        // THEN a change beyond the gate is rejected throughout, one within it is fused
+        if expect_fused {
+            assert!(fused > 0.95, "norm x{scale}: only {:.1} % fused", fused * 100.0);
+        } else {
+            assert!(
+                fused == 0.0,
+                "norm x{scale}: {:.1} % fused beyond the gate",
+                fused * 100.0
+            );
+            // AND the health counter counts every rejected sample (5 s at 100 Hz, less the transient)
+            assert!((480..=500).contains(&gated), "gated_mag grew by {gated}");
+        }
+    }
+}
+
+#[test]
+fn a_field_turned_about_the_vertical_is_held_off_by_the_innovation_gate() {
+    // GIVEN a settled filter
+    let (mut f, mut sim) = settled_with_dip_60();
+    let gate_time = f.params().mag_innovation_gate_time;
+    // WHEN a disturbance turns the field 60° about the vertical (norm and dip unchanged: the norm
+    // and dip gates cannot see it) for 1.5 s, less than the innovation gate's time limit. (The
+    // gate is 4σ of the innovation, whose noise is the magnetometer's white-equivalent density:
+    // σ = 8° at this dip, so a turn of 30° passes it and pulls the heading by 10° in 1.5 s.)
+    let earth = sim.field_ned;
+    sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, 60.0 * DEG) * earth;
+    let (fused, worst) = rest_and_count_fused(&mut f, &mut sim, 0.75 * gate_time);
+    sim.field_ned = earth;
+    let (_, worst_after) = rest_and_count_fused(&mut f, &mut sim, 2.0);
+    println!(
+        "field turned 60°: {:.1} % fused, worst error {worst:.3}°, then {worst_after:.3}°",
+        fused * 100.0
+    );
+    // THEN none of it is fused and the heading holds (1.3× the error measured, 0.33° / 0.42°)
+    assert!(fused == 0.0, "{:.1} % of the turned field fused", fused * 100.0);
+    assert!(
+        worst < 0.55 && worst_after < 0.55,
+        "worst error {worst:.3}° / {worst_after:.3}°"
+    );
+}
+
+#[test]
+fn a_new_field_is_adopted_while_the_body_turns_faster_than_20_deg_per_s_only() {
+    // GIVEN a settled filter
+    for (rate_deg_s, expect_adopted) in [(30.0, true), (10.0, false)] {
+        let (mut f, mut sim) = settled_with_dip_60();
+        let new_time = f.params().mag_new_time;
+        // WHEN the body moves to a place whose field is 1.5× stronger and 30° east, and turns
+        // about the vertical at `rate_deg_s` for mag_new_time + 5 s (far less than the 60 s
+        // after which any consistent field is adopted)
+        sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, 30.0 * DEG) * sim.field_ned * 1.5;
+        let w = Vector3::new(0.0, 0.0, rate_deg_s * DEG);
+        let (est, _) = drive(&mut f, &mut sim, new_time + 5.0, 0.0, |_| w);
+        let adopted = f.health().mag_readoptions;
+        println!(
+            "turning at {rate_deg_s} °/s: {adopted} re-adoptions, mag rejected at the end {}",
+            est.flags.mag_rejected
+        );
+        // THEN turning faster than MAG_NEW_MIN_RATE (20 °/s) the field is adopted and fused
+        // again; turning slower it is not (a field seen from one attitude may move with the body)
+        if expect_adopted {
+            assert!(
+                adopted >= 1 && !est.flags.mag_rejected,
+                "not adopted at {rate_deg_s} °/s"
+            );
+        } else {
+            assert!(adopted == 0 && est.flags.mag_rejected, "adopted at {rate_deg_s} °/s");
+        }
+    }
+}

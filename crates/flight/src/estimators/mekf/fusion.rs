@@ -282,3 +282,151 @@ pub(super) fn condition_covariance<T: Float>(p: &mut Matrix6<T>) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+    use std::vec::Vec;
+
+    /// A deterministic stream of numbers in (−1, 1) (a 64-bit LCG's top bits).
+    struct Numbers(u64);
+    impl Numbers {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+        fn vec3(&mut self) -> Vector3<f64> {
+            Vector3::new(self.next(), self.next(), self.next())
+        }
+        /// A positive definite 6×6 covariance `A Aᵀ + 0.01 I`.
+        fn covariance(&mut self) -> Matrix6<f64> {
+            let a = Matrix6::from_fn(|_, _| self.next());
+            a * a.transpose() + Matrix6::identity() * 0.01
+        }
+    }
+
+    /// The textbook Kalman update with gain `k` (any gain: Joseph form), dense, by nalgebra:
+    /// `dx + K (y − H dx)` and `(I − K H) P (I − K H)ᵀ + K R Kᵀ`.
+    fn joseph(
+        p: &Matrix6<f64>,
+        dx: &Vector6<f64>,
+        h: &DMatrix<f64>,
+        y: &DVector<f64>,
+        r: &DMatrix<f64>,
+        k: &DMatrix<f64>,
+    ) -> (Matrix6<f64>, Vector6<f64>) {
+        let pd = DMatrix::from_column_slice(6, 6, p.as_slice());
+        let dxd = DVector::from_column_slice(dx.as_slice());
+        let dx_new = &dxd + k * (y - h * &dxd);
+        let ikh = DMatrix::identity(6, 6) - k * h;
+        let p_new = &ikh * pd * ikh.transpose() + k * r * k.transpose();
+        (
+            Matrix6::from_column_slice(p_new.as_slice()),
+            Vector6::from_column_slice(dx_new.as_slice()),
+        )
+    }
+
+    /// `fuse_batch` on either block, with 1–3 rows and an error estimate already accumulated
+    /// (the rest update follows the accelerometer's in the same step), matches the textbook
+    /// update `K = P Hᵀ (H P Hᵀ + R)⁻¹` computed with a general inverse, to 1e-12.
+    #[test]
+    fn batch_update_matches_the_textbook_kalman_update() {
+        let mut g = Numbers(7);
+        let mut checked = 0;
+        for trial in 0..40 {
+            let n = 1 + trial % 3;
+            let block = if trial % 2 == 0 { ATT } else { BIAS };
+            let p0 = g.covariance();
+            let dx0 = Vector6::from_fn(|_, _| 0.3 * g.next());
+            let rows: Vec<(Vector3<f64>, f64, f64)> =
+                (0..n).map(|_| (g.vec3(), g.next(), 0.05 + g.next().abs())).collect();
+            let mut hd = DMatrix::zeros(n, 6);
+            let mut rd = DMatrix::zeros(n, n);
+            for (a, (h, _, r)) in rows.iter().enumerate() {
+                for j in 0..3 {
+                    hd[(a, block + j)] = h[j];
+                }
+                rd[(a, a)] = *r;
+            }
+            let yd = DVector::from_iterator(n, rows.iter().map(|x| x.1));
+            let pd = DMatrix::from_column_slice(6, 6, p0.as_slice());
+            let s = &hd * &pd * hd.transpose() + &rd;
+            let k = &pd * hd.transpose() * s.try_inverse().expect("S is positive definite");
+            let (p_ref, dx_ref) = joseph(&p0, &dx0, &hd, &yd, &rd, &k);
+
+            let (mut p, mut dx) = (p0, dx0);
+            let mut batch = Rows::new();
+            for (h, y, r) in &rows {
+                batch.push(*h, *y, *r);
+            }
+            if block == ATT {
+                fuse_rows::<f64, ATT>(&mut p, &mut dx, &batch);
+            } else {
+                fuse_rows::<f64, BIAS>(&mut p, &mut dx, &batch);
+            }
+            assert!((dx - dx_ref).amax() < 1e-12, "trial {trial}: dx {dx} vs {dx_ref}");
+            assert!((p - p_ref).amax() < 1e-12, "trial {trial}: P {p} vs {p_ref}");
+            checked += 1;
+        }
+        assert_eq!(checked, 40);
+    }
+
+    /// `fuse_heading` is the Joseph update with the gain `K = [u uᵀ (P hᵀ)_θ; u uᵀ (P hᵀ)_b] / s`,
+    /// `s = h P hᵀ + r`: the attitude and bias corrections lie along `u` only, and `P` is the
+    /// textbook `(I − K H) P (I − K H)ᵀ + K r Kᵀ` for that gain, to 1e-12.
+    #[test]
+    fn heading_update_is_the_joseph_update_of_the_projected_gain() {
+        let mut g = Numbers(11);
+        for trial in 0..30 {
+            let p0 = g.covariance();
+            let dx0 = Vector6::from_fn(|_, _| 0.3 * g.next());
+            let h = g.vec3();
+            let u = g.vec3().normalize();
+            let (y, r) = (g.next(), 0.05 + g.next().abs());
+            let mut hd = DMatrix::zeros(1, 6);
+            for j in 0..3 {
+                hd[(0, ATT + j)] = h[j];
+            }
+            let pd = DMatrix::from_column_slice(6, 6, p0.as_slice());
+            let ph = &pd * hd.transpose();
+            let s = (&hd * &ph)[(0, 0)] + r;
+            let proj = u * u.transpose();
+            let mut k = DMatrix::zeros(6, 1);
+            for off in [ATT, BIAS] {
+                let v = proj * Vector3::new(ph[(off, 0)], ph[(off + 1, 0)], ph[(off + 2, 0)]) / s;
+                for j in 0..3 {
+                    k[(off + j, 0)] = v[j];
+                }
+            }
+            let (p_ref, dx_ref) = joseph(
+                &p0,
+                &dx0,
+                &hd,
+                &DVector::from_element(1, y),
+                &DMatrix::from_element(1, 1, r),
+                &k,
+            );
+            let (mut p, mut dx) = (p0, dx0);
+            fuse_heading(&mut p, &mut dx, &h, y, r, &u);
+            assert!((dx - dx_ref).amax() < 1e-12, "trial {trial}: dx {dx} vs {dx_ref}");
+            assert!((p - p_ref).amax() < 1e-12, "trial {trial}: P {p} vs {p_ref}");
+            // the corrections are along u
+            for off in [ATT, BIAS] {
+                let c = Vector3::new(
+                    dx[off] - dx0[off],
+                    dx[off + 1] - dx0[off + 1],
+                    dx[off + 2] - dx0[off + 2],
+                );
+                assert!(
+                    (c - u * u.dot(&c)).amax() < 1e-12,
+                    "trial {trial}: correction {c} not along {u}"
+                );
+            }
+        }
+    }
+}

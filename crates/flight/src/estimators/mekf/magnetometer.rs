@@ -371,8 +371,32 @@ impl<T: Float> Mekf<T> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
     use nalgebra::UnitQuaternion;
+
+    /// `atan2_near_zero` is `atan2` (libm's) to 1e-15 over the whole circle, on the series'
+    /// edge (`|y| = 0.05 x`), on the axes and at the origin (0, as `atan2(0, 0)`).
+    #[test]
+    fn atan2_near_zero_is_atan2() {
+        let mut cases = std::vec![(0.0f64, 0.0f64), (0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)];
+        for k in 0..720 {
+            let a = (k as f64 + 0.25) * core::f64::consts::PI / 360.0;
+            cases.push((3.0 * a.sin(), 3.0 * a.cos()));
+        }
+        for x in [1e-3, 1.0, 250.0] {
+            for f in [0.05, -0.05, 0.049_999, 1e-9, -1e-9, 0.0] {
+                cases.push((f * x, x));
+            }
+        }
+        for (y, x) in cases {
+            let (got, want) = (atan2_near_zero(y, x), y.atan2(x));
+            assert!(
+                (got - want).abs() < 1e-15,
+                "atan2_near_zero({y}, {x}) = {got}, atan2 {want}"
+            );
+        }
+    }
 
     /// The row `fuse_mag3` fuses is the derivative of the heading `α(R(q ⊗ Exp(δθ)) m)` it
     /// predicts, by central finite differences, tilt part included (step 1e-6), at attitudes over
