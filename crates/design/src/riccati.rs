@@ -92,7 +92,7 @@ impl Default for RiccatiOptions {
 /// The stabilizing solution of a Riccati equation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RiccatiSolution {
-    /// The solution `X = Xᵀ ≥ 0`.
+    /// The solution `X = Xᵀ ≥ 0`, exactly symmetric (symmetrized after the last step).
     pub x: DMatrix<f64>,
     /// Frobenius norm of the residual of the equation at `x`.
     pub residual: f64,
@@ -100,17 +100,6 @@ pub struct RiccatiSolution {
     pub iterations: usize,
     /// Newton refinement steps kept.
     pub refinements: usize,
-}
-
-fn symmetrize(m: &mut DMatrix<f64>) {
-    let n = m.nrows();
-    for i in 0..n {
-        for j in (i + 1)..n {
-            let v = 0.5 * (m[(i, j)] + m[(j, i)]);
-            m[(i, j)] = v;
-            m[(j, i)] = v;
-        }
-    }
 }
 
 /// Check the shapes and the weights of a Riccati problem; returns (n, m).
@@ -193,7 +182,8 @@ where
         .fold(0.0, f64::max)
 }
 
-fn symmetrize_g<D: Dim>(m: &mut OMatrix<f64, D, D>)
+/// `M ← (M + Mᵀ)/2`, so that `M` is exactly symmetric (any size: `DMatrix` is `OMatrix<_, Dyn, Dyn>`).
+fn symmetrize<D: Dim>(m: &mut OMatrix<f64, D, D>)
 where
     DefaultAllocator: Allocator<D, D>,
 {
@@ -283,8 +273,8 @@ where
         let a_next = &ak * &winv_a;
         let mut g_next = &gk + &ak * winv_g * ak.transpose();
         let mut h_next = &hk + ak.transpose() * (&hk * &winv_a);
-        symmetrize_g(&mut g_next);
-        symmetrize_g(&mut h_next);
+        symmetrize(&mut g_next);
+        symmetrize(&mut h_next);
         if !h_next.iter().all(|v| v.is_finite()) {
             return Err(DesignError::NoConvergence {
                 algorithm,
@@ -327,7 +317,7 @@ where
         let change = one_norm_g(&inc);
         s += inc;
         if change <= opts.tol * one_norm_g(&s).max(f64::MIN_POSITIVE) {
-            symmetrize_g(&mut s);
+            symmetrize(&mut s);
             return Some(to_dyn(&s));
         }
         m = &m * &m;

@@ -68,8 +68,8 @@ proptest! {
         prop_assert!(s.riccati_residual <= tol,
             "residual {:e} > {:e} (‖Q‖ = {:e}, ‖P‖ = {:e})", s.riccati_residual, tol, q.norm(), s.p.norm());
         prop_assert!(s.closed_loop_eigenvalues.iter().all(|l| l.re < 0.0));
-        // P symmetric positive semidefinite.
-        prop_assert!((&s.p - s.p.transpose()).norm() <= 1e-12 * s.p.norm());
+        // P exactly symmetric (the solver symmetrizes its result), positive semidefinite.
+        prop_assert!(s.p == s.p.transpose(), "P not exactly symmetric: {:e}", (&s.p - s.p.transpose()).amax());
         prop_assert!(s.p.symmetric_eigenvalues().min() >= -1e-9 * s.p.norm());
     }
 
@@ -80,6 +80,7 @@ proptest! {
         prop_assert!(s.riccati_residual <= tol,
             "residual {:e} > {:e} (‖Q‖ = {:e}, ‖P‖ = {:e})", s.riccati_residual, tol, q.norm(), s.p.norm());
         prop_assert!(s.closed_loop_eigenvalues.iter().all(|l| l.norm() < 1.0));
+        prop_assert!(s.p == s.p.transpose(), "P not exactly symmetric: {:e}", (&s.p - s.p.transpose()).amax());
         prop_assert!(s.p.symmetric_eigenvalues().min() >= -1e-9 * s.p.norm());
     }
 
@@ -93,6 +94,7 @@ proptest! {
         // amplify more, so 1e-7 ‖P‖ is allowed too.
         let sda = lqr(&a, &b, &q, &r).unwrap();
         let sign = care_sign(&a, &b, &q, &r, &RiccatiOptions::default()).unwrap();
+        prop_assert!(sign.x == sign.x.transpose(), "sign-function X not exactly symmetric");
         let min_re = sda.closed_loop_eigenvalues.iter().map(|l| l.re.abs()).fold(f64::INFINITY, f64::min);
         let e = (sda.riccati_residual + sign.residual).max(care_tolerance(&a, &b, &q, &r, &sda.p));
         let bound = (10.0 * e / (2.0 * min_re)).max(1e-7 * sda.p.amax());
