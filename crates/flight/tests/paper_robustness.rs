@@ -273,6 +273,45 @@ fn linear_kf_uses_the_pwm_input() {
     println!("P after 0.1 s of roll command: {rate_p:.4} rad/s (model {expected:.4})");
     assert!((rate_p - expected).abs() < 1e-9, "P {rate_p} vs {expected}");
     assert_eq!(kf.samples_without_pwm(), 0);
+    assert!(!kf.last_pwm_missing(), "the last sample had its PWM");
+}
+
+#[test]
+fn linear_kf_discretizes_a_non_nilpotent_model_to_its_taylor_order() {
+    // A user's model with rate damping (−4 1/s) and a coupling, so that A² ≠ 0: Ad and Bd are
+    // the second- and third-order Taylor series of exp(A dt) and ∫₀^dt exp(A s) ds B, so they
+    // differ from the matrix exponential (nalgebra's Padé) by at most the first dropped term,
+    // (‖A‖ dt)³/6 · e^(‖A‖ dt) and (‖A‖ dt)³ dt ‖B‖/24 · e^(‖A‖ dt)
+    let mut p = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
+    for i in 0..3 {
+        p.a[i][i] = -4.0;
+    }
+    p.a[0][1] = 2.0;
+    p.a[4][0] = 0.5;
+    let kf = LinearKf::new(p);
+    let dt = 0.02;
+    let (ad, bd) = kf.discrete_model(dt);
+    let a = nalgebra::SMatrix::<f64, 6, 6>::from_fn(|i, j| p.a[i][j]);
+    let b = nalgebra::SMatrix::<f64, 6, 4>::from_fn(|i, j| p.b[i][j]);
+    assert!((a * a).amax() > 1.0, "the test model must not be nilpotent");
+    // exp of the augmented [[A, B], [0, 0]] dt: its top blocks are exp(A dt) and the integral
+    let mut m = nalgebra::SMatrix::<f64, 10, 10>::zeros();
+    m.fixed_view_mut::<6, 6>(0, 0).copy_from(&(a * dt));
+    m.fixed_view_mut::<6, 4>(0, 6).copy_from(&(b * dt));
+    let e = m.exp();
+    let (ad_ref, bd_ref) = (
+        e.fixed_view::<6, 6>(0, 0).into_owned(),
+        e.fixed_view::<6, 4>(0, 6).into_owned(),
+    );
+    let x = a.norm() * dt;
+    let (tol_a, tol_b) = (x.powi(3) / 6.0 * x.exp(), x.powi(3) * dt * b.norm() / 24.0 * x.exp());
+    let (da, db) = ((ad - ad_ref).amax(), (bd - bd_ref).amax());
+    println!("non-nilpotent A: |Ad − exp| {da:.2e} (bound {tol_a:.2e}), |Bd − ∫exp B| {db:.2e} (bound {tol_b:.2e})");
+    assert!(da <= tol_a, "Ad off by {da:e} > {tol_a:e}");
+    assert!(db <= tol_b, "Bd off by {db:e} > {tol_b:e}");
+    // and the second-order terms are there: without A² dt²/2 the error would be far larger
+    let first_order = nalgebra::SMatrix::<f64, 6, 6>::identity() + a * dt;
+    assert!((first_order - ad_ref).amax() > 2.0 * tol_a);
 }
 
 #[test]
@@ -549,4 +588,34 @@ fn dcm_low_and_high_pass_sum_to_one_across_the_heading_wrap() {
     }
     println!("dcm-complementary across the ψ wrap: worst error {worst:.5}°");
     assert!(worst < 0.01, "worst error {worst}°");
+}
+
+#[test]
+fn the_kalman_filters_report_their_euler_covariance_block() {
+    // The estimate's NEES and σ-coverage (`estimate`'s diagnostics) read the attitude covariance
+    // through the trait: for the Euler-angle Kalman filters it is the (φ, θ, ψ) block of P.
+    let rows = paper_common::noisy();
+    let mut kf = LinearKf::<f64>::new(Default::default());
+    let mut e = Ekf::<f64>::paper();
+    let mut eb = EkfBias::<f64>::paper();
+    for r in &rows[..500] {
+        kf.update(&sample(r, Mag::Mag3));
+        e.update(&sample(r, Mag::Mag3));
+        eb.update(&sample(r, Mag::Mag3));
+    }
+    use hoverlab_flight::AttitudeCovariance;
+    let block = |p: nalgebra::Matrix6<f64>, at: usize| p.fixed_view::<3, 3>(at, at).into_owned();
+    let lk = hoverlab_flight::estimators::linear_kf::idx::ROLL;
+    let ek = ekf::idx::ROLL;
+    for (name, reported, want) in [
+        ("linear-kf", kf.attitude_covariance(), block(kf.covariance(), lk)),
+        ("ekf", e.attitude_covariance(), block(e.covariance(), ek)),
+        ("ekf-bias", eb.attitude_covariance(), block(eb.covariance(), ek)),
+    ] {
+        let Some(AttitudeCovariance::EulerZyx(m)) = reported else {
+            panic!("{name}: no Euler-angle covariance reported ({reported:?})");
+        };
+        assert_eq!(m, want, "{name}: the reported covariance is not P's attitude block");
+        assert!(m.trace() > 0.0, "{name}: empty covariance");
+    }
 }
