@@ -9,6 +9,8 @@ use hoverlab_flight::calibration::{CalibrationError, CalibrationParams, StartupC
 use hoverlab_flight::estimators::dcm_complementary::DcmComplementary;
 use hoverlab_flight::estimators::ekf::{self, Ekf, EkfBias};
 use hoverlab_flight::estimators::linear_kf::LinearKf;
+use hoverlab_flight::estimators::madgwick::Madgwick;
+use hoverlab_flight::estimators::mahony::Mahony;
 use hoverlab_flight::estimators::passive_complementary::{PassiveComplementary, PassiveComplementaryBias};
 use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, Euler, ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -24,6 +26,8 @@ fn all_filters() -> Vec<Box<dyn AttitudeEstimator<f64>>> {
         Box::new(LinearKf::new(Default::default())),
         Box::new(Ekf::paper()),
         Box::new(EkfBias::paper()),
+        Box::new(Madgwick::new(Default::default())),
+        Box::new(Mahony::new(Default::default())),
     ]
 }
 

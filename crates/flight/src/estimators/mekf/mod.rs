@@ -221,6 +221,7 @@
 //! ```
 
 use super::AttitudeEstimator;
+use super::common::mag_valid;
 use crate::attitude::asin_fast;
 use crate::calibration::attitude_from_acc_mag;
 use crate::types::{
@@ -485,7 +486,7 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
         let mut flags = EstimateFlags::default();
         let gyr_ok = usable_gyro_step(sample);
         let acc_ok = usable_vector(&sample.acc_body);
-        let mag_valid = mag_usable(&sample.mag);
+        let mag_valid = mag_valid(&sample.mag);
         if !acc_ok {
             self.state.health.skipped_acc += 1;
         }
@@ -547,15 +548,6 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
     }
 }
 
-/// `Some(usable)` for a reading, `None` when the sample has none.
-fn mag_usable<T: Float>(mag: &MagReading<T>) -> Option<bool> {
-    match *mag {
-        MagReading::None => None,
-        MagReading::Compass2 { x, y } => Some(x.is_finite() && y.is_finite() && x * x + y * y > c(1e-20)),
-        MagReading::Mag3(m) => Some(usable_vector(&m)),
-    }
-}
-
 impl<T: Float> Mekf<T> {
     /// One fusion step on a sample of the fusion interval (a raw sample, or the interval's
     /// down-sampled one): propagation, the accelerometer and magnetometer updates, rest.
@@ -563,7 +555,7 @@ impl<T: Float> Mekf<T> {
         let mut flags = EstimateFlags::default();
         let dt = sample.dt;
         let acc_ok = usable_vector(&sample.acc_body);
-        let mag_valid = mag_usable(&sample.mag);
+        let mag_valid = mag_valid(&sample.mag);
         self.state.dtc.refresh(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
         self.propagate(&omega, dt);
