@@ -96,6 +96,12 @@ fn nan_inf_and_zero_readings_never_reach_the_state() {
                         e.q_body_to_world, prev.q_body_to_world,
                         "{name}: a bad gyro must hold the state"
                     );
+                    // a held state fused nothing: the other readings are flagged as not fused
+                    assert!(
+                        e.flags.acc_rejected && e.flags.mag_rejected,
+                        "{name}: row {k} held, but flags {:?}",
+                        e.flags
+                    );
                 }
                 "gyr" => assert!(e.flags.gyr_rejected, "{name}: row {k} gyro not flagged"),
                 "acc" => assert!(e.flags.acc_rejected, "{name}: row {k} accelerometer not flagged"),
