@@ -177,3 +177,69 @@ fn refinement_is_not_needed_for_the_papers_problems_but_never_hurts() {
     assert!(s1.residual <= s0.residual);
     assert!((&s0.x - &s1.x).amax() <= 1e-11 * s1.x.amax());
 }
+
+/// Newton refinement (Kleinman for the CARE, Hewer for the DARE, each step a Stein equation)
+/// repairs a doubling stopped early: with the doubling's tolerance at 0.3 its solution is
+/// crude; eight refinement steps bring the residual to the rounding floor of the equation,
+/// a millionth of the unrefined residual at most, and the steps kept are counted.
+#[test]
+fn newton_refinement_repairs_a_doubling_stopped_early() {
+    let mut seed = 20261222u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for case in 0..6 {
+        let (n, m) = (3 + case, 1 + case % 3);
+        let a = DMatrix::from_fn(n, n, |_, _| next()) / (n as f64).sqrt();
+        let b = DMatrix::from_fn(n, m, |_, _| next());
+        let qm = DMatrix::from_fn(n, n, |_, _| next());
+        let q = qm.transpose() * &qm + DMatrix::identity(n, n) * 0.01;
+        let r = DMatrix::identity(m, m);
+        let crude = RiccatiOptions {
+            tol: 0.3,
+            refine_steps: 0,
+            ..RiccatiOptions::default()
+        };
+        let refined = RiccatiOptions {
+            refine_steps: 8,
+            ..crude
+        };
+        // the discrete problem on the same data (A scaled by 0.9)
+        let ad = &a * 0.9;
+        for (kind, raw, fixed) in [
+            (
+                "care",
+                care(&a, &b, &q, &r, &crude).unwrap(),
+                care(&a, &b, &q, &r, &refined).unwrap(),
+            ),
+            (
+                "dare",
+                dare(&ad, &b, &q, &r, &crude).unwrap(),
+                dare(&ad, &b, &q, &r, &refined).unwrap(),
+            ),
+        ] {
+            let p = &fixed.x;
+            let tol = if kind == "care" {
+                care_tolerance(&a, &b, &q, &r, p)
+            } else {
+                dare_tolerance(&ad, &q, p)
+            };
+            println!(
+                "case {case} {kind}: residual {:.2e} unrefined, {:.2e} after {} of 8 steps (floor {tol:.1e})",
+                raw.residual, fixed.residual, fixed.refinements
+            );
+            assert!(fixed.refinements >= 1, "case {case} {kind}: no refinement kept");
+            assert!(
+                fixed.residual <= tol.max(1e-6 * raw.residual),
+                "case {case} {kind}: refined residual {:e} (unrefined {:e}, floor {tol:e})",
+                fixed.residual,
+                raw.residual
+            );
+            assert!(
+                raw.residual > 10.0 * fixed.residual,
+                "case {case} {kind}: the crude solution was not crude"
+            );
+        }
+    }
+}

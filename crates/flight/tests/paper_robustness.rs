@@ -629,3 +629,20 @@ fn the_kalman_filters_report_their_euler_covariance_block() {
         assert!(m.trace() > 0.0, "{name}: empty covariance");
     }
 }
+
+#[test]
+fn initialize_sets_the_attitude_of_every_filter() {
+    // an attitude no sensor has shown the filter: the estimate must be it, before any update
+    let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+    for mut f in all_filters() {
+        let name = f.name();
+        f.initialize(q, Vector3::zeros());
+        let e = f.estimate();
+        let err = e.q_body_to_world.angle_to(&q).to_degrees();
+        assert!(
+            err < 1e-6,
+            "{name}: initialize({q:?}) gives {:?}, {err}° off",
+            e.q_body_to_world
+        );
+    }
+}
