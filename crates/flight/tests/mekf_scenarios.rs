@@ -281,18 +281,25 @@ fn a_magnetic_disturbance_is_rejected_then_readopted_after_the_max_rejection_tim
     assert!(worst_after < 1.0, "error after re-adoption {worst_after:.3}°");
 }
 
-#[test]
-fn fast_rotation_with_linear_acceleration_at_285_hz_is_tracked() {
-    // GIVEN a BROAD-like IMU at 285 Hz (a good MEMS gyro: 0.01 rad/s per sample, accelerometer
-    // 0.1 m/s²), a 3-axis magnetometer (dip 60°), the filter settled for 5 s
+/// A BROAD-like IMU at 285 Hz (a good MEMS gyro: 0.01 rad/s per sample, accelerometer
+/// 0.1 m/s², field 1 %) with a 3-axis magnetometer in a field of dip 60°.
+fn broad_like_sim(seed: u64) -> Sim {
     let noise = Noise {
         gyr: 0.01,
         acc: 0.1,
         mag: 0.01,
     };
-    let mut sim = Sim::new(8, noise, MagMode::Mag3);
+    let mut sim = Sim::new(seed, noise, MagMode::Mag3);
     sim.dt = 1.0 / 285.0;
     sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    sim
+}
+
+#[test]
+fn fast_rotation_with_linear_acceleration_at_285_hz_is_tracked() {
+    // GIVEN a BROAD-like IMU at 285 Hz (a good MEMS gyro: 0.01 rad/s per sample, accelerometer
+    // 0.1 m/s²), a 3-axis magnetometer (dip 60°), the filter settled for 5 s
+    let mut sim = broad_like_sim(8);
     sim.bias = Vector3::new(0.5, -0.3, 0.2) * DEG;
     let mut f = mekf();
     start(&mut f, &mut sim);
@@ -487,14 +494,7 @@ fn a_filter_is_initialized_by_its_first_sample_and_a_compass_facing_south_is_rea
 /// Inclination RMSE (deg) of a filter with `params` over 20 s of a hand-held translation at
 /// 285 Hz: a slow turn while the body is shaken horizontally by ±4 m/s² at 1.5 Hz.
 fn shaken_inclination_rmse(params: Params<f64>) -> f64 {
-    let noise = Noise {
-        gyr: 0.01,
-        acc: 0.1,
-        mag: 0.01,
-    };
-    let mut sim = Sim::new(21, noise, MagMode::Mag3);
-    sim.dt = 1.0 / 285.0;
-    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
+    let mut sim = broad_like_sim(21);
     let mut f = Mekf::new(params);
     start(&mut f, &mut sim);
     drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
