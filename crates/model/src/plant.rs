@@ -396,6 +396,35 @@ mod tests {
     }
 
     #[test]
+    fn the_written_out_drag_is_minus_c_times_the_airspeed_in_the_body_frame() {
+        // F/m = −diag(c) (V − Rᵀ W)/m (Faessler et al. 2018, eq. 2), computed here with nalgebra's
+        // rotation, against derivative_with's written-out terms: a tilted, yawed body in a wind
+        // with all three components, different coefficients per axis
+        let mut v = Vehicle::default();
+        v.drag.linear_n_s_m = [0.3, 0.45, 0.6];
+        let act = Actuators::new(&v);
+        let mut s = PlantState::hover(&v).at_height(1.0);
+        s.vel_body = Vector3::new(0.7, -0.4, 0.3);
+        s.omega_body = Vector3::new(0.5, -0.9, 0.6);
+        s.q_body_to_world = UnitQuaternion::from_euler_angles(0.3, -0.5, 2.0);
+        let wind = Vector3::new(2.0, -1.5, 0.5);
+        let x = to_flat(&s);
+        let cmd = [500.0, 300.0, 410.0, 0.0];
+        let free = Coefficients::new(&Vehicle::default(), &act);
+        let with = Coefficients::new(&v, &act).with_wind(&wind);
+        let (d0, d1) = (
+            derivative_with(&free, &cmd, &x.data.0[0]),
+            derivative_with(&with, &cmd, &x.data.0[0]),
+        );
+        let air = s.vel_body - s.q_body_to_world.inverse_transform_vector(&wind);
+        let want = -Vector3::from(v.drag.linear_n_s_m).component_mul(&air) / v.rigid_body.mass_kg;
+        for k in 0..3 {
+            let got = d1[flat::VEL_BODY + k] - d0[flat::VEL_BODY + k];
+            assert!((got - want[k]).abs() < 1e-12, "axis {k}: drag/m {got} vs {}", want[k]);
+        }
+    }
+
+    #[test]
     fn flat_round_trip() {
         let v = Vehicle::default();
         let mut s = PlantState::hover(&v).at_height(1.0);
