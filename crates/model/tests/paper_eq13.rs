@@ -293,3 +293,57 @@ fn motor_lag_model_reduces_to_eq13_in_steady_state() {
     assert!((&d_static - &m12.d).amax() < 1e-8, "steady-state D");
     assert!((m16.c.view((0, 0), (6, 12)).into_owned() - &m12.c).amax() < 1e-6);
 }
+
+#[test]
+fn the_lagged_12_state_model_is_eq_24_with_the_motors_of_eq_12() {
+    // eq. (12): τ δω̇ᵢ = kᵢ δPWMᵢ − δωᵢ. The reduced lagged model has the 8 states of eq. (24)
+    // and the 4 motor speeds: the input reaches the body only through the motors (B's first 8
+    // rows zero), the motor block is −I/τ with input kᵢ/τ, and the 8 body states evolve as in
+    // eq. (24) (its A, the rotors' effect moved to the A columns of the motor speeds)
+    let v = Vehicle::default();
+    let (a, b) = hoverlab_model::reduce_lagged_to_12(&hoverlab_model::linearize_with_motor_lag(&v));
+    assert_eq!(
+        (a.shape(), b.shape()),
+        ((12, 12), (12, 4)),
+        "shapes of the reduced lagged model"
+    );
+    let (a8, _) = reduce_to_8(&model());
+    let tau = v.motors.tau_s;
+    for i in 0..8 {
+        for j in 0..8 {
+            assert!(
+                (a[(i, j)] - a8[(i, j)]).abs() < 1e-9,
+                "A[{i},{j}] {} vs eq. (24) {}",
+                a[(i, j)],
+                a8[(i, j)]
+            );
+        }
+        for j in 0..4 {
+            assert!(
+                b[(i, j)].abs() < 1e-12,
+                "B[{i},{j}] = {}: the input acts through the motors",
+                b[(i, j)]
+            );
+        }
+    }
+    for m in 0..4 {
+        for n in 0..4 {
+            let want = if m == n { -1.0 / tau } else { 0.0 };
+            assert!(
+                (a[(8 + m, 8 + n)] - want).abs() < 1e-9,
+                "motor block [{m},{n}] {}",
+                a[(8 + m, 8 + n)]
+            );
+            let want_b = if m == n {
+                v.motors.gain_rad_s_per_us[m] / tau
+            } else {
+                0.0
+            };
+            assert!(
+                (b[(8 + m, n)] - want_b).abs() < 1e-9,
+                "motor input [{m},{n}] {} vs {want_b}",
+                b[(8 + m, n)]
+            );
+        }
+    }
+}
