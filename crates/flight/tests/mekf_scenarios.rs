@@ -243,17 +243,9 @@ fn a_magnetic_disturbance_is_rejected_then_readopted_after_the_max_rejection_tim
     // GIVEN a level vehicle at rest with a magnetometer, settled for 10 s, and a good
     // MEMS gyro (0.005 rad/s per sample: the fixture's 0.05 rad/s alone random-walks the
     // heading by 0.005 rad/s/√Hz · √60 s = 2.2° (1σ) over the 60 s of rejection)
-    let noise = Noise {
-        gyr: 0.005,
-        ..Noise::FIXTURE
-    };
-    let mut sim = Sim::new(7, noise, MagMode::Mag3);
-    sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
-    let mut f = mekf();
+    let (mut f, mut sim) = settled_with_dip_60(7);
     let max_rejection = f.params().mag_max_rejection_time;
     let learn = f.params().mag_ref_learn_time;
-    start(&mut f, &mut sim);
-    drive(&mut f, &mut sim, 10.0, 0.0, |_| Vector3::zeros());
     // WHEN a permanent disturbance makes the field 1.5× stronger and turns it 30° east
     sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, 30.0 * DEG) * Vector3::new(0.5, 0.0, 0.866) * 1.5;
     let steps_rejected = ((max_rejection - 0.5) / sim.dt) as usize;
@@ -535,13 +527,13 @@ fn a_shaken_body_keeps_its_inclination_through_the_world_frame_low_pass() {
 }
 
 /// A filter settled for 10 s at rest, level, with a 3-axis magnetometer (field dip 60°) and a
-/// good MEMS gyro, and its simulator.
-fn settled_with_dip_60() -> (Mekf<f64>, Sim) {
+/// good MEMS gyro (0.005 rad/s per sample), and its simulator (noise stream `seed`).
+fn settled_with_dip_60(seed: u64) -> (Mekf<f64>, Sim) {
     let noise = Noise {
         gyr: 0.005,
         ..Noise::FIXTURE
     };
-    let mut sim = Sim::new(31, noise, MagMode::Mag3);
+    let mut sim = Sim::new(seed, noise, MagMode::Mag3);
     sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
     let mut f = mekf();
     start(&mut f, &mut sim);
@@ -570,7 +562,7 @@ fn the_norm_gate_is_relative_to_the_horizontal_field() {
     // GIVEN a settled filter, field dip 60° (the horizontal field is half the norm, so the
     // norm gate of 20 % of the horizontal field is 10 % of the norm)
     for (scale, expect_fused) in [(1.15, false), (1.05, true)] {
-        let (mut f, mut sim) = settled_with_dip_60();
+        let (mut f, mut sim) = settled_with_dip_60(31);
         let gate = f.params().mag_norm_gate * 0.5;
         // WHEN the field's norm grows by `scale` (direction unchanged) for 5 s
         sim.field_ned *= scale;
@@ -600,7 +592,7 @@ fn the_norm_gate_is_relative_to_the_horizontal_field() {
 #[test]
 fn a_field_turned_about_the_vertical_is_held_off_by_the_innovation_gate() {
     // GIVEN a settled filter
-    let (mut f, mut sim) = settled_with_dip_60();
+    let (mut f, mut sim) = settled_with_dip_60(31);
     let gate_time = f.params().mag_innovation_gate_time;
     // WHEN a disturbance turns the field 60° about the vertical (norm and dip unchanged: the norm
     // and dip gates cannot see it) for 1.5 s, less than the innovation gate's time limit. (The
@@ -627,7 +619,7 @@ fn a_field_turned_about_the_vertical_is_held_off_by_the_innovation_gate() {
 fn a_new_field_is_adopted_while_the_body_turns_faster_than_20_deg_per_s_only() {
     // GIVEN a settled filter
     for (rate_deg_s, expect_adopted) in [(30.0, true), (10.0, false)] {
-        let (mut f, mut sim) = settled_with_dip_60();
+        let (mut f, mut sim) = settled_with_dip_60(31);
         let new_time = f.params().mag_new_time;
         // WHEN the body moves to a place whose field is 1.5× stronger and 30° east, and turns
         // about the vertical at `rate_deg_s` for mag_new_time + 5 s (far less than the 60 s
