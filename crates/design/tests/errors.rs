@@ -1,7 +1,7 @@
 //! Every bad input is its own error variant, and its message names the matrix.
 
 use hoverlab_design::paper::{self, ControllerConfig, DiscreteWeights, Weights};
-use hoverlab_design::riccati::{RiccatiOptions, care, dare};
+use hoverlab_design::riccati::{RiccatiOptions, care, care_sign, dare};
 use hoverlab_design::{DesignError, dlqr, lqr, zoh};
 use nalgebra::{DMatrix, dmatrix};
 
@@ -149,6 +149,72 @@ fn the_iteration_cap_is_an_error_not_a_hang() {
     let (ad, bd) = zoh(&paper::a8(), &paper::b8(), d.ts_s).unwrap();
     let e = dare(&ad, &bd, &d.weights.q, &d.weights.r, &opts).unwrap_err();
     assert!(matches!(e, DesignError::NoConvergence { .. }), "{e}");
+}
+
+/// The cap's error reports the doubling's last relative change `‖H_k − H_k−1‖₁ / ‖H_k‖₁`, by hand
+/// on the scalar DARE `a = 2, b = q = r = 1` (A₀ = 2, G₀ = H₀ = 1): one step gives
+/// `H₁ = H₀ + A₀ H₀ A₀ / (1 + G₀H₀) = 3` (change 2/3) and `A₁ = 2, G₁ = 3`; the second
+/// `H₂ = 3 + 2·3·2/(1 + 9) = 4.2` (change 1.2/4.2 = 2/7), on the way to `2 + √5`.
+#[test]
+fn the_iteration_cap_reports_the_doublings_last_relative_change() {
+    for (max_iter, expected) in [(1, 2.0 / 3.0), (2, 2.0 / 7.0)] {
+        let opts = RiccatiOptions {
+            max_iter,
+            ..Default::default()
+        };
+        let e = dare(&dmatrix![2.0], &dmatrix![1.0], &dmatrix![1.0], &dmatrix![1.0], &opts).unwrap_err();
+        match e {
+            DesignError::NoConvergence {
+                iterations,
+                last_change,
+                ..
+            } => {
+                assert_eq!(iterations, max_iter);
+                assert!(
+                    (last_change - expected).abs() < 1e-15,
+                    "{last_change} against {expected}"
+                );
+            }
+            other => panic!("{other}"),
+        }
+    }
+}
+
+/// The sign function's cap, by hand on the scalar CARE `a = 0, b = 1, q = 4, r = 1` (X = 2):
+/// `Z₀ = H = [[0, −1], [−4, 0]]`, `c₀ = |det Z₀|^½ = 2` and `Z₁ = (Z₀/2 + 2 Z₀⁻¹)/2 =
+/// [[0, −½], [−2, 0]] = sign(H)` (relative change ‖Z₁ − Z₀‖₁/‖Z₁‖₁ = 2/2 = 1); the second step
+/// changes nothing (`Z₁² = I`) and the third is the one more step after convergence.
+/// (A relative change of 1 is also what the cap's error reports.)
+#[test]
+fn the_sign_function_stops_at_its_iteration_cap() {
+    let (a, b, q, r) = (dmatrix![0.0], dmatrix![1.0], dmatrix![4.0], dmatrix![1.0]);
+    let capped = RiccatiOptions {
+        max_iter: 1,
+        ..Default::default()
+    };
+    match care_sign(&a, &b, &q, &r, &capped).unwrap_err() {
+        DesignError::NoConvergence {
+            iterations,
+            last_change,
+            ..
+        } => {
+            assert_eq!(iterations, 1);
+            assert!((last_change - 1.0).abs() < 1e-15, "{last_change}");
+        }
+        other => panic!("{other}"),
+    }
+    let s = care_sign(&a, &b, &q, &r, &RiccatiOptions::default()).unwrap();
+    assert_eq!(s.iterations, 3);
+    assert!((s.x[(0, 0)] - 2.0).abs() < 1e-14, "{}", s.x);
+    // the stopping rule is relative, `change ≤ √tol · size`: with tol = 1 the first step
+    // (change 2, size 2) already meets it, and one more step follows
+    let loose = RiccatiOptions {
+        tol: 1.0,
+        ..Default::default()
+    };
+    let s = care_sign(&a, &b, &q, &r, &loose).unwrap();
+    assert_eq!(s.iterations, 2);
+    assert!((s.x[(0, 0)] - 2.0).abs() < 1e-14, "{}", s.x);
 }
 
 #[test]

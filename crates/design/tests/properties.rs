@@ -2,7 +2,7 @@
 //! systems (n ≤ 12, m ≤ 4) give a small residual and a stable closed loop;
 //! scalar systems match their closed forms.
 
-use hoverlab_design::riccati::{RiccatiOptions, care, care_sign, dare};
+use hoverlab_design::riccati::{RiccatiOptions, care, care_residual, care_shift, care_sign, dare, dare_residual};
 use hoverlab_design::{dlqr, lqr};
 use nalgebra::{DMatrix, dmatrix};
 use proptest::prelude::*;
@@ -130,6 +130,80 @@ proptest! {
     }
 }
 
+/// The residual functions against the scalar equations written out: the CARE's
+/// `2aX − X²b²/r + q`, zero at `X = r(a + √(a² + b²q/r))/b²`, and the DARE's
+/// `a²X − X − a²X²b²/(r + b²X) + q`, zero at `X = 2 + √5` for `a = 2, b = q = r = 1`.
+#[test]
+fn the_residuals_are_the_scalar_equations() {
+    let (a, b, q, r) = (-0.7, 1.3, 2.0, 0.5);
+    let m = |v: f64| dmatrix![v];
+    for x in [0.0, 0.4, 3.0] {
+        let written = 2.0 * a * x - x * x * b * b / r + q;
+        let got = care_residual(&m(a), &m(b), &m(q), &m(r), &m(x));
+        assert!(
+            (got - written.abs()).abs() < 1e-14,
+            "CARE at X = {x}: {got} against |{written}|"
+        );
+    }
+    let x_star = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
+    assert!(care_residual(&m(a), &m(b), &m(q), &m(r), &m(x_star)) < 1e-14);
+    for x in [0.0, 1.0, 5.0] {
+        let written = 4.0 * x - x - 4.0 * x * x / (1.0 + x) + 1.0;
+        let got = dare_residual(&m(2.0), &m(1.0), &m(1.0), &m(1.0), &m(x));
+        assert!(
+            (got - f64::abs(written)).abs() < 1e-13,
+            "DARE at X = {x}: {got} against |{written}|"
+        );
+    }
+    assert!(dare_residual(&m(2.0), &m(1.0), &m(1.0), &m(1.0), &m(2.0 + 5f64.sqrt())) < 1e-13);
+}
+
+/// The Cayley shift is the documented `(‖A‖_F + √(‖G‖_F ‖Q‖_F))/10`, and 1 for a zero or
+/// non-finite problem; a shift given in the options is used when it is finite and positive
+/// (one far from the Hamiltonian's eigenvalues `±2` of this problem costs iterations, since an
+/// eigenvalue λ converges like `|(λ + γ)/(λ − γ)|^(2^k)`) and replaced by the default otherwise.
+#[test]
+fn the_cayley_shift_is_the_documented_one_and_a_given_shift_is_used_when_valid() {
+    // A = 3, G = 4, Q = 1: (3 + √4)/10
+    assert!((care_shift(&dmatrix![3.0], &dmatrix![4.0], &dmatrix![1.0]) - 0.5).abs() < 1e-15);
+    let zero = dmatrix![0.0];
+    assert_eq!(care_shift(&zero, &zero, &zero), 1.0);
+    assert_eq!(care_shift(&dmatrix![f64::INFINITY], &zero, &zero), 1.0);
+    // the scalar CARE a = 0, b = 1, q = 4, r = 1: X = 2, Hamiltonian eigenvalues ±2
+    let (a, b, q, r) = (dmatrix![0.0], dmatrix![1.0], dmatrix![4.0], dmatrix![1.0]);
+    let with = |shift: Option<f64>| {
+        care(
+            &a,
+            &b,
+            &q,
+            &r,
+            &RiccatiOptions {
+                cayley_shift: shift,
+                refine_steps: 0,
+                ..RiccatiOptions::default()
+            },
+        )
+    };
+    let default = with(None).unwrap();
+    assert!((default.x[(0, 0)] - 2.0).abs() < 1e-12);
+    let far = with(Some(2000.0)).unwrap();
+    assert!((far.x[(0, 0)] - 2.0).abs() < 1e-9, "{}", far.x);
+    assert!(
+        far.iterations > default.iterations + 2,
+        "a shift of 2000 took {} iterations, the default {}",
+        far.iterations,
+        default.iterations
+    );
+    for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let s = with(Some(bad)).unwrap();
+        assert_eq!(
+            (s.x.clone(), s.iterations),
+            (default.x.clone(), default.iterations),
+            "shift {bad}"
+        );
+    }
+}
+
 #[test]
 fn double_integrator_with_position_weight_only_is_detectable_and_solved() {
     // Q = diag(1, 0) weights position only; velocity is seen through A: detectable.
@@ -180,8 +254,10 @@ fn refinement_is_not_needed_for_the_papers_problems_but_never_hurts() {
 
 /// Newton refinement (Kleinman for the CARE, Hewer for the DARE, each step a Stein equation)
 /// repairs a doubling stopped early: with the doubling's tolerance at 0.3 its solution is
-/// crude; eight refinement steps bring the residual to the rounding floor of the equation,
-/// a millionth of the unrefined residual at most, and the steps kept are counted.
+/// crude; eight refinement steps bring the residual to the rounding floor of the equation
+/// (the DARE's Hewer steps converge quadratically and reach it: 1e-16 to 7e-12 against floors
+/// of 2e-11 to 8e-11; a step with a wrong closed loop converges only linearly, to 1e-8), the
+/// CARE's to the floor or a millionth of the unrefined residual, and the steps kept are counted.
 #[test]
 fn newton_refinement_repairs_a_doubling_stopped_early() {
     let mut seed = 20261222u64;
@@ -229,9 +305,18 @@ fn newton_refinement_repairs_a_doubling_stopped_early() {
                 "case {case} {kind}: residual {:.2e} unrefined, {:.2e} after {} of 8 steps (floor {tol:.1e})",
                 raw.residual, fixed.residual, fixed.refinements
             );
-            assert!(fixed.refinements >= 1, "case {case} {kind}: no refinement kept");
             assert!(
-                fixed.residual <= tol.max(1e-6 * raw.residual),
+                (1..=8).contains(&fixed.refinements),
+                "case {case} {kind}: {} refinements kept of 8",
+                fixed.refinements
+            );
+            let bound = if kind == "dare" {
+                tol
+            } else {
+                tol.max(1e-6 * raw.residual)
+            };
+            assert!(
+                fixed.residual <= bound,
                 "case {case} {kind}: refined residual {:e} (unrefined {:e}, floor {tol:e})",
                 fixed.residual,
                 raw.residual
