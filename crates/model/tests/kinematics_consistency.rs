@@ -78,3 +78,38 @@ proptest! {
         prop_assert!((pos_dot - s.q_body_to_world * s.vel_body).norm() < 1e-12);
     }
 }
+
+/// With drag and wind, the accelerations the sensors are given (`body_accelerations`, eq. 2
+/// with the drag of `params::Drag`) are the ones the integrator flies: `V̇` against a forward
+/// difference of the integrated body velocity over 1 µs (the motors held at their speeds).
+#[test]
+fn the_sensors_accelerations_include_the_drag_the_integrator_flies() {
+    let mut v = Vehicle::default();
+    v.drag.linear_n_s_m = [0.4, 0.3, 0.15];
+    let mut s = PlantState::hover(&v).with_euler(&Euler {
+        roll: 0.3,
+        pitch: -0.2,
+        yaw: 1.1,
+    });
+    s.vel_body = Vector3::new(4.0, -2.5, 1.0);
+    s.omega_body = Vector3::new(0.2, -0.1, 0.3);
+    let wind = Vector3::new(-3.0, 2.0, 0.5);
+    let mut p = Plant::new(v.clone(), s);
+    p.wind_ned_m_s = wind;
+    let acc = p.body_accelerations();
+    let drag = p.drag_force_body();
+    let h = 1e-6;
+    let mut stepped = p.clone();
+    stepped.step_omega_command(&s.motor_omega_rad_s, h);
+    let fd = (stepped.state.vel_body - s.vel_body) / h;
+    println!(
+        "V̇ {acc:?}\nforward difference {fd}\ndrag {drag}",
+        acc = acc.vel_dot_body
+    );
+    assert!(drag.norm() > 1.0, "{drag}");
+    assert!(
+        (fd - acc.vel_dot_body).norm() < 1e-4,
+        "{fd} against {}",
+        acc.vel_dot_body
+    );
+}

@@ -31,6 +31,24 @@ fn one_second_open_loop_at_pwm0_stays_in_hover() {
     assert!(p.state.omega_body.norm() < 1e-9, "{}", p.state.omega_body);
 }
 
+/// A time step that is not finite and positive leaves the plant as it was: its state and
+/// the command in force (as documented), and `try_step` says so.
+#[test]
+fn a_bad_time_step_leaves_the_plant_as_it_was() {
+    let (_, mut p) = hover_plant();
+    let (state, cmd) = (p.state, p.omega_command_rad_s());
+    for dt in [0.0, -1e-3, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        p.step(&[1800.0; 4], dt);
+        p.step_omega_command(&[2000.0, 0.0, 1000.0, 500.0], dt);
+        assert_eq!(p.state, state, "dt = {dt}");
+        assert_eq!(p.omega_command_rad_s(), cmd, "dt = {dt}");
+        assert!(p.try_step(&[1800.0; 4], dt).is_err(), "dt = {dt}");
+    }
+    // and a good one takes the command
+    p.step_omega_command(&[2000.0, -5.0, f64::NAN, 500.0], 1e-3);
+    assert_eq!(p.omega_command_rad_s(), [2000.0, 0.0, 0.0, 500.0]);
+}
+
 #[test]
 fn the_quantizer_makes_pwm0_drift() {
     // With the integer-µs quantizer PWM_0 rounds to (1254, 1250, 1266, 1323): the
