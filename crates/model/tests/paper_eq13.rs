@@ -347,3 +347,30 @@ fn the_lagged_12_state_model_is_eq_24_with_the_motors_of_eq_12() {
         }
     }
 }
+
+/// A model of the wrong size reduces to empty matrices, whichever of A and B is wrong (the
+/// documented rule: no panic, no silent slice of the wrong states).
+#[test]
+fn a_model_of_the_wrong_size_reduces_to_nothing() {
+    let full = model();
+    let lagged = hoverlab_model::linearize_with_motor_lag(&Vehicle::default());
+    let empty = (DMatrix::zeros(0, 0), DMatrix::zeros(0, 0));
+    for (what, m) in [("12-state", full.clone()), ("16-state", lagged.clone())] {
+        let n = m.a.nrows();
+        let mut wrong_a = m.clone();
+        wrong_a.a = DMatrix::zeros(n - 1, n - 1);
+        let mut wrong_b = m.clone();
+        wrong_b.b = DMatrix::zeros(n - 1, 4);
+        for (case, bad) in [("A", &wrong_a), ("B", &wrong_b)] {
+            let reduced = if what == "12-state" {
+                reduce_to_8(bad)
+            } else {
+                hoverlab_model::reduce_lagged_to_12(bad)
+            };
+            assert_eq!(reduced, empty, "{what} model with {case} one row short");
+        }
+    }
+    // and each reduction refuses the other's model
+    assert_eq!(reduce_to_8(&lagged), empty);
+    assert_eq!(hoverlab_model::reduce_lagged_to_12(&full), empty);
+}
