@@ -58,3 +58,48 @@ fn the_same_seed_gives_the_same_run_and_another_trial_differs() {
     assert_eq!(a.series.to_csv(), b.series.to_csv());
     assert_ne!(a.series.to_csv(), c.series.to_csv());
 }
+
+/// A physics step longer than the motor time constant is refused before anything runs (RK4 on
+/// the lag `ω̇ = (ω_ss − ω)/τ` is unstable beyond 2.785 τ and inaccurate well before), with the
+/// rule and the rate to use; a step equal to τ is allowed (the rule is `1/physics_hz ≤ τ`).
+#[test]
+fn a_physics_step_longer_than_the_motor_lag_is_refused_by_rule() {
+    use hoverlab_sim::closed_loop::{RunError, check_step_resolves_motors};
+    let mut v = Vehicle::default();
+    for tau in [0.001, 0.02] {
+        v.motors.tau_s = tau;
+        assert!(check_step_resolves_motors(1000.0, &v).is_ok(), "τ = {tau} s at 1 kHz");
+    }
+    v.motors.tau_s = 0.0004;
+    let e = check_step_resolves_motors(1000.0, &v).unwrap_err();
+    assert!(matches!(e, RunError::Unresolved(_)), "{e}");
+    let text = e.to_string();
+    for part in [
+        "motors.tau_s = 0.0004 s",
+        "1 / rates.physics_hz = 0.001 s",
+        "at least 2500 Hz",
+    ] {
+        assert!(text.contains(part), "{text} lacks '{part}'");
+    }
+    // and `run` applies it
+    let sc = common::x_step_scenario(1000.0, 1.0);
+    let d = Designed::paper(&Vehicle::default(), sc.rates.control_hz).unwrap();
+    let e = run(&sc, &v, &d, 0, RunOptions { record: false }).unwrap_err();
+    assert!(matches!(e, RunError::Unresolved(_)), "{e}");
+}
+
+/// The recorded time axis is the sensor instants after each physics step: the k-th record
+/// (from 0) at `(k + 1) / sensor_hz`, the physics steps being `1 / physics_hz`.
+#[test]
+fn records_are_stamped_at_the_sensor_instants() {
+    let sc = common::x_step_scenario(1000.0, 2.0);
+    let v = Vehicle::default();
+    let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
+    let out = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
+    let expected_n = (sc.duration_s * sc.rates.sensor_hz).round() as usize;
+    assert_eq!(out.t.len(), expected_n);
+    for (k, t) in out.t.iter().enumerate() {
+        let want = (k + 1) as f64 / sc.rates.sensor_hz;
+        assert!((t - want).abs() < 1e-9, "record {k} at {t} s, expected {want} s");
+    }
+}
