@@ -218,3 +218,51 @@ fn wind_on_a_drag_free_vehicle_is_refused_with_the_fields_named() {
     let e = run(&sc, &v, &d, 0, RunOptions::default()).unwrap_err().to_string();
     assert!(e.contains("drag.linear_n_s_m") && e.contains("[disturbance]"), "{e}");
 }
+
+/// A gust reaches the vehicle at its start time, not before: with drag and no position
+/// control, a 3 m/s step gust from the east at 3 s leaves the flight bit for bit the flight
+/// without it until then, and carries the vehicle west after (`3 (1 − e^(−c t / m))` m/s:
+/// over a metre more in the 2 s of the gust).
+#[test]
+fn a_gust_reaches_the_vehicle_at_its_start_time() {
+    let mut v = Vehicle::default();
+    v.drag.linear_n_s_m = [0.4, 0.4, 0.1];
+    let toml = |gust: &str| {
+        format!(
+            r#"
+name = "gust-timing"
+duration_s = 5.0
+calibration_s = 0.0
+[noise]
+enabled = false
+[controller]
+kind = "dlqr8"
+feedback = "truth"
+{gust}
+[[reference]]
+t_s = 0.0
+z_m = -1.0
+"#
+        )
+    };
+    let fly = |text: &str| {
+        let sc = Scenario::from_toml(text).unwrap();
+        let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
+        let r = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
+        assert!(r.outcome.is_ok(), "{}", r.outcome);
+        r
+    };
+    let calm = fly(&toml(""));
+    let gust = fly(&toml(
+        "[[disturbance.gust]]\nstart_s = 3.0\nduration_s = 2.0\namplitude_ned_m_s = [0.0, -3.0, 0.0]\nshape = \"step\"",
+    ));
+    let k_start = gust.t.iter().position(|t| *t >= 2.999).unwrap();
+    let before = (0..k_start)
+        .map(|k| (gust.truth_pos[1][k] - calm.truth_pos[1][k]).abs())
+        .fold(0.0, f64::max);
+    let n = gust.t.len();
+    let carried = calm.truth_pos[1][n - 1] - gust.truth_pos[1][n - 1];
+    println!("before the gust the flights differ by {before:e} m; the gust carried the vehicle {carried:.3} m west");
+    assert_eq!(before, 0.0, "the gust acted before its start");
+    assert!(carried > 1.0, "carried {carried} m by the gust");
+}

@@ -136,6 +136,30 @@ fn physical_accelerometer_hover_with_ekf_and_mekf_feedback() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The run's count of saturated range readings is the number of recorded samples whose
+/// reading was flagged saturated: a hover at 2 m over the real sensor (its valid range ends
+/// below) saturates, the ideal one does not.
+#[test]
+fn the_saturated_range_count_is_the_flagged_samples() {
+    let mut sc = hover("truth", [0.0, 0.0, 0.0]);
+    sc.initial.pos_ned_m = [0.0, 0.0, -2.0];
+    sc.duration_s = 4.0;
+    for (choice, saturates) in [(RangeFinderChoice::Real, true), (RangeFinderChoice::Ideal, false)] {
+        sc.controller.range_finder = choice;
+        let v = Vehicle::default();
+        let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
+        let out = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
+        let flagged = out.series.rows.iter().filter(|r| r.range_saturated).count();
+        println!(
+            "{choice:?}: {} saturated of {} samples",
+            out.range_saturated_samples,
+            out.series.rows.len()
+        );
+        assert_eq!(out.range_saturated_samples, flagged, "{choice:?}");
+        assert_eq!(flagged > 0, saturates, "{choice:?}: {flagged} flagged");
+    }
+}
+
 #[test]
 fn range_finder_vehicle_is_the_vehicle_file_s_sensor() {
     let mut sc = hover("truth", [0.0, 0.0, 0.0]);
