@@ -136,6 +136,49 @@ fn physical_accelerometer_hover_with_ekf_and_mekf_feedback() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// The recorded magnetometer columns are the sensor's reading: with noise off, the paper's
+/// two-axis compass records eq. (10) at the true heading plus the hard-iron bias (and NaN
+/// for the missing z), a three-axis magnetometer `S f^I + b_m` (eq. 9).
+#[test]
+fn the_recorded_magnetometer_columns_are_the_sensors_reading() {
+    use hoverlab_model::params::CompassMode;
+    use hoverlab_model::sensors::compass::{compass2_model, mag3_model};
+    let mut sc = hover("truth", [4.0, -3.0, 30.0]);
+    sc.noise.enabled = false;
+    sc.duration_s = 2.0;
+    for mode in [CompassMode::TwoAxis, CompassMode::ThreeAxis] {
+        let mut v = Vehicle::default();
+        v.compass.mode = mode;
+        v.compass.hard_iron_bias = [0.02, -0.03, 0.01];
+        v.compass.field_ned = [0.4, 0.1, 0.8];
+        let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
+        let out = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
+        let b = v.compass.hard_iron_bias;
+        for row in out.series.rows.iter().step_by(37) {
+            let [roll, pitch, yaw] = row.euler_deg.map(f64::to_radians);
+            let want = match mode {
+                CompassMode::TwoAxis => {
+                    let (x, y) = compass2_model(yaw, &v.compass.field_ned);
+                    [x + b[0], y + b[1], f64::NAN]
+                }
+                CompassMode::ThreeAxis => {
+                    let q = nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+                    let m = mag3_model(&q, &v.compass.field_ned);
+                    [m.x + b[0], m.y + b[1], m.z + b[2]]
+                }
+            };
+            for k in 0..3 {
+                let (got, w) = (row.mag[k], want[k]);
+                assert!(
+                    (got.is_nan() && w.is_nan()) || (got - w).abs() < 1e-9,
+                    "{mode:?} at {} s, axis {k}: recorded {got}, sensor model {w}",
+                    row.t_s
+                );
+            }
+        }
+    }
+}
+
 /// The run's count of saturated range readings is the number of recorded samples whose
 /// reading was flagged saturated: a hover at 2 m over the real sensor (its valid range ends
 /// below) saturates, the ideal one does not.
