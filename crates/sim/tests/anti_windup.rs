@@ -6,6 +6,8 @@
 //! Reference: the set-point (the overshoot is measured against it) and the
 //! saturation read from the commands themselves.
 
+mod common;
+
 use hoverlab_model::Vehicle;
 use hoverlab_sim::{Designed, OutcomeKind, RunOptions, Scenario, run};
 
@@ -14,28 +16,13 @@ const Z_TOP: f64 = -3.0;
 
 fn scenario(anti_windup: &str, mixer: &str) -> Scenario {
     let z = Z_TOP;
-    Scenario::from_toml(&format!(
-        r#"
-name = "climb-saturated"
-duration_s = 25.0
-calibration_s = 0.0
-[noise]
-enabled = false
-[controller]
-kind = "dlqr8"
-feedback = "truth"
-[integral]
-anti_windup = "{anti_windup}"
-mixer = "{mixer}"
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-[[reference]]
-t_s = 5.0
-z_m = {z}
-"#
-    ))
-    .unwrap()
+    common::noise_free_truth_hover(
+        "climb-saturated",
+        25.0,
+        &format!(
+            "[integral]\nanti_windup = \"{anti_windup}\"\nmixer = \"{mixer}\"\n[[reference]]\nt_s = 5.0\nz_m = {z}"
+        ),
+    )
 }
 
 /// The run of a 2 m climb with the PWM range cut to [`PWM_MAX`].

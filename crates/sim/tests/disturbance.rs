@@ -3,6 +3,8 @@
 //! F = −c (v − w) computed by hand, and a hover without position control drifting with a
 //! steady wind until its airspeed is zero (the drag's equilibrium).
 
+mod common;
+
 use hoverlab_model::{Plant, PlantState, Vehicle};
 use hoverlab_sim::disturbance::dryden::low_altitude_scale_lengths_m;
 use hoverlab_sim::disturbance::{Dryden, Gust, GustShape, trial_rng};
@@ -172,24 +174,7 @@ fn a_hover_without_position_control_drifts_with_a_steady_wind() {
     // is carried until its airspeed is zero, i.e. it moves with the wind (east, 2 m/s).
     let mut v = Vehicle::default();
     v.drag.linear_n_s_m = [0.4, 0.4, 0.1];
-    let sc = Scenario::from_toml(
-        r#"
-name = "drift"
-duration_s = 20.0
-calibration_s = 0.0
-[noise]
-enabled = false
-[controller]
-kind = "dlqr8"
-feedback = "truth"
-[disturbance.wind]
-velocity_ned_m_s = [0.0, 2.0, 0.0]
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-"#,
-    )
-    .unwrap();
+    let sc = common::noise_free_truth_hover("drift", 20.0, "[disturbance.wind]\nvelocity_ned_m_s = [0.0, 2.0, 0.0]");
     let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
     let r = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
     assert!(r.outcome.is_ok(), "{}", r.outcome);
@@ -227,35 +212,17 @@ fn wind_on_a_drag_free_vehicle_is_refused_with_the_fields_named() {
 fn a_gust_reaches_the_vehicle_at_its_start_time() {
     let mut v = Vehicle::default();
     v.drag.linear_n_s_m = [0.4, 0.4, 0.1];
-    let toml = |gust: &str| {
-        format!(
-            r#"
-name = "gust-timing"
-duration_s = 5.0
-calibration_s = 0.0
-[noise]
-enabled = false
-[controller]
-kind = "dlqr8"
-feedback = "truth"
-{gust}
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-"#
-        )
-    };
-    let fly = |text: &str| {
-        let sc = Scenario::from_toml(text).unwrap();
+    let fly = |disturbance: &str| {
+        let sc = common::noise_free_truth_hover("gust-timing", 5.0, disturbance);
         let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
         let r = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
         assert!(r.outcome.is_ok(), "{}", r.outcome);
         r
     };
-    let calm = fly(&toml(""));
-    let gust = fly(&toml(
+    let calm = fly("");
+    let gust = fly(
         "[[disturbance.gust]]\nstart_s = 3.0\nduration_s = 2.0\namplitude_ned_m_s = [0.0, -3.0, 0.0]\nshape = \"step\"",
-    ));
+    );
     let k_start = gust.t.iter().position(|t| *t >= 2.999).unwrap();
     let before = (0..k_start)
         .map(|k| (gust.truth_pos[1][k] - calm.truth_pos[1][k]).abs())

@@ -15,6 +15,8 @@
 //! of the static curve turns it into a bounded beat that never reaches the 60° tilt
 //! limit or the ground; at +10 % the run ends `crashed` / `lost_control` within 35 s.
 
+mod common;
+
 use hoverlab_design::paper::ControllerConfig;
 use hoverlab_flight::control::{LqrLaw, PwmLimits};
 use hoverlab_model::Vehicle;
@@ -24,27 +26,13 @@ use hoverlab_sim::{Designed, OutcomeKind, RunOptions, Scenario, run};
 const TOLERANCE: f64 = 0.10;
 
 fn scenario(latency_s: f64) -> Scenario {
-    Scenario::from_toml(&format!(
-        r#"
-name = "margin-check"
-duration_s = 60.0
-calibration_s = 0.0
-[noise]
-enabled = false
-[controller]
-kind = "dlqr8"
-feedback = "truth"
-[actuators]
-latency_s = {latency_s}
-[initial]
-pos_ned_m = [0.0, 0.0, -1.0]
-euler_deg = [5.0, 5.0, 5.0]
-[[reference]]
-t_s = 0.0
-z_m = -1.0
-"#
-    ))
-    .unwrap()
+    common::noise_free_truth_hover(
+        "margin-check",
+        60.0,
+        &format!(
+            "[actuators]\nlatency_s = {latency_s}\n[initial]\npos_ned_m = [0.0, 0.0, -1.0]\neuler_deg = [5.0, 5.0, 5.0]"
+        ),
+    )
 }
 
 fn outcome(gain_scale: f64, latency_s: f64) -> hoverlab_sim::Outcome {

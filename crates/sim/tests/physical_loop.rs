@@ -167,8 +167,7 @@ fn the_recorded_magnetometer_columns_are_the_sensors_reading() {
                     [m.x + b[0], m.y + b[1], m.z + b[2]]
                 }
             };
-            for k in 0..3 {
-                let (got, w) = (row.mag[k], want[k]);
+            for (k, (&got, &w)) in row.mag.iter().zip(&want).enumerate() {
                 assert!(
                     (got.is_nan() && w.is_nan()) || (got - w).abs() < 1e-9,
                     "{mode:?} at {} s, axis {k}: recorded {got}, sensor model {w}",

@@ -1,4 +1,4 @@
-//! Shared by the closed-loop tests: the 12-state LQR X-step scenario.
+//! Shared by the closed-loop tests: the 12-state LQR X-step scenario, the noise-free dlqr8 hover.
 
 use hoverlab_design::paper::ControllerConfig;
 use hoverlab_model::Vehicle;
@@ -36,4 +36,27 @@ pub fn x_step(config: &ControllerConfig, control_hz: f64, duration_s: f64) -> Ru
     let v = Vehicle::default();
     let d = Designed::with_config(&v, config, control_hz).expect("the design succeeds");
     run(&sc, &v, &d, 0, RunOptions { record: true }).expect("the run starts")
+}
+
+#[allow(dead_code)] // not every test file flies it
+/// A noise-free hover at 1 m from t = 0, dlqr8 on the true states, for `duration_s`, with the
+/// scenario tables `tables` (TOML, after the hover's reference: more `[[reference]]`s follow it).
+pub fn noise_free_truth_hover(name: &str, duration_s: f64, tables: &str) -> Scenario {
+    Scenario::from_toml(&format!(
+        r#"
+name = "{name}"
+duration_s = {duration_s:.1}
+calibration_s = 0.0
+[noise]
+enabled = false
+[controller]
+kind = "dlqr8"
+feedback = "truth"
+[[reference]]
+t_s = 0.0
+z_m = -1.0
+{tables}
+"#
+    ))
+    .expect("the hover scenario parses")
 }
