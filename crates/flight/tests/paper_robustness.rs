@@ -286,6 +286,76 @@ fn linear_kf_uses_the_pwm_input() {
     assert!(!kf.last_pwm_missing(), "the last sample had its PWM");
 }
 
+/// Measurements equal to the model's outputs, eq. (13) `y = C x + D u` with the PWM input's
+/// feedthrough `D` (eq. 13d), leave the linear KF on its model's trajectory
+/// `x_k+1 = Ad x_k + Bd u`: every innovation is zero, the accelerometer's included only if
+/// the filter predicts it with `+ D u`.
+#[test]
+fn linear_kf_fed_its_models_outputs_follows_the_model() {
+    use nalgebra::{Matrix6, Matrix6x4, Vector4, Vector6};
+    let p = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
+    let mut kf = LinearKf::new(p);
+    let dt = 0.01;
+    let (ad, bd) = kf.discrete_model(dt);
+    let mut pwm = p.pwm0_us;
+    pwm[0] += 8.0;
+    pwm[1] += 3.0;
+    pwm[2] -= 6.0;
+    let u = Vector4::from(pwm) - Vector4::from(p.pwm0_us);
+    let c = Matrix6::from_fn(|i, j| p.c[i][j]);
+    let d = Matrix6x4::from_fn(|i, j| p.d[i][j]);
+    assert!((d * u).norm() > 0.5, "the feedthrough is exercised: D u = {}", d * u);
+    let mut x = Vector6::zeros();
+    for k in 0..50 {
+        x = ad * x + bd * u;
+        let y = c * x + d * u;
+        let ny = y[5];
+        let s = ImuSample::new(dt, Vector3::new(y[2], y[3], y[4]), Vector3::new(y[0], y[1], -9.8))
+            .with_mag(MagReading::Compass2 {
+                x: (1.0 - ny * ny).sqrt(),
+                y: ny,
+            })
+            .with_pwm_us(pwm);
+        kf.update(&s);
+        let err = (kf.state_vector() - x).norm();
+        assert!(
+            err < 1e-9 * (1.0 + x.norm()),
+            "step {k}: state off the model by {err:e}"
+        );
+    }
+}
+
+/// A time step that is not finite and positive holds the linear KF's state, flags every
+/// sensor and is counted with the gyro; a PWM with a NaN in it is no PWM (u = 0, counted).
+#[test]
+fn linear_kf_holds_on_a_bad_time_step_and_takes_a_nan_pwm_as_missing() {
+    let p = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
+    let good = ImuSample::new(0.01, Vector3::new(0.1, -0.05, 0.02), Vector3::new(0.3, -0.2, -9.8));
+    let mut kf = LinearKf::new(p);
+    kf.update(&good);
+    let x = kf.state_vector();
+    for (n, dt) in [0.0, -0.01, f64::NAN, f64::INFINITY].into_iter().enumerate() {
+        let mut s = good;
+        s.dt = dt;
+        let e = kf.update(&s);
+        assert_eq!(kf.state_vector(), x, "dt = {dt}");
+        assert!(
+            e.flags.gyr_rejected && e.flags.acc_rejected && e.flags.mag_rejected,
+            "dt = {dt}"
+        );
+        assert_eq!(kf.health().skipped_gyr as usize, n + 1, "dt = {dt}");
+    }
+    let (mut with_nan, mut without) = (LinearKf::new(p), LinearKf::new(p));
+    let mut pwm = p.pwm0_us;
+    pwm[0] += 20.0;
+    pwm[1] = f64::NAN;
+    with_nan.update(&good.with_pwm_us(pwm));
+    without.update(&good);
+    assert_eq!(with_nan.state_vector(), without.state_vector());
+    assert!(with_nan.last_pwm_missing());
+    assert_eq!(with_nan.samples_without_pwm(), 1);
+}
+
 #[test]
 fn linear_kf_discretizes_a_non_nilpotent_model_to_its_taylor_order() {
     // A user's model with rate damping (−4 1/s) and a coupling, so that A² ≠ 0: Ad and Bd are
@@ -644,5 +714,67 @@ fn initialize_sets_the_attitude_of_every_filter() {
             "{name}: initialize({q:?}) gives {:?}, {err}° off",
             e.q_body_to_world
         );
+    }
+}
+
+/// Every filter says the heading is observable while a compass reading was fused within
+/// `HEADING_OBSERVABLE_TIMEOUT` (1 s) and not after: 0.5 s after the last reading it still is,
+/// 1.5 s after it no longer. Madgwick's and Mahony's rule is their own (this sample's field was
+/// fused), so they say no at once.
+#[test]
+fn the_heading_is_observable_for_a_second_after_the_last_compass_reading() {
+    let dt = 0.01;
+    let level = Vector3::new(0.0, 0.0, -9.81);
+    let with_mag = ImuSample::new(dt, Vector3::zeros(), level).with_mag(MagReading::Mag3(Vector3::new(0.4, 0.0, 0.8)));
+    let without = ImuSample::new(dt, Vector3::zeros(), level);
+    for mut f in all_filters() {
+        let name = f.name();
+        for _ in 0..100 {
+            f.update(&with_mag);
+        }
+        assert!(f.estimate().heading_observable, "{name}: with a compass");
+        for _ in 0..50 {
+            f.update(&without);
+        }
+        let timeout_rule = !matches!(name, "madgwick" | "mahony");
+        assert_eq!(
+            f.estimate().heading_observable,
+            timeout_rule,
+            "{name}: 0.5 s after the last compass reading"
+        );
+        for _ in 0..100 {
+            f.update(&without);
+        }
+        assert!(
+            !f.estimate().heading_observable,
+            "{name}: 1.5 s after the last compass reading"
+        );
+    }
+}
+
+/// The gyro bias given to `initialize` is subtracted from every reading: a body at rest whose
+/// gyro reads only that bias (≈ 3 °/s per axis), with no other sensor, keeps its attitude.
+/// (Madgwick's filter has no bias and ignores it, as documented: it turns by the bias.)
+#[test]
+fn every_filter_subtracts_the_gyro_bias_it_was_given() {
+    let q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.7);
+    let bias = Vector3::new(0.05, -0.04, 0.06);
+    let nan = Vector3::new(f64::NAN, f64::NAN, f64::NAN);
+    for mut f in all_filters() {
+        let name = f.name();
+        f.initialize(q, bias);
+        for _ in 0..100 {
+            f.update(&ImuSample::new(0.01, bias, nan));
+        }
+        let err = f.estimate().q_body_to_world.angle_to(&q).to_degrees();
+        if name == "madgwick" {
+            let turned = bias.norm().to_degrees();
+            assert!(
+                (err - turned).abs() < 0.01 * turned,
+                "{name}: {err}° against the bias's {turned}°"
+            );
+        } else {
+            assert!(err < 0.01, "{name}: {err}° off after 1 s of a gyro reading its bias");
+        }
     }
 }
