@@ -749,6 +749,41 @@ fn the_heading_is_observable_for_a_second_after_the_last_compass_reading() {
             !f.estimate().heading_observable,
             "{name}: 1.5 s after the last compass reading"
         );
+        // the same without the accelerometer either: the clock runs on
+        for _ in 0..100 {
+            f.update(&with_mag);
+        }
+        let blind = ImuSample::new(dt, Vector3::zeros(), Vector3::new(f64::NAN, f64::NAN, f64::NAN));
+        for _ in 0..150 {
+            f.update(&blind);
+        }
+        assert!(
+            !f.estimate().heading_observable,
+            "{name}: 1.5 s without compass or accelerometer"
+        );
+    }
+}
+
+/// A field along gravity has no horizontal part to take a heading from: the complementary
+/// filters gate it (counted as gated, not as an invalid reading) and say the heading is not
+/// observable.
+#[test]
+fn a_vertical_field_is_gated_by_the_complementary_filters() {
+    let filters: Vec<Box<dyn AttitudeEstimator<f64>>> = vec![
+        Box::new(DcmComplementary::new(Default::default())),
+        Box::new(PassiveComplementary::new(Default::default())),
+        Box::new(PassiveComplementaryBias::paper()),
+    ];
+    let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
+        .with_mag(MagReading::Mag3(Vector3::new(0.0, 0.0, 0.8)));
+    for mut f in filters {
+        f.initialize(UnitQuaternion::identity(), Vector3::zeros());
+        for _ in 0..150 {
+            f.update(&s);
+        }
+        let h = f.health();
+        assert_eq!((h.gated_mag, h.skipped_mag), (150, 0), "{}", f.name());
+        assert!(!f.estimate().heading_observable, "{}", f.name());
     }
 }
 

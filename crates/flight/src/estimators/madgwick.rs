@@ -223,9 +223,6 @@ impl<T: Float> AttitudeEstimator<T> for Madgwick<T> {
                 let (fb, jb) = field_objective(&q, bx, h.z, &m);
                 grad += jb.transpose() * fb;
                 flags.mag_rejected = false;
-                self.state.heading_observable = true;
-            } else if mag_ok.is_none() {
-                self.state.heading_observable = false;
             }
             let n = grad.norm();
             if n > c::<T>(1e-12) {
@@ -234,6 +231,9 @@ impl<T: Float> AttitudeEstimator<T> for Madgwick<T> {
             }
         }
         self.state.q = UnitQuaternion::new_normalize(q_new);
+        // the heading is observable exactly while this sample's field was fused (no field, an
+        // invalid one, or no accelerometer to fuse it with: not observable)
+        self.state.heading_observable = !flags.mag_rejected;
         self.state.flags = flags;
         self.output()
     }
