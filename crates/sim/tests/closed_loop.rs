@@ -1,6 +1,7 @@
 //! Closed-loop scenario tests (issue: lqr12 tracks a step, dlqr8 holds hover,
 //! results independent of the thread count).
 
+use hoverlab_design::paper::ControllerConfig;
 use hoverlab_model::Vehicle;
 use hoverlab_sim::{Designed, RunOptions, run};
 
@@ -93,9 +94,7 @@ fn a_physics_step_longer_than_the_motor_lag_is_refused_by_rule() {
 #[test]
 fn records_are_stamped_at_the_sensor_instants() {
     let sc = common::x_step_scenario(1000.0, 2.0);
-    let v = Vehicle::default();
-    let d = Designed::paper(&v, sc.rates.control_hz).unwrap();
-    let out = run(&sc, &v, &d, 0, RunOptions { record: true }).unwrap();
+    let out = common::x_step(&ControllerConfig::default(), 1000.0, 2.0);
     let expected_n = (sc.duration_s * sc.rates.sensor_hz).round() as usize;
     assert_eq!(out.t.len(), expected_n);
     for (k, t) in out.t.iter().enumerate() {
