@@ -133,3 +133,32 @@ proptest! {
         }
     }
 }
+
+/// Inside the gimbal clamp (|cos θ| < `GIMBAL_COS_MIN`) the model flies the clamped cosine
+/// ±1e-3 with the sign of cos θ; the Jacobian's roll and bias columns must be the derivatives of
+/// that clamped model, on both sides of θ = +90° and of θ = −90°. (The pitch column is not: the
+/// clamped model is not differentiable in θ there.)
+#[test]
+fn in_the_gimbal_clamp_the_jacobian_is_that_of_the_clamped_model() {
+    let w = Vector3::new(0.4, -0.7, 1.1);
+    let dt = 0.01;
+    let eps = 1e-4; // cos θ ≈ ±1e-4, inside the clamp
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    for theta in [half_pi - eps, half_pi + eps, -half_pi + eps, -half_pi - eps] {
+        assert!(theta.cos().abs() < hoverlab_flight::attitude::GIMBAL_COS_MIN);
+        let x = Vector6::new(0.3, theta, -0.5, 0.02, -0.01, 0.03);
+        let (_, clamped) = predict_state(&x, &w, dt);
+        assert!(clamped, "θ = {theta} must be inside the clamp");
+        let analytic = prediction_jacobian(&x, &w, dt);
+        let numeric = fd_prediction(&x, &w, dt);
+        for col in [0, 3, 4, 5] {
+            for row in 0..6 {
+                let (a, n) = (analytic[(row, col)], numeric[(row, col)]);
+                assert!(
+                    (a - n).abs() <= 1e-6 * n.abs().max(1.0),
+                    "θ = {theta}: F[{row},{col}] = {a}, finite difference {n}"
+                );
+            }
+        }
+    }
+}

@@ -215,6 +215,67 @@ fn ekf_through_pitch_90_deg_clamps_flags_and_stays_finite() {
     }
 }
 
+/// A step that carries θ past +90° maps the state to the equivalent triple
+/// `(φ + π, π − θ, ψ + π)` and the covariance by `J P Jᵀ`, `J = diag(1, −1, 1, 1, 1, 1)`:
+/// the predicted P = F P0 Fᵀ + Q dt with the pitch row and column negated (the diagonal unchanged).
+#[test]
+fn folding_the_pitch_past_90_deg_maps_the_covariance_by_the_folds_jacobian() {
+    use hoverlab_flight::estimators::ekf::{idx, prediction_jacobian};
+    use nalgebra::{Matrix6, Vector6};
+    let params = ekf::Params::<f64> {
+        p0: [0.01, 0.02, 0.03],
+        bias_p0: 1e-4,
+        ..ekf::Params::paper()
+    };
+    let mut f = EkfBias::new(params);
+    let start = Euler {
+        roll: 0.3,
+        pitch: 89.9f64.to_radians(),
+        yaw: -0.5,
+    };
+    f.initialize(quaternion_from_euler(&start), Vector3::new(0.01, -0.02, 0.015));
+    let x0 = f.state_vector();
+    let p0 = f.covariance();
+    // 1 rad/s about body y (and some x, z) carries θ 0.5° past the vertical in one 10-ms step;
+    // no accelerometer and no compass, so only the prediction acts
+    let (w, dt) = (Vector3::new(0.2, 1.0, -0.3), 0.01);
+    let fjac = prediction_jacobian(&x0, &w, dt);
+    let q: Vec<f64> = params
+        .bias_filter_q_k
+        .iter()
+        .map(|q| q / params.reference_dt * dt)
+        .collect();
+    let qb = params.bias_q_k / params.reference_dt * dt;
+    let q = Matrix6::from_diagonal(&Vector6::new(q[0], q[1], q[2], qb, qb, qb));
+    let mut j = Matrix6::identity();
+    j[(idx::PITCH, idx::PITCH)] = -1.0;
+    let want = j * (fjac * p0 * fjac.transpose() + q) * j;
+    f.update(&ImuSample::new(dt, w, Vector3::zeros()));
+    let x = f.state_vector();
+    // θ̇ = cos φ u_y − sin φ u_z (eq. 6), u = ω − b
+    let (sf, cf) = x0[idx::ROLL].sin_cos();
+    let unfolded = x0[idx::PITCH] + dt * (cf * (w.y - x0[idx::BIAS_Y]) - sf * (w.z - x0[idx::BIAS_Z]));
+    assert!(
+        unfolded > std::f64::consts::FRAC_PI_2,
+        "the step must cross 90°: {unfolded}"
+    );
+    assert!(
+        x[idx::PITCH] < std::f64::consts::FRAC_PI_2,
+        "θ folded back below 90°: {}",
+        x[idx::PITCH]
+    );
+    let got = f.covariance();
+    assert!(
+        want[(idx::ROLL, idx::PITCH)].abs() > 1e-6,
+        "the step must correlate roll and pitch"
+    );
+    let err = (got - want).abs().max();
+    assert!(
+        err < 1e-12 * want.abs().max(),
+        "P after the fold\n{got}\nwanted J (F P0 Fᵀ + Q dt) Jᵀ\n{want}"
+    );
+}
+
 /// Level, heading ramps 0 → 120° in 10 s and holds 5 s; the paper's 2-axis compass.
 fn heading_ramp() -> Vec<(ImuSample<f64>, f64)> {
     let dt = 0.01;
@@ -634,6 +695,16 @@ fn paper_presets_are_the_printed_numbers() {
     let f = ekf::Params::<f64>::paper_feedback();
     assert_eq!(f.q_k, [0.05, 0.05, 0.1]);
     assert_eq!(f.r_k, [0.2, 0.2, 0.05, 0.05, 0.1, 0.01]);
+    // eq. (26) is printed "for both filters": the bias filter's angle Q is the same
+    assert_eq!(f.bias_filter_q_k, [0.05, 0.05, 0.1]);
+    // the bias filter's default angle Q: section II-C's gyro PSD over one 10-ms step, in rad²
+    let deg = std::f64::consts::PI / 180.0;
+    for (q, s) in p.bias_filter_q_k.iter().zip([0.245, 0.301, 0.196]) {
+        assert!(
+            (q - s * deg * deg * 0.01).abs() < 1e-18,
+            "{q} vs PSD {s} (°/s)²/Hz · 10 ms"
+        );
+    }
     let l = hoverlab_flight::estimators::linear_kf::Params::<f64>::default();
     assert_eq!(l.q_k, [0.001, 0.001, 1.0, 0.001, 0.001, 10.0]);
     assert_eq!(l.p0, [1.0; 6]);
@@ -642,6 +713,32 @@ fn paper_presets_are_the_printed_numbers() {
     assert_eq!(
         hoverlab_flight::estimators::dcm_complementary::Params::<f64>::default().time_constant,
         0.8
+    );
+}
+
+#[test]
+fn the_sensor_noise_tuning_is_its_closed_form() {
+    // dt = 5 ms, σ_g = 0.05 rad/s, σ_a = 0.3 m/s², σ_ψ = 0.02 rad, bias walk 2e-5 rad/s, P0 1e-4 rad²
+    let p = ekf::Params::<f64>::from_sensor_noise(0.005, 0.05, 0.3, 0.02, 2e-5, 1e-4);
+    let qa = (0.05f64 * 0.005).powi(2);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs().max(1e-300);
+    for q in p.q_k.iter().chain(p.bias_filter_q_k.iter()) {
+        assert!(close(*q, qa), "angle Q {q} vs (σ_g dt)² = {qa}");
+    }
+    assert!(close(p.bias_q_k, 4e-10), "bias walk {}", p.bias_q_k);
+    assert!(
+        close(p.r_k[0], 0.09) && close(p.r_k[1], 0.09) && close(p.acc_z_var, 0.09),
+        "{:?}",
+        p
+    );
+    assert!(close(p.r_k[5], 4e-4), "heading variance {}", p.r_k[5]);
+    assert_eq!(p.p0, [1e-4; 3]);
+    assert_eq!(p.reference_dt, 0.005, "the per-step Q refer to the given step");
+    // what the sensors do not set stays the paper's
+    let d = ekf::Params::<f64>::paper();
+    assert_eq!(
+        (p.r_k[2..5].to_vec(), p.bias_p0, p.gravity),
+        (d.r_k[2..5].to_vec(), d.bias_p0, d.gravity)
     );
 }
 
@@ -768,11 +865,13 @@ fn the_heading_is_observable_for_a_second_after_the_last_compass_reading() {
 /// filters gate it (counted as gated, not as an invalid reading) and say the heading is not
 /// observable.
 #[test]
-fn a_vertical_field_is_gated_by_the_complementary_filters() {
+fn a_vertical_field_is_gated_by_the_complementary_filters_and_the_ekfs() {
     let filters: Vec<Box<dyn AttitudeEstimator<f64>>> = vec![
         Box::new(DcmComplementary::new(Default::default())),
         Box::new(PassiveComplementary::new(Default::default())),
         Box::new(PassiveComplementaryBias::paper()),
+        Box::new(Ekf::paper()),
+        Box::new(EkfBias::paper()),
     ];
     let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
         .with_mag(MagReading::Mag3(Vector3::new(0.0, 0.0, 0.8)));

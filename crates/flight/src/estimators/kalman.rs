@@ -75,7 +75,7 @@ pub fn symmetrize<T: Float, const N: usize>(p: &SMatrix<T, N, N>) -> SMatrix<T, 
 /// One scalar measurement update with innovation `y` (measured − predicted), row `h` of H and
 /// variance `r`, in Joseph form, `P = (I − K h) P (I − K h)ᵀ + K r Kᵀ`, re-symmetrized.
 /// Skipped (returning `false`, x and P unchanged) when the innovation variance is not finite or
-/// below [`MIN_INNOVATION_VAR`], or `y` is not finite.
+/// not above [`MIN_INNOVATION_VAR`], or `y` is not finite.
 pub fn scalar_update<T: Float, const N: usize>(
     x: &mut SVector<T, N>,
     p: &mut SMatrix<T, N, N>,
@@ -128,6 +128,11 @@ mod tests {
         let mut p = Matrix6::zeros();
         let h = RowVector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         assert!(!scalar_update(&mut x, &mut p, &h, 1.0, 0.0));
+        // an innovation variance of exactly the floor is skipped; just above it is fused
+        assert!(!scalar_update(&mut x, &mut p, &h, 1.0, MIN_INNOVATION_VAR));
+        assert_eq!(x, Vector6::zeros());
+        assert!(scalar_update(&mut x, &mut p, &h, 1.0, MIN_INNOVATION_VAR * 1.5));
+        let mut x = Vector6::<f64>::zeros();
         let mut p = Matrix6::identity();
         assert!(!scalar_update(&mut x, &mut p, &h, f64::NAN, 1.0));
         assert_eq!((x, p), (Vector6::zeros(), Matrix6::identity()));
