@@ -40,3 +40,34 @@ pub(crate) fn screen<T: Float>(sample: &ImuSample<T>, health: &mut Health) -> Sc
     health.skipped_gyr += u32::from(!gyr_ok);
     Screened { gyr_ok, acc_ok, mag_ok }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    /// A compass reading is usable when finite with a squared norm above 1e-20, whichever
+    /// direction it points (due north and due east have one zero component); a 3-axis reading
+    /// when finite and not zero; an absent one is `None`.
+    #[test]
+    fn a_magnetic_reading_is_valid_when_finite_and_not_zero_in_any_direction() {
+        let compass = |x: f64, y: f64| mag_valid(&MagReading::Compass2 { x, y });
+        for (x, y) in [
+            (1.0, 0.0),
+            (0.0, 1.0),
+            (-1.0, 0.0),
+            (0.0, -0.2),
+            (-0.3, 0.4),
+            (1e-9, 0.0),
+            (0.0, 1e-9),
+        ] {
+            assert_eq!(compass(x, y), Some(true), "({x}, {y})");
+        }
+        for (x, y) in [(0.0, 0.0), (1e-11, 1e-11), (f64::NAN, 1.0), (1.0, f64::INFINITY)] {
+            assert_eq!(compass(x, y), Some(false), "({x}, {y})");
+        }
+        assert_eq!(mag_valid(&MagReading::Mag3(Vector3::new(0.0, 0.0, 0.4))), Some(true));
+        assert_eq!(mag_valid(&MagReading::Mag3(Vector3::<f64>::zeros())), Some(false));
+        assert_eq!(mag_valid::<f64>(&MagReading::None), None);
+    }
+}
