@@ -1,11 +1,13 @@
 //! The baselines (Madgwick, Mahony) on the synthetic fixtures: accuracy with and
-//! without magnetometer, f32/f64 parity, snapshot/continue.
+//! without magnetometer, f32/f64 parity, snapshot/continue; their first sample and one
+//! Mahony step in closed form.
 
 mod common;
 
 use common::{MagMode, clean, max_gap_deg, noisy, rmse_deg, run};
 use hoverlab_flight::estimators::{madgwick, mahony};
-use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator};
+use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, ImuSample, MagReading};
+use nalgebra::{UnitQuaternion, Vector3};
 
 fn madgwick64() -> madgwick::Madgwick<f64> {
     madgwick::Madgwick::new(madgwick::Params::default())
@@ -118,4 +120,81 @@ fn snapshot_continues<E: AttitudeEstimator<f64> + Clone>(mut f: E) {
 fn baselines_snapshot_then_continue_is_one_unbroken_run() {
     snapshot_continues(madgwick64());
     snapshot_continues(mahony64());
+}
+
+/// The first usable sample starts Madgwick and Mahony from the accelerometer and compass: it
+/// flags the accelerometer as used and the magnetometer as not fused (its field set the heading;
+/// nothing was fused against a prior). A first sample without a usable accelerometer starts
+/// nothing and flags the accelerometer as rejected.
+#[test]
+fn the_first_usable_sample_starts_the_baselines_and_says_what_it_used() {
+    let q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.7);
+    let acc = q.inverse() * Vector3::new(0.0, 0.0, -9.81);
+    let mag = MagReading::Mag3(q.inverse() * Vector3::new(0.4, 0.0, 0.3));
+    let filters: Vec<Box<dyn AttitudeEstimator<f64>>> = vec![Box::new(madgwick64()), Box::new(mahony64())];
+    for mut f in filters {
+        let name = f.name();
+        let e = f.update(&ImuSample::new(0.01, Vector3::zeros(), Vector3::zeros()).with_mag(mag));
+        assert!(
+            e.flags.acc_rejected && e.flags.mag_rejected,
+            "{name}, no accelerometer: {:?}",
+            e.flags
+        );
+        let e = f.update(&ImuSample::new(0.01, Vector3::zeros(), acc).with_mag(mag));
+        assert!(
+            !e.flags.acc_rejected && e.flags.mag_rejected,
+            "{name}, first usable sample: {:?}",
+            e.flags
+        );
+        let err = e.q_body_to_world.angle_to(&q).to_degrees();
+        assert!(err < 1e-6, "{name}: started {err}° from the attitude the sensors give");
+    }
+}
+
+/// One Mahony step from the identity with the gyro at zero and gravity seen tilted by `a` about
+/// body y (Mahony et al. 2008, eq. 32 with their notation): `ω_mes = k_a (v × v̂)`,
+/// `v = −acc/|acc| = (sin a, 0, cos a)`, `v̂ = e_z`, so `ω_mes = −k_a sin a e_y`; then
+/// `b̂ ← b̂ − K_i ω_mes dt` and `q ← q ⊗ exp(K_p ω_mes dt)`. Gains away from 1 so that each
+/// one's place in the formula shows.
+#[test]
+fn one_mahony_step_is_its_closed_form() {
+    let p = mahony::Params {
+        kp: 1.5,
+        ki: 0.3,
+        acc_weight: 2.0,
+        ..mahony::Params::default()
+    };
+    let mut f = mahony::Mahony::new(p);
+    f.initialize(UnitQuaternion::identity(), Vector3::zeros());
+    let (a, dt) = (0.1f64, 0.01);
+    let acc = -9.81 * Vector3::new(a.sin(), 0.0, a.cos());
+    let e = f.update(&ImuSample::new(dt, Vector3::zeros(), acc));
+    let w_mes = Vector3::new(0.0, -2.0 * a.sin(), 0.0);
+    let want_q = UnitQuaternion::from_scaled_axis(w_mes * (1.5 * dt));
+    let want_b = -w_mes * (0.3 * dt);
+    assert!(
+        e.q_body_to_world.angle_to(&want_q) < 1e-12,
+        "{:?} vs {want_q:?}",
+        e.q_body_to_world
+    );
+    let b = e.gyro_bias.expect("Mahony estimates a bias");
+    assert!((b - want_b).norm() < 1e-15, "{b:?} vs {want_b:?}");
+
+    // the field alone (no accelerometer), seen turned by `c` about the vertical: with
+    // m = (cos c, sin c, 0) and the reference it builds, m̂ = e_x, ω_mes = k_m (m × m̂) = −k_m sin c e_z
+    let p = mahony::Params { mag_weight: 3.0, ..p };
+    let mut f = mahony::Mahony::new(p);
+    f.initialize(UnitQuaternion::identity(), Vector3::zeros());
+    let c = 0.2f64;
+    let mag = MagReading::Mag3(0.5 * Vector3::new(c.cos(), c.sin(), 0.0));
+    let e = f.update(&ImuSample::new(dt, Vector3::zeros(), Vector3::zeros()).with_mag(mag));
+    let w_mes = Vector3::new(0.0, 0.0, -3.0 * c.sin());
+    let want_q = UnitQuaternion::from_scaled_axis(w_mes * (1.5 * dt));
+    assert!(
+        e.q_body_to_world.angle_to(&want_q) < 1e-12,
+        "{:?} vs {want_q:?}",
+        e.q_body_to_world
+    );
+    let b = e.gyro_bias.expect("Mahony estimates a bias");
+    assert!((b + w_mes * (0.3 * dt)).norm() < 1e-15, "{b:?}");
 }
