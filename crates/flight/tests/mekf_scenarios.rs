@@ -644,3 +644,64 @@ fn a_new_field_is_adopted_while_the_body_turns_faster_than_20_deg_per_s_only() {
         }
     }
 }
+
+#[test]
+fn the_magnetic_reference_reports_norm_dip_and_disturbance() {
+    // GIVEN a filter that has seen no field: no reference
+    assert_eq!(mekf().mag_reference(), None);
+    // WHEN it has settled 10 s in a field of norm 1 and dip 60°
+    let (mut f, mut sim) = settled_with_dip_60(31);
+    // THEN the reference is that field's, undisturbed
+    let (norm, dip, disturbed) = f.mag_reference().expect("a reference after 10 s in a field");
+    println!(
+        "reference: norm {norm:.4}, dip {:.3}°, disturbed {disturbed}",
+        dip / DEG
+    );
+    assert!((norm - 1.0).abs() < 0.02 && (dip / DEG - 60.0).abs() < 1.0 && !disturbed);
+    // WHEN the norm grows 15 % (beyond the gate): the field counts as disturbed
+    sim.field_ned *= 1.15;
+    drive(&mut f, &mut sim, 1.0, 0.0, |_| Vector3::zeros());
+    assert!(f.mag_reference().is_some_and(|r| r.2), "{:?}", f.mag_reference());
+    // WHEN the body turns at 30 °/s in it until it is adopted: from the sample that adopts it the
+    // field is the reference and not disturbed
+    let w = Vector3::new(0.0, 0.0, 30.0 * DEG);
+    let steps = ((f.params().mag_new_time + 5.0) / sim.dt).round() as usize;
+    let adopted_at = (0..steps).find(|_| {
+        f.update(&sim.step(w));
+        f.health().mag_readoptions > 0
+    });
+    assert!(adopted_at.is_some(), "the field was not adopted");
+    let (norm, _, disturbed) = f.mag_reference().unwrap();
+    assert!(
+        !disturbed && (norm - 1.15).abs() < 0.03,
+        "after adoption: norm {norm}, disturbed {disturbed}"
+    );
+}
+
+#[test]
+fn the_heading_stays_observable_for_the_rejection_and_learning_times_after_the_last_field() {
+    // GIVEN a filter whose heading window is mag_max_rejection_time + mag_ref_learn_time = 2 + 1 s,
+    // settled 3 s at rest, level, with a field
+    let mut f = Mekf::new(Params {
+        mag_max_rejection_time: 2.0,
+        mag_ref_learn_time: 1.0,
+        ..Params::default()
+    });
+    let dt = 0.01;
+    let level = Vector3::new(0.0, 0.0, -9.81);
+    let with_mag = ImuSample::new(dt, Vector3::zeros(), level).with_mag(MagReading::Mag3(Vector3::new(0.4, 0.0, 0.8)));
+    let without = ImuSample::new(dt, Vector3::zeros(), level);
+    for _ in 0..300 {
+        f.update(&with_mag);
+    }
+    assert!(f.estimate().heading_observable, "with a field");
+    // WHEN the field is gone: THEN the heading is observable 2.5 s on, and not 3.5 s on
+    for _ in 0..250 {
+        f.update(&without);
+    }
+    assert!(f.estimate().heading_observable, "2.5 s after the last field");
+    for _ in 0..100 {
+        f.update(&without);
+    }
+    assert!(!f.estimate().heading_observable, "3.5 s after the last field");
+}

@@ -300,7 +300,7 @@ struct State<T: Float> {
     acc_lp_kappa: T,
     /// time since the low-pass filter was started (s)
     acc_lp_age: T,
-    /// the gyro PSD `acc_tau` was computed for (−1: none yet)
+    /// the gyro PSD `acc_tau` was computed for (NaN: none yet, unequal to every PSD)
     acc_tau_psd: T,
     /// the low-pass time constant in use for `acc_tau_psd` (s)
     acc_tau: T,
@@ -401,7 +401,7 @@ impl<T: Float> Mekf<T> {
             acc_lp_coef: [T::zero(); 5],
             acc_lp_kappa: T::zero(),
             acc_lp_age: T::zero(),
-            acc_tau_psd: -T::one(),
+            acc_tau_psd: c(f64::NAN),
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
             mag_delay: MagDelay::new(p.mag_delay_std),
