@@ -5,7 +5,7 @@
 mod common;
 
 use common::{MagMode, clean, max_gap_deg, noisy, rmse_deg, run};
-use hoverlab_flight::estimators::{madgwick, mahony};
+use hoverlab_flight::estimators::{madgwick, mahony, mekf};
 use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -122,16 +122,20 @@ fn baselines_snapshot_then_continue_is_one_unbroken_run() {
     snapshot_continues(mahony64());
 }
 
-/// The first usable sample starts Madgwick and Mahony from the accelerometer and compass: it
+/// The first usable sample starts Madgwick, Mahony and the MEKF from the accelerometer and compass: it
 /// flags the accelerometer as used and the magnetometer as not fused (its field set the heading;
 /// nothing was fused against a prior). A first sample without a usable accelerometer starts
 /// nothing and flags the accelerometer as rejected.
 #[test]
-fn the_first_usable_sample_starts_the_baselines_and_says_what_it_used() {
+fn the_first_usable_sample_starts_the_self_starting_filters_and_says_what_it_used() {
     let q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.7);
     let acc = q.inverse() * Vector3::new(0.0, 0.0, -9.81);
     let mag = MagReading::Mag3(q.inverse() * Vector3::new(0.4, 0.0, 0.3));
-    let filters: Vec<Box<dyn AttitudeEstimator<f64>>> = vec![Box::new(madgwick64()), Box::new(mahony64())];
+    let filters: Vec<Box<dyn AttitudeEstimator<f64>>> = vec![
+        Box::new(madgwick64()),
+        Box::new(mahony64()),
+        Box::new(mekf::Mekf::new(mekf::Params::default())),
+    ];
     for mut f in filters {
         let name = f.name();
         let e = f.update(&ImuSample::new(0.01, Vector3::zeros(), Vector3::zeros()).with_mag(mag));

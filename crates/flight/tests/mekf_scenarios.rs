@@ -705,3 +705,16 @@ fn the_heading_stays_observable_for_the_rejection_and_learning_times_after_the_l
     }
     assert!(!f.estimate().heading_observable, "3.5 s after the last field");
 }
+
+#[test]
+fn the_gyro_noise_density_is_measured_at_rest() {
+    // GIVEN a filter tuned for a gyro density of 0.005 rad/s/√Hz (Params' default), WHEN it rests
+    // 10 s on a gyro of white noise 0.005 rad/s per sample at 100 Hz
+    let (f, sim) = settled_with_dip_60(31);
+    // THEN it flies the density it measured, σ √dt = 5e-4 rad/s/√Hz (within the ±25 % that 10 s
+    // of a variance estimate and the rest window's edges allow)
+    let want = 0.005 * sim.dt.sqrt();
+    let got = f.gyr_noise_density();
+    println!("gyro noise density in use {got:.3e} rad/s/√Hz, true {want:.3e}");
+    assert!((got / want - 1.0).abs() < 0.25, "{got:e} vs {want:e}");
+}

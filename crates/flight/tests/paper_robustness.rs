@@ -11,6 +11,7 @@ use hoverlab_flight::estimators::ekf::{self, Ekf, EkfBias};
 use hoverlab_flight::estimators::linear_kf::LinearKf;
 use hoverlab_flight::estimators::madgwick::Madgwick;
 use hoverlab_flight::estimators::mahony::Mahony;
+use hoverlab_flight::estimators::mekf::Mekf;
 use hoverlab_flight::estimators::passive_complementary::{PassiveComplementary, PassiveComplementaryBias};
 use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, Euler, ImuSample, MagReading};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -29,6 +30,14 @@ fn all_filters() -> Vec<Box<dyn AttitudeEstimator<f64>>> {
         Box::new(Madgwick::new(Default::default())),
         Box::new(Mahony::new(Default::default())),
     ]
+}
+
+/// The paper's filters, the baselines and the MEKF (whose heading window is its own, so it is
+/// not in [`all_filters`]).
+fn all_filters_and_mekf() -> Vec<Box<dyn AttitudeEstimator<f64>>> {
+    let mut v = all_filters();
+    v.push(Box::new(Mekf::new(Default::default())));
+    v
 }
 
 fn finite(e: &AttitudeEstimate<f64>) -> bool {
@@ -801,7 +810,7 @@ fn the_kalman_filters_report_their_euler_covariance_block() {
 fn initialize_sets_the_attitude_of_every_filter() {
     // an attitude no sensor has shown the filter: the estimate must be it, before any update
     let q = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
-    for mut f in all_filters() {
+    for mut f in all_filters_and_mekf() {
         let name = f.name();
         f.initialize(q, Vector3::zeros());
         let e = f.estimate();
@@ -894,7 +903,7 @@ fn every_filter_subtracts_the_gyro_bias_it_was_given() {
     let q = UnitQuaternion::from_euler_angles(0.2, -0.1, 0.7);
     let bias = Vector3::new(0.05, -0.04, 0.06);
     let nan = Vector3::new(f64::NAN, f64::NAN, f64::NAN);
-    for mut f in all_filters() {
+    for mut f in all_filters_and_mekf() {
         let name = f.name();
         f.initialize(q, bias);
         for _ in 0..100 {
