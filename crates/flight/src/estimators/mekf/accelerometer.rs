@@ -320,4 +320,64 @@ mod tests {
             }
         }
     }
+    /// The low-pass is a second-order Butterworth of cut-off `f_c = √2/(2π τ)` (VQF's): unit gain
+    /// at DC and `1/√2` at `f_c` (the bilinear transform with `tan` prewarps the cut-off exactly),
+    /// and a maximally flat magnitude, `|H|² = 1/(1 + (Ω/Ω_c)⁴)` with `Ω = tan(π f dt)` (to 1e-9:
+    /// the coefficients of a long τ cancel in `1 + a₁ + a₂`).
+    #[test]
+    fn the_low_pass_is_a_butterworth_of_the_documented_cut_off() {
+        for (tau, dt) in [(0.5, 0.01), (1.5, 0.005), (0.05, 0.01)] {
+            let [t, d, b0, a1, a2] = butterworth2::<f64>(tau, dt);
+            assert_eq!((t, d), (tau, dt));
+            let gain = |f: f64| {
+                let z = nalgebra::Complex::from_polar(1.0, -2.0 * core::f64::consts::PI * f * dt);
+                let num = (nalgebra::Complex::new(1.0, 0.0) + z * 2.0 + z * z) * b0;
+                let den = nalgebra::Complex::new(1.0, 0.0) + z * a1 + z * z * a2;
+                (num / den).norm()
+            };
+            let fc = core::f64::consts::SQRT_2 / (2.0 * core::f64::consts::PI * tau);
+            assert!((gain(0.0) - 1.0).abs() < 1e-9, "DC gain {}", gain(0.0));
+            assert!(
+                (gain(fc) - core::f64::consts::FRAC_1_SQRT_2).abs() < 1e-9,
+                "gain at f_c {}",
+                gain(fc)
+            );
+            let w = |f: f64| (core::f64::consts::PI * f * dt).tan();
+            for f in [0.3 * fc, 2.0 * fc, 0.4 / dt] {
+                let want = (1.0 / (1.0 + (w(f) / w(fc)).powi(4))).sqrt();
+                assert!((gain(f) - want).abs() < 1e-9, "gain at {f} Hz: {} vs {want}", gain(f));
+            }
+        }
+    }
+
+    /// `tangent_basis` builds `e₁` from the body axis least aligned with `h`, so `e₁` is normal
+    /// to that axis (and `|h × axis| ≥ √(2/3)`: well conditioned at every direction).
+    #[test]
+    fn the_tangent_basis_is_built_from_the_least_aligned_axis() {
+        for q in attitudes() {
+            let h = specific_force_direction(&q);
+            let (e1, e2) = tangent_basis(&h);
+            let least = (0..3).min_by(|&i, &j| h[i].abs().total_cmp(&h[j].abs())).unwrap();
+            assert!(
+                e1[least].abs() < 1e-12,
+                "e₁ = {e1:?} not normal to axis {least} for h = {h:?}"
+            );
+            assert!((e1.norm() - 1.0).abs() < 1e-12 && (h.cross(&e1) - e2).amax() < 1e-12);
+        }
+        // on the axes and the diagonals themselves
+        for h in [
+            Vector3::<f64>::x(),
+            Vector3::y(),
+            Vector3::z(),
+            Vector3::new(1.0, 1.0, 0.0).normalize(),
+            Vector3::new(1.0, 1.0, 1.0).normalize(),
+        ] {
+            let (e1, e2) = tangent_basis(&h);
+            assert!(
+                e1.iter().chain(e2.iter()).all(|v| v.is_finite()) && (e1.norm() - 1.0).abs() < 1e-12,
+                "{h:?}"
+            );
+            assert!(e1.dot(&h).abs() < 1e-12 && e2.dot(&h).abs() < 1e-12);
+        }
+    }
 }
