@@ -274,8 +274,10 @@ impl<T: Float> Mekf<T> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
     use nalgebra::UnitQuaternion;
+    use std::vec::Vec;
 
     /// Attitudes over the whole sphere, inverted ones included.
     fn attitudes() -> impl Iterator<Item = UnitQuaternion<f64>> {
@@ -379,5 +381,104 @@ mod tests {
             );
             assert!(e1.dot(&h).abs() < 1e-12 && e2.dot(&h).abs() < 1e-12);
         }
+    }
+    /// Drives `fuse_acc` alone (level, identity attitude, the noise meter already past its
+    /// minimum) with specific forces `acc(k)` and returns the measured direction it fused per
+    /// sample, `(y₁, y₂)`, or `None` when it fused nothing.
+    fn fused_directions(
+        params: Params<f64>,
+        steps: usize,
+        acc: impl Fn(usize) -> Vector3<f64>,
+    ) -> (Mekf<f64>, Vec<Option<(f64, f64)>>) {
+        let dt = 0.01;
+        let mut f = Mekf::new(params);
+        f.state.initialized = true;
+        f.state.acc_noise.count = NOISE_METER_MIN_SAMPLES;
+        for i in 0..3 {
+            f.state.p[(ATT + i, ATT + i)] = 0.1; // no innovation is gated
+        }
+        f.state.dtc.refresh(&f.params, &f.coef, dt);
+        let out = (0..steps)
+            .map(|k| {
+                let mut rows = Rows::new();
+                let fused = f.fuse_acc(&acc(k), &Matrix3::identity(), dt, &mut rows);
+                (fused && rows.n == 2).then(|| (rows.y[0], rows.y[1]))
+            })
+            .collect();
+        (f, out)
+    }
+
+    /// While the body moves, `fuse_acc` fuses the direction of the specific force low-passed by
+    /// the Butterworth filter of time constant `τ = min(acc_lowpass_time, acc_lowpass_fraction ·
+    /// (σ_a/g)/σ_g)` (module docs), started at the first sample's steady state; before the filter
+    /// has seen τ, and without motion, it fuses the raw sample. The reference here is the filter's
+    /// direct form I, `y_k = b₀(x_k + 2x_{k−1} + x_{k−2}) − a₁y_{k−1} − a₂y_{k−2}`. With
+    /// `acc_lowpass_time = 0` it fuses the raw sample throughout; a specific force beyond the norm
+    /// gate is counted as gated.
+    #[test]
+    fn the_accelerometer_fuses_the_low_passed_direction_while_moving() {
+        let p = Params::<f64>::default();
+        let (g, dt) = (p.gravity, 0.01);
+        let tau = p
+            .acc_lowpass_time
+            .min(p.acc_lowpass_fraction * (p.acc_noise_density / g) / p.gyr_noise_density);
+        // a ±1 m/s² horizontal shake at 1.5 Hz: about 0.3 (m/s²)² of variance about the low-pass,
+        // between the motion threshold (1.5 × 0.09) and ten times it
+        let shake = |k: usize| {
+            let t = k as f64 * dt;
+            let w = 2.0 * core::f64::consts::PI * 1.5;
+            Vector3::new((w * t).sin(), (w * t + 1.0).cos(), -g)
+        };
+        let steps = 600;
+        let (_, got) = fused_directions(p, steps, shake);
+        let [_, _, b0, a1, a2] = butterworth2(tau, dt);
+        let (mut x1, mut x2, mut y1, mut y2) = (shake(0), shake(0), shake(0), shake(0));
+        let dir = |v: &Vector3<f64>| (v.x / v.norm(), -v.y / v.norm());
+        let settle = ((tau + 3.0) / dt) as usize; // τ, and three of the motion mean's 1-s constant
+        for (k, got) in got.iter().enumerate() {
+            let x = shake(k);
+            let lp = (x + x1 * 2.0 + x2) * b0 - y1 * a1 - y2 * a2;
+            (x2, x1, y2, y1) = (x1, x, y1, lp);
+            let (got_x, got_y) = got.expect("every sample is fused");
+            let want = if (k as f64) * dt < tau { dir(&x) } else { dir(&lp) };
+            if (k as f64) * dt < tau || k >= settle {
+                assert!(
+                    (got_x - want.0).abs() < 1e-9 && (got_y - want.1).abs() < 1e-9,
+                    "sample {k} (τ = {tau:.3} s): fused ({got_x}, {got_y}), want {want:?}"
+                );
+            }
+        }
+        // before the filter has seen τ the raw sample is fused, however violent the motion (±4 m/s²)
+        let violent = |k: usize| {
+            let v = shake(k);
+            Vector3::new(4.0 * v.x, 4.0 * v.y, v.z)
+        };
+        let early = (tau / dt) as usize;
+        let (_, got) = fused_directions(p, early, violent);
+        for (k, got) in got.iter().enumerate() {
+            let (want, got) = (dir(&violent(k)), got.expect("fused"));
+            assert!(
+                (got.0 - want.0).abs() < 1e-12 && (got.1 - want.1).abs() < 1e-12,
+                "early sample {k}: {got:?} vs {want:?}"
+            );
+        }
+        // raw throughout without the low-pass
+        let raw = Params {
+            acc_lowpass_time: 0.0,
+            ..p
+        };
+        let (mut f, got) = fused_directions(raw, 100, shake);
+        for (k, got) in got.iter().enumerate() {
+            let (want, got) = (dir(&shake(k)), got.expect("fused"));
+            assert!(
+                (got.0 - want.0).abs() < 1e-12 && (got.1 - want.1).abs() < 1e-12,
+                "sample {k}: {got:?} vs {want:?}"
+            );
+        }
+        // a specific force 6 m/s² from g (gate 5) is gated, and counted
+        let gated = f.state.health.gated_acc;
+        let mut rows = Rows::new();
+        assert!(!f.fuse_acc(&Vector3::new(0.0, 0.0, -(g + 6.0)), &Matrix3::identity(), dt, &mut rows));
+        assert_eq!((f.state.health.gated_acc, rows.n), (gated + 1, 0));
     }
 }
