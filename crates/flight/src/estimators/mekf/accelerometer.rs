@@ -481,4 +481,39 @@ mod tests {
         assert!(!f.fuse_acc(&Vector3::new(0.0, 0.0, -(g + 6.0)), &Matrix3::identity(), dt, &mut rows));
         assert_eq!((f.state.health.gated_acc, rows.n), (gated + 1, 0));
     }
+    /// The accelerometer's consistency is the normalized innovation squared per degree of
+    /// freedom, `ν = yᵀ S⁻¹ y / 2` with `S = H P_θθ Hᵀ + r₀ I` (module docs), here checked against
+    /// the dense 2×2 inverse for a `P` with cross-covariances, through the 1-s mean it feeds:
+    /// one sample moves it from 1 by `α (ν − 1)`.
+    #[test]
+    fn the_accelerometer_consistency_is_the_dense_normalized_innovation() {
+        let dt = 0.01;
+        let mut f = Mekf::new(Params::<f64>::default());
+        f.state.initialized = true;
+        f.state.acc_noise.count = NOISE_METER_MIN_SAMPLES;
+        let a = nalgebra::Matrix3::new(0.02, 0.004, -0.003, 0.001, 0.015, 0.002, -0.002, 0.003, 0.01);
+        let pt = a * a.transpose() + Matrix3::identity() * 1e-5;
+        f.state.p.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&pt);
+        f.state.dtc.refresh(&f.params, &f.coef, dt);
+        let acc = Vector3::new(1.2, -0.7, -9.7);
+        let mut rows = Rows::new();
+        f.fuse_acc(&acc, &Matrix3::identity(), dt, &mut rows);
+        // identity attitude: e₁ = e_N = x, e₂ = −e_E = −y, H = [−e₂ᵀ; e₁ᵀ], y = (a_x, −a_y)/|a|
+        let (e1, e2) = (Vector3::<f64>::x(), -Vector3::<f64>::y());
+        let h = acc_jacobian(&e1, &e2);
+        let r0 = f.state.dtc.acc_r0;
+        let s: nalgebra::Matrix2<f64> = h * pt * h.transpose() + nalgebra::Matrix2::identity() * r0;
+        let y = nalgebra::Vector2::new(acc.x, -acc.y) / acc.norm();
+        let nu = (y.transpose() * s.try_inverse().unwrap() * y)[0] / 2.0;
+        assert!(
+            nu > 1.5 && nu < ACC_NIS_SAMPLE_MAX,
+            "the case must be informative: ν = {nu}"
+        );
+        let want = 1.0 + f.state.dtc.acc_nis_alpha * (nu - 1.0);
+        assert!(
+            (f.state.acc_nis - want).abs() < 1e-12 * want,
+            "mean NIS {} vs {want} (ν = {nu})",
+            f.state.acc_nis
+        );
+    }
 }
