@@ -515,5 +515,17 @@ mod tests {
             "mean NIS {} vs {want} (ν = {nu})",
             f.state.acc_nis
         );
+        // a mean above ACC_NIS_NOMINAL inflates the noise fused by λ = (ν̄/ACC_NIS_NOMINAL)²
+        f.state.acc_nis = 3.0;
+        let mut rows = Rows::new();
+        assert!(f.fuse_acc(&acc, &Matrix3::identity(), dt, &mut rows), "fused");
+        let mean = 3.0 + f.state.dtc.acc_nis_alpha * (nu - 3.0);
+        let lambda = (mean / ACC_NIS_NOMINAL) * (mean / ACC_NIS_NOMINAL);
+        assert!(
+            (rows.r[0] / (r0 * lambda) - 1.0).abs() < 1e-12,
+            "r = {} vs r₀ λ = {}",
+            rows.r[0],
+            r0 * lambda
+        );
     }
 }
