@@ -117,3 +117,60 @@ fn at_100_hz_the_fusion_period_changes_nothing() {
         assert_eq!(x.attitude_std, y.attitude_std, "sample {i}");
     }
 }
+
+#[test]
+fn every_fusion_of_a_fast_imu_takes_its_intervals_usable_field() {
+    // GIVEN a noise-free 1 kHz IMU, level, turning about the vertical at 0.5 rad/s, fused at
+    // 100 Hz, with a 3-axis magnetometer or the paper's 2-axis compass, whose every tenth reading
+    // is NaN or none is
+    let dt = 1e-3;
+    let field = Vector3::new(0.5, 0.0, 0.866);
+    let omega = Vector3::new(0.0, 0.0, 0.5);
+    let mut fails = Vec::new();
+    for (compass, nan_every) in [(false, 10), (false, 100000), (true, 10), (true, 100000)] {
+        let mut f = with_period(0.01);
+        let truth = |t: f64| UnitQuaternion::from_scaled_axis(omega * t);
+        f.initialize(truth(0.0), Vector3::zeros());
+        let (mut fusions, mut fused_mag, mut worst) = (0, 0, 0.0f64);
+        for k in 1..=5000 {
+            let q = truth(k as f64 * dt);
+            let acc = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -G));
+            let m = q.inverse_transform_vector(&field);
+            let mag = match (compass, k % nan_every) {
+                (true, 0) => MagReading::Compass2 { x: f64::NAN, y: 0.0 },
+                (true, _) => MagReading::Compass2 { x: m.x, y: m.y },
+                (false, 0) => MagReading::Mag3(Vector3::new(f64::NAN, 0.0, 0.0)),
+                (false, _) => MagReading::Mag3(m),
+            };
+            let est = f.update(&ImuSample::new(dt, omega, acc).with_mag(mag));
+            // WHEN it has run 2.5 s (the reference field learned): the flags are the last fusion's
+            if k > 2500 && k % 10 == 0 {
+                fusions += 1;
+                fused_mag += usize::from(!est.flags.mag_rejected);
+            }
+            worst = worst.max(error_deg(&est.q_body_to_world, &q));
+        }
+        // THEN every fusion fuses the interval's field (the mean of its usable readings, or the
+        // last usable compass reading), and the attitude stays the closed form's
+        println!(
+            "compass {compass} nan {nan_every}: {fused_mag} of {fusions} fusions took the field, worst {worst:.2e}°"
+        );
+        fails.push((compass, nan_every, fused_mag, fusions, worst));
+        if !compass {
+            // the reference is the field's own norm (the interval's mean, not its sum)
+            let norm = f.mag_reference().expect("a reference").0;
+            assert!(
+                (norm - 1.0).abs() < 0.01,
+                "NaN every {nan_every}: reference norm {norm}"
+            );
+        }
+    }
+    for (compass, nan_every, fused_mag, fusions, worst) in fails {
+        // (a compass reading is not rotated between frames: after a NaN the interval's last
+        // usable one is a sample old, 0.03° of turn at 0.5 rad/s, fused with a gain below 1)
+        assert!(
+            fused_mag == fusions && worst < 0.01,
+            "compass {compass}, NaN every {nan_every}: {fused_mag} of {fusions}, {worst:e}°"
+        );
+    }
+}
