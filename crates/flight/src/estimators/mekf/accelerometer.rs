@@ -527,5 +527,14 @@ mod tests {
             rows.r[0],
             r0 * lambda
         );
+        // an innovation far beyond the gate (20° of tilt against a P of 1e-8 rad²) is not fused,
+        // and counted as gated
+        for k in 0..3 {
+            f.state.p[(ATT + k, ATT + k)] = 1e-8;
+        }
+        let tilted = Vector3::new(9.81 * 20f64.to_radians().sin(), 0.0, -9.81 * 20f64.to_radians().cos());
+        let (gated, mut rows) = (f.state.health.gated_acc, Rows::new());
+        assert!(!f.fuse_acc(&tilted, &Matrix3::identity(), dt, &mut rows));
+        assert_eq!((f.state.health.gated_acc, rows.n), (gated + 1, 0));
     }
 }
