@@ -429,4 +429,25 @@ mod tests {
             }
         }
     }
+    /// An innovation covariance that is not positive definite (here exactly singular: no
+    /// uncertainty in `P`'s block and `R = 0`) is refused: `false`, `P` and `dx` unchanged.
+    #[test]
+    fn a_singular_innovation_covariance_is_refused() {
+        let mut p = Matrix6::<f64>::zeros();
+        p[(3, 3)] = 1.0; // uncertainty outside the block only
+        let mut dx = Vector6::zeros();
+        let before = p;
+        let h = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 1.0, 0.0)];
+        assert!(!fuse_batch::<f64, ATT, 2>(
+            &mut p,
+            &mut dx,
+            &h,
+            &[0.1, -0.2],
+            &[0.0, 0.0]
+        ));
+        assert_eq!((p, dx), (before, Vector6::zeros()));
+        // one row: its pivot is the first and only one
+        assert!(!fuse_batch::<f64, ATT, 1>(&mut p, &mut dx, &[h[0]], &[0.1], &[0.0]));
+        assert_eq!((p, dx), (before, Vector6::zeros()));
+    }
 }
