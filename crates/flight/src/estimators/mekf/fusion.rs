@@ -430,7 +430,8 @@ mod tests {
         }
     }
     /// An innovation covariance that is not positive definite (here exactly singular: no
-    /// uncertainty in `P`'s block and `R = 0`) is refused: `false`, `P` and `dx` unchanged.
+    /// uncertainty in `P`'s block and `R = 0`) is refused: `false`, `P` and `dx` unchanged; the
+    /// same for the heading update.
     #[test]
     fn a_singular_innovation_covariance_is_refused() {
         let mut p = Matrix6::<f64>::zeros();
@@ -448,6 +449,9 @@ mod tests {
         assert_eq!((p, dx), (before, Vector6::zeros()));
         // one row: its pivot is the first and only one
         assert!(!fuse_batch::<f64, ATT, 1>(&mut p, &mut dx, &[h[0]], &[0.1], &[0.0]));
+        assert_eq!((p, dx), (before, Vector6::zeros()));
+        // the heading update likewise (s = hᵀ P h + r = 0)
+        fuse_heading(&mut p, &mut dx, &h[0], 0.1, 0.0, &Vector3::z());
         assert_eq!((p, dx), (before, Vector6::zeros()));
     }
 }
