@@ -454,4 +454,29 @@ mod tests {
         fuse_heading(&mut p, &mut dx, &h[0], 0.1, 0.0, &Vector3::z());
         assert_eq!((p, dx), (before, Vector6::zeros()));
     }
+    /// `condition_covariance` keeps each variance in its block's range: above the maximum the
+    /// row and column scale by `√(max/v)` (the diagonal becomes the maximum, `P` stays positive
+    /// semi-definite), below the minimum or not finite the diagonal is raised to the minimum,
+    /// within the range nothing changes; the attitude's limits for indices 0–2, the bias's for 3–5.
+    #[test]
+    fn the_covariance_is_kept_in_its_ranges_by_the_documented_rule() {
+        let diag = [9.0, 0.5, 1e-12, 0.5, 1e-3, f64::NAN];
+        let mut p = Matrix6::from_diagonal(&Vector6::from_row_slice(&diag));
+        p[(0, 3)] = 0.3;
+        p[(3, 0)] = 0.3;
+        p[(1, 4)] = 0.01;
+        p[(4, 1)] = 0.01;
+        condition_covariance(&mut p);
+        let (s0, s3) = ((ATT_VAR_MAX / 9.0f64).sqrt(), (BIAS_VAR_MAX / 0.5f64).sqrt());
+        let want_diag = [ATT_VAR_MAX, 0.5, ATT_VAR_MIN, BIAS_VAR_MAX, 1e-3, BIAS_VAR_MIN];
+        for (i, w) in want_diag.iter().enumerate() {
+            assert!((p[(i, i)] - w).abs() <= 1e-15 * w, "P[{i},{i}] = {} vs {w}", p[(i, i)]);
+        }
+        assert!(
+            (p[(0, 3)] - 0.3 * s0 * s3).abs() < 1e-15 && p[(0, 3)] == p[(3, 0)],
+            "{}",
+            p[(0, 3)]
+        );
+        assert_eq!((p[(1, 4)], p[(4, 1)]), (0.01, 0.01));
+    }
 }
