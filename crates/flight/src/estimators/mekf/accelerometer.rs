@@ -382,6 +382,15 @@ mod tests {
             assert!(e1.dot(&h).abs() < 1e-12 && e2.dot(&h).abs() < 1e-12);
         }
     }
+    /// A ±1 m/s² horizontal shake at 1.5 Hz under gravity `g`, sample `k` of step `dt`: about
+    /// 0.3 (m/s²)² of variance about the low-pass, between the motion threshold (1.5 × 0.09) and
+    /// ten times it.
+    fn shake(k: usize, dt: f64, g: f64) -> Vector3<f64> {
+        let t = k as f64 * dt;
+        let w = 2.0 * core::f64::consts::PI * 1.5;
+        Vector3::new((w * t).sin(), (w * t + 1.0).cos(), -g)
+    }
+
     /// Drives `fuse_acc` alone (level, identity attitude, the noise meter already past its
     /// minimum) with specific forces `acc(k)` and returns the measured direction it fused per
     /// sample, `(y₁, y₂)`, or `None` when it fused nothing.
@@ -422,13 +431,7 @@ mod tests {
         let tau = p
             .acc_lowpass_time
             .min(p.acc_lowpass_fraction * (p.acc_noise_density / g) / p.gyr_noise_density);
-        // a ±1 m/s² horizontal shake at 1.5 Hz: about 0.3 (m/s²)² of variance about the low-pass,
-        // between the motion threshold (1.5 × 0.09) and ten times it
-        let shake = |k: usize| {
-            let t = k as f64 * dt;
-            let w = 2.0 * core::f64::consts::PI * 1.5;
-            Vector3::new((w * t).sin(), (w * t + 1.0).cos(), -g)
-        };
+        let shake = |k: usize| shake(k, dt, g);
         let steps = 600;
         let (_, got) = fused_directions(p, steps, shake);
         let [_, _, b0, a1, a2] = butterworth2(tau, dt);
@@ -536,5 +539,62 @@ mod tests {
         let (gated, mut rows) = (f.state.health.gated_acc, Rows::new());
         assert!(!f.fuse_acc(&tilted, &Matrix3::identity(), dt, &mut rows));
         assert_eq!((f.state.health.gated_acc, rows.n), (gated + 1, 0));
+    }
+
+    /// While the low-passed direction is fused, its consistency is judged against the white
+    /// noise as it leaves the low-pass, `r₀ κ` with `κ = √(dt/(2τ))` (module docs): `ν = yᵀ S⁻¹ y
+    /// / 2` with `S = H P_θθ Hᵀ + r₀ κ I`, against the dense 2×2 inverse. Checked on a sample
+    /// whose step differs from the earlier ones (an IMU's jitter, or a fusion rate that changes),
+    /// so `κ` and the filter's coefficients must follow `dt`; and without the low-pass
+    /// (`acc_lowpass_time = 0`), where `κ = 1`.
+    #[test]
+    fn the_low_passed_innovation_is_judged_against_the_low_passed_noise() {
+        let p = Params::<f64>::default();
+        let (g, dt) = (p.gravity, 0.01);
+        let tau = p
+            .acc_lowpass_time
+            .min(p.acc_lowpass_fraction * (p.acc_noise_density / g) / p.gyr_noise_density);
+        let raw = Params {
+            acc_lowpass_time: 0.0,
+            ..p
+        };
+        let a = nalgebra::Matrix3::new(0.02, 0.004, -0.003, 0.001, 0.015, 0.002, -0.002, 0.003, 0.01);
+        let pt = (a * a.transpose() + Matrix3::identity() * 1e-5) * 1e-3;
+        let (e1, e2) = (Vector3::<f64>::x(), -Vector3::<f64>::y());
+        let h = acc_jacobian(&e1, &e2);
+        let steps = 600;
+        for (params, kappa_of) in [(p, Some(tau)), (raw, None)] {
+            let (mut f, _) = fused_directions(params, steps, |k| shake(k, dt, g));
+            let dt2 = 0.02;
+            let kappa = kappa_of.map_or(1.0, |tau| (dt2 / (2.0 * tau)).sqrt());
+            f.state.p.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&pt);
+            f.state.dtc.refresh(&f.params, &f.coef, dt2);
+            f.state.acc_nis = 1.0;
+            let r0 = f.state.dtc.acc_r0.max(f.state.acc_noise.psd() * f.coef.inv_g2 / dt2);
+            let mut rows = Rows::new();
+            assert!(
+                f.fuse_acc(&shake(steps, dt, g), &Matrix3::identity(), dt2, &mut rows),
+                "fused"
+            );
+            let y = nalgebra::Vector2::new(rows.y[0], rows.y[1]);
+            let nis = |r: f64| {
+                let s: nalgebra::Matrix2<f64> = h * pt * h.transpose() + nalgebra::Matrix2::identity() * r;
+                (y.transpose() * s.try_inverse().unwrap() * y)[0] / 2.0
+            };
+            // the κ of the earlier step (or none at all, without the low-pass) must give another ν
+            let stale = kappa_of.map_or(0.0, |tau| (dt / (2.0 * tau)).sqrt());
+            let nu = nis(r0 * kappa);
+            assert!(
+                nu < ACC_NIS_SAMPLE_MAX && (nis(r0 * stale) / nu - 1.0).abs() > 0.1,
+                "the case must be informative: ν = {nu}, {} with κ = {stale}",
+                nis(r0 * stale)
+            );
+            let want = 1.0 + f.state.dtc.acc_nis_alpha * (nu - 1.0);
+            assert!(
+                (f.state.acc_nis - want).abs() < 1e-12 * want,
+                "κ = {kappa}: mean NIS {} vs {want} (ν = {nu})",
+                f.state.acc_nis
+            );
+        }
     }
 }
