@@ -59,3 +59,39 @@ impl<T: Float> MagDelay<T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One update is the scalar Kalman update of `δ` on the high-passed innovation and
+    /// sensitivity, `ŷ = y − ȳ`, `ŝ = s − s̄` with `ȳ += α (y − ȳ)`: gain `K = v ŝ / (ŝ² v + r)`,
+    /// `δ̂ += K ŷ`, `v −= K ŝ v` (written out by hand); a zero innovation variance (`ŝ = 0`,
+    /// `r = 0`) and a NaN one leave the delay and its variance as they were; the estimate is
+    /// clamped at ±[`MAG_DELAY_MAX`].
+    #[test]
+    fn the_delay_update_is_a_scalar_kalman_update_that_refuses_a_zero_variance() {
+        let mut d = MagDelay::<f64>::new(0.02);
+        let (y, s, r, alpha) = (0.01, 2.0, 1e-4, 0.25);
+        d.update(y, s, r, alpha);
+        let (yh, sh, v) = (y * (1.0 - alpha), s * (1.0 - alpha), 0.02 * 0.02);
+        let k = v * sh / (sh * sh * v + r);
+        assert!((d.delay - k * yh).abs() < 1e-15, "δ̂ {} vs {}", d.delay, k * yh);
+        assert!(
+            (d.var - (v - k * sh * v)).abs() < 1e-18,
+            "v {} vs {}",
+            d.var,
+            v - k * sh * v
+        );
+        assert!((d.y_mean - alpha * y).abs() < 1e-15 && (d.s_mean - alpha * s).abs() < 1e-15);
+        for r in [0.0, f64::NAN] {
+            let mut z = MagDelay::<f64>::new(0.02);
+            z.update(0.1, 0.0, r, 0.5);
+            assert_eq!((z.delay, z.var), (0.0, v), "r = {r}");
+        }
+        // a large innovation at a small variance's expense is clamped at the largest delay
+        let mut big = MagDelay::<f64>::new(1.0);
+        big.update(10.0, 1.0, 1e-6, 0.0);
+        assert_eq!(big.delay, MAG_DELAY_MAX);
+    }
+}

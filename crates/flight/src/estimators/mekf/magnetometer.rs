@@ -446,4 +446,53 @@ mod tests {
         }
         assert!(checked > 400, "only {checked} cases had a horizontal field");
     }
+
+    /// The reference learned from a field is the mean of its unit directions in the world
+    /// frame, `d̄ = Σ wₖ/|wₖ| / n`: its dip `asin(d̄_z/|d̄|)` (sin and cos from `d̄`), its
+    /// heading `d̄_h/|d̄_h|` when the heading is learned too, and the mean of the norms; written
+    /// out by hand on fields of unequal norms and directions.
+    #[test]
+    fn the_learned_reference_is_the_mean_unit_direction_and_the_mean_norm() {
+        let fields = [
+            Vector3::new(20.0, 2.0, 40.0),
+            Vector3::new(10.0, -3.0, 25.0),
+            Vector3::new(45.0, 8.0, 70.0),
+            Vector3::new(18.0, 1.0, 35.0),
+        ];
+        for learn_heading in [false, true] {
+            let mut mr = MagReference::<f64>::new(0.3);
+            mr.learn_heading = learn_heading;
+            let (mut sum, mut norms) = (Vector3::zeros(), 0.0);
+            for (k, w) in fields.iter().enumerate() {
+                mr.learn(w, 0.01);
+                sum += w / w.norm();
+                norms += w.norm();
+                let n = (k + 1) as f64;
+                let d = sum / n;
+                let (dh, dn) = ((d.x * d.x + d.y * d.y).sqrt(), d.norm());
+                let close = |a: f64, b: f64| (a - b).abs() < 1e-12 * b.abs().max(1.0);
+                assert!(close(mr.norm, norms / n), "norm {} vs {}", mr.norm, norms / n);
+                assert!(
+                    close(mr.sin_dip, d.z / dn) && close(mr.cos_dip, dh / dn),
+                    "dip after {n}"
+                );
+                assert!(
+                    (mr.dip - (d.z / dn).asin()).abs() < 1e-12,
+                    "dip {} vs {}",
+                    mr.dip,
+                    (d.z / dn).asin()
+                );
+                assert!((mr.learn_time - 0.01 * n).abs() < 1e-15 && mr.count == n);
+                let (hc, hs) = if learn_heading {
+                    (d.x / dh, d.y / dh)
+                } else {
+                    (0.3f64.cos(), 0.3f64.sin())
+                };
+                assert!(
+                    close(mr.heading_cos, hc) && close(mr.heading_sin, hs),
+                    "heading after {n}"
+                );
+            }
+        }
+    }
 }
