@@ -391,6 +391,23 @@ mod tests {
         Vector3::new((w * t).sin(), (w * t + 1.0).cos(), -g)
     }
 
+    /// A filter ready for `fuse_acc` alone: initialized, its noise meter past its minimum, the
+    /// attitude covariance `p_tt`, the step's constants for `dt`.
+    fn ready_to_fuse(params: Params<f64>, p_tt: &Matrix3<f64>, dt: f64) -> Mekf<f64> {
+        let mut f = Mekf::new(params);
+        f.state.initialized = true;
+        f.state.acc_noise.count = NOISE_METER_MIN_SAMPLES;
+        f.state.p.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(p_tt);
+        f.state.dtc.refresh(&f.params, &f.coef, dt);
+        f
+    }
+
+    /// An attitude covariance with cross-covariances (rad²).
+    fn correlated_attitude_covariance() -> Matrix3<f64> {
+        let a = Matrix3::new(0.02, 0.004, -0.003, 0.001, 0.015, 0.002, -0.002, 0.003, 0.01);
+        a * a.transpose() + Matrix3::identity() * 1e-5
+    }
+
     /// Drives `fuse_acc` alone (level, identity attitude, the noise meter already past its
     /// minimum) with specific forces `acc(k)` and returns the measured direction it fused per
     /// sample, `(y₁, y₂)`, or `None` when it fused nothing.
@@ -400,13 +417,8 @@ mod tests {
         acc: impl Fn(usize) -> Vector3<f64>,
     ) -> (Mekf<f64>, Vec<Option<(f64, f64)>>) {
         let dt = 0.01;
-        let mut f = Mekf::new(params);
-        f.state.initialized = true;
-        f.state.acc_noise.count = NOISE_METER_MIN_SAMPLES;
-        for i in 0..3 {
-            f.state.p[(ATT + i, ATT + i)] = 0.1; // no innovation is gated
-        }
-        f.state.dtc.refresh(&f.params, &f.coef, dt);
+        // no innovation is gated
+        let mut f = ready_to_fuse(params, &(Matrix3::identity() * 0.1), dt);
         let out = (0..steps)
             .map(|k| {
                 let mut rows = Rows::new();
@@ -491,13 +503,8 @@ mod tests {
     #[test]
     fn the_accelerometer_consistency_is_the_dense_normalized_innovation() {
         let dt = 0.01;
-        let mut f = Mekf::new(Params::<f64>::default());
-        f.state.initialized = true;
-        f.state.acc_noise.count = NOISE_METER_MIN_SAMPLES;
-        let a = nalgebra::Matrix3::new(0.02, 0.004, -0.003, 0.001, 0.015, 0.002, -0.002, 0.003, 0.01);
-        let pt = a * a.transpose() + Matrix3::identity() * 1e-5;
-        f.state.p.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&pt);
-        f.state.dtc.refresh(&f.params, &f.coef, dt);
+        let pt = correlated_attitude_covariance();
+        let mut f = ready_to_fuse(Params::<f64>::default(), &pt, dt);
         let acc = Vector3::new(1.2, -0.7, -9.7);
         let mut rows = Rows::new();
         f.fuse_acc(&acc, &Matrix3::identity(), dt, &mut rows);
@@ -558,8 +565,7 @@ mod tests {
             acc_lowpass_time: 0.0,
             ..p
         };
-        let a = nalgebra::Matrix3::new(0.02, 0.004, -0.003, 0.001, 0.015, 0.002, -0.002, 0.003, 0.01);
-        let pt = (a * a.transpose() + Matrix3::identity() * 1e-5) * 1e-3;
+        let pt = correlated_attitude_covariance() * 1e-3;
         let (e1, e2) = (Vector3::<f64>::x(), -Vector3::<f64>::y());
         let h = acc_jacobian(&e1, &e2);
         let steps = 600;
