@@ -449,8 +449,8 @@ mod tests {
 
     /// The reference learned from a field is the mean of its unit directions in the world
     /// frame, `d̄ = Σ wₖ/|wₖ| / n`: its dip `asin(d̄_z/|d̄|)` (sin and cos from `d̄`), its
-    /// heading `d̄_h/|d̄_h|` when the heading is learned too, and the mean of the norms; written
-    /// out by hand on fields of unequal norms and directions.
+    /// heading `d̄_h/|d̄_h|` when the heading is learned too (kept when `d̄_h = 0`), and the mean
+    /// of the norms; written out by hand on fields of unequal norms and directions.
     #[test]
     fn the_learned_reference_is_the_mean_unit_direction_and_the_mean_norm() {
         let fields = [
@@ -494,5 +494,13 @@ mod tests {
                 );
             }
         }
+        // a vertical field has no heading: the reference heading stays as it was
+        let mut mr = MagReference::<f64>::new(0.3);
+        mr.learn_heading = true;
+        mr.learn(&Vector3::new(0.0, 0.0, 45.0), 0.01);
+        assert_eq!(
+            (mr.heading_cos, mr.heading_sin, mr.sin_dip),
+            (0.3f64.cos(), 0.3f64.sin(), 1.0)
+        );
     }
 }
