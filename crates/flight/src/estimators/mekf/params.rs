@@ -303,3 +303,81 @@ impl<T: Float> DtCache<T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every derived quantity is the expression its doc gives, written here from the
+    /// parameters (values chosen so that no square equals a double and no ratio a product),
+    /// for one `dt` and again after `dt` changes.
+    #[test]
+    fn the_derived_quantities_are_their_documented_expressions() {
+        let p = Params::<f64> {
+            gyr_noise_density: 0.003,
+            gyr_scale_error: 0.07,
+            gyr_bias_random_walk: 3e-3,
+            acc_noise_density: 0.07,
+            gravity: 9.7,
+            acc_innovation_gate: 3.3,
+            acc_adapt_time: 0.7,
+            mag_noise_density: 0.04,
+            mag_dip_gate: 0.15,
+            compass_noise_density: 0.02,
+            rest_window: 0.4,
+            rest_gyr_std: 0.03,
+            rest_acc_std: 0.3,
+            rest_rate_max: 0.05,
+            rest_rate_std: 0.004,
+            ..Params::default()
+        };
+        let k = Coefficients::new(&p);
+        let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() <= 1e-14 * b.abs(), "{what}: {a} vs {b}");
+        let (sg, sb, sa, g) = (0.003, 3e-3, 0.07, 9.7);
+        close(k.gyr_psd, sg * sg, "σ_g²");
+        close(k.bias_psd, sb * sb, "σ_b²");
+        close(k.gyr_scale_psd, 0.07 * 0.07, "s_g²");
+        close(k.acc_dir_psd, sa * sa / (g * g), "σ_a²/g²");
+        close(k.acc_gate2, 3.3 * 3.3, "gate²");
+        close(k.inv_g2, 1.0 / (g * g), "1/g²");
+        close(k.acc_psd, sa * sa, "σ_a²");
+        close(k.mag_psd, 0.04 * 0.04, "σ_m²");
+        close(k.compass_psd, 0.02 * 0.02, "compass density²");
+        close(k.cos_dip_gate, 0.15f64.cos(), "cos dip gate");
+        close(k.rest_gyr_var, 0.03 * 0.03, "rest_gyr_std²");
+        close(k.rest_gyr_noise, 6.0 * sg * sg, "6 σ_g²");
+        close(k.rest_acc_var, 0.3 * 0.3, "rest_acc_std²");
+        close(k.rest_acc_noise, 6.0 * sa * sa, "6 σ_a²");
+        close(k.rest_rate_max2, 0.05 * 0.05, "rest_rate_max²");
+        close(k.rest_rate_var, 0.004 * 0.004, "rest_rate_std²");
+        let mut d = DtCache::new();
+        for dt in [0.013, 0.004] {
+            d.refresh(&p, &k, dt);
+            close(d.dt, dt, "dt");
+            close(d.q_tt_bias, sb * sb * dt * dt * dt / 3.0, "σ_b² dt³/3");
+            close(d.q_tb, -sb * sb * dt * dt / 2.0, "−σ_b² dt²/2");
+            close(d.q_bb, sb * sb * dt, "σ_b² dt");
+            close(d.acc_r0, sa * sa / (g * g * dt), "σ_a²/(g² dt)");
+            close(d.acc_nis_alpha, dt / (0.7 + dt), "dt/(acc_adapt_time + dt)");
+            close(d.compass_r, 0.02 * 0.02 / dt, "compass_psd/dt");
+            close(d.mag_r, 0.04 * 0.04 / dt, "σ_m²/dt");
+            close(
+                d.mag_delay_alpha,
+                dt / (MAG_DELAY_HIGHPASS_TIME + dt),
+                "delay high-pass",
+            );
+            close(d.zero_rate_r, sg * sg / dt + 0.004 * 0.004, "σ_g²/dt + rest_rate_std²");
+            close(d.rest_alpha, dt / (0.4 + dt), "dt/(rest_window + dt)");
+            close(
+                d.rest_gyr_th,
+                0.03 * 0.03 + 6.0 * sg * sg / dt,
+                "rest_gyr_std² + 6σ_g²/dt",
+            );
+            close(
+                d.rest_acc_th,
+                0.3 * 0.3 + 6.0 * sa * sa / dt,
+                "rest_acc_std² + 6σ_a²/dt",
+            );
+        }
+    }
+}
