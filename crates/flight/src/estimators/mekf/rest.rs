@@ -97,3 +97,115 @@ impl<T: Float> Mekf<T> {
         fuse_batch::<T, BIAS, 3>(&mut self.state.p, dx, &h, &[y.x, y.y, y.z], &[r, r, r]);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DT: f64 = 0.01;
+
+    fn setup() -> (Params<f64>, Coefficients<f64>, DtCache<f64>) {
+        let p = Params::<f64>::default();
+        let k = Coefficients::new(&p);
+        let mut d = DtCache::new();
+        d.refresh(&p, &k, DT);
+        (p, k, d)
+    }
+
+    /// Feeds `n` samples `(gyr(i), acc(i))` with gyro bias `bias`; returns the detector and the
+    /// first sample index (0-based) at which it reported rest.
+    fn run(
+        n: usize,
+        bias: Vector3<f64>,
+        gyr: impl Fn(usize) -> Vector3<f64>,
+        acc: impl Fn(usize) -> Vector3<f64>,
+    ) -> (RestDetector<f64>, Option<usize>) {
+        let (p, k, d) = setup();
+        let mut r = RestDetector::new();
+        let mut first = None;
+        for i in 0..n {
+            if r.update(&p, &k, &d, &gyr(i), &acc(i), &bias) && first.is_none() {
+                first = Some(i);
+            }
+        }
+        (r, first)
+    }
+
+    /// The rest detector (its doc): the first sample sets the means, the second the variances
+    /// (`|x − x̄|²` about the updated mean), then first-order low-passes with `α = dt/(window +
+    /// dt)`; at rest once the three conditions have held for `rest_min_time` (1.5 s: the
+    /// 151st sample of a still body, the first only sets the means). Each condition alone keeps
+    /// it from rest: a gyro variance or an accelerometer variance at twice its threshold
+    /// (`allowance² + 6 σ²/dt`), a bias-corrected mean rate of 3 °/s (limit 2 °/s); at half the
+    /// threshold, or a 3 °/s rate that is the bias, it is at rest. A turn restarts the time.
+    #[test]
+    fn rest_is_declared_after_its_time_with_every_condition_met() {
+        let (p, k, d) = setup();
+        let g = Vector3::new(0.0, 0.0, -p.gravity);
+        let zero = Vector3::zeros();
+        // a still body: at rest from the sample at which 150 steps of dt reach 1.5 s
+        let (r, first) = run(400, zero, |_| zero, |_| g);
+        let want = (p.rest_min_time / DT).round() as usize;
+        assert!(
+            first.is_some_and(|i| i.abs_diff(want) <= 1),
+            "at rest from {first:?}, want {want}"
+        );
+        assert!((r.still_time() - 399.0 * DT).abs() < 1e-9, "still {}", r.still_time());
+        // the second sample's variance about the updated mean, then the low-pass
+        let (g1, g2) = (Vector3::new(0.01, 0.0, 0.0), Vector3::new(0.0, 0.02, 0.0));
+        let mut r = RestDetector::new();
+        assert!(!r.update(&p, &k, &d, &g1, &g, &zero));
+        assert_eq!((r.gyr_mean, r.still_time()), (g1, 0.0));
+        r.update(&p, &k, &d, &g2, &g, &zero);
+        let a = DT / (p.rest_window + DT);
+        let mean = g1 + (g2 - g1) * a;
+        assert!((r.gyr_mean - mean).norm() < 1e-15);
+        assert!(
+            (r.gyr_var - (g2 - mean).norm_squared()).abs() < 1e-18,
+            "var {}",
+            r.gyr_var
+        );
+        let v2 = r.gyr_var;
+        let g3 = Vector3::new(0.0, 0.0, -0.01);
+        r.update(&p, &k, &d, &g3, &g, &zero);
+        let mean3 = mean + (g3 - mean) * a;
+        assert!((r.gyr_var - (v2 + ((g3 - mean3).norm_squared() - v2) * a)).abs() < 1e-18);
+        // each condition alone, alternating ±x about zero on one axis: variance ≈ x²
+        let alt = |i: usize, x: f64| if i % 2 == 0 { x } else { -x };
+        for (scale, at_rest) in [(2.0, false), (0.5, true)] {
+            let xg = (scale * d.rest_gyr_th).sqrt();
+            let (_, first) = run(400, zero, |i| Vector3::new(alt(i, xg), 0.0, 0.0), |_| g);
+            assert_eq!(first.is_some(), at_rest, "gyro variance at {scale} × its threshold");
+            let xa = (scale * d.rest_acc_th).sqrt();
+            let (_, first) = run(400, zero, |_| zero, |i| g + Vector3::new(0.0, alt(i, xa), 0.0));
+            assert_eq!(
+                first.is_some(),
+                at_rest,
+                "accelerometer variance at {scale} × its threshold"
+            );
+        }
+        let turning = Vector3::new(0.0, 0.0, 3f64.to_radians());
+        assert!(
+            run(400, zero, |_| turning, |_| g).1.is_none(),
+            "a 3 °/s turn is not rest"
+        );
+        assert!(
+            run(400, turning, |_| turning, |_| g).1.is_some(),
+            "a 3 °/s bias is rest"
+        );
+        // half a second of turning at 1 rad/s ends the rest, and the time starts again from 0
+        let burst = |i: usize| {
+            if (200..250).contains(&i) {
+                Vector3::new(1.0, 0.0, 0.0)
+            } else {
+                zero
+            }
+        };
+        let (r, first) = run(300, zero, burst, |_| g);
+        assert!(
+            first.is_some() && r.still_time() < 0.5,
+            "still_time {} after the turn",
+            r.still_time()
+        );
+    }
+}
