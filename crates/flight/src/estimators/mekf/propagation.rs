@@ -3,7 +3,7 @@
 
 use super::*;
 
-/// Below this `|φ|` (rad) `J_r(φ)` is evaluated by its Taylor series (exact to f64 rounding there).
+/// Below this `|φ|` (rad) `J_r(φ)` is evaluated by its Taylor series (truncation below θ⁷/40320 < 3e-12 there).
 pub const SERIES_ANGLE: f64 = 0.1;
 
 /// The error-state transition of one gyro step with the bias-corrected rate `omega` (rad/s):
@@ -96,5 +96,114 @@ impl<T: Float> Mekf<T> {
         p.fixed_view_mut::<3, 3>(BIAS, ATT).copy_from(&ptb_new.transpose());
         p.fixed_view_mut::<3, 3>(BIAS, BIAS).copy_from(&pbb_new);
         self.state.q *= dq;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix6;
+
+    /// `J_r(φ) = I − (1 − cos θ)/θ² [φ]× + (θ − sin θ)/θ³ [φ]×²`, θ = |φ| (Sola 2018, eq. 143),
+    /// with `[φ]×²` the matrix product.
+    fn right_jacobian(phi: &Vector3<f64>) -> Matrix3<f64> {
+        let t = phi.norm();
+        let k = phi.cross_matrix();
+        Matrix3::identity() - k * ((1.0 - t.cos()) / (t * t)) + k * k * ((t - t.sin()) / (t * t * t))
+    }
+
+    /// `error_transition` is `A = R(φ)ᵀ` (nalgebra's rotation of the scaled axis), `B = −J_r(φ) dt`
+    /// with the textbook `J_r`, and `Exp(φ)`: on both sides of the series' bound (θ from 0.03 to
+    /// 2 rad; below 0.03 the textbook form's cancellation exceeds the check), to 1e-13 plus the
+    /// series' truncation.
+    #[test]
+    fn the_error_transition_is_the_rotation_and_the_right_jacobian() {
+        let dt = 0.01;
+        for (i, t) in [0.03, 0.06, 0.0999, 0.1001, 0.5, 2.0].into_iter().enumerate() {
+            let axis = Vector3::new(0.3, -0.8 + 0.1 * i as f64, 0.5).normalize();
+            let omega = axis * (t / dt);
+            let (a, b, dq) = error_transition(&omega, dt);
+            let phi = omega * dt;
+            let r = UnitQuaternion::from_scaled_axis(phi).to_rotation_matrix().into_inner();
+            assert!((a - r.transpose()).norm() < 1e-14, "A at θ = {t}");
+            let jr = right_jacobian(&phi);
+            // the series drops θ⁶/40320 from c₁ (times |[φ]×| ≈ √2 θ) and less from c₂
+            let tol = if t < SERIES_ANGLE {
+                2.0 * t.powi(7) / 40320.0 + 1e-13
+            } else {
+                1e-13
+            };
+            assert!(
+                (b + jr * dt).norm() < tol * dt,
+                "B at θ = {t}: {}",
+                (b + jr * dt).norm() / dt
+            );
+            assert!(
+                dq.angle_to(&UnitQuaternion::from_scaled_axis(phi)) < 1e-14,
+                "Exp at θ = {t}"
+            );
+        }
+    }
+
+    /// `exp_rotation` by its series is `Exp` component by component to 4e-16 below the
+    /// series' bound (half angle 0.02), where its truncated terms would show.
+    #[test]
+    fn the_exp_series_is_the_quaternion_of_the_rotation_vector() {
+        for half in [0.001, 0.008, 0.015, 0.0199] {
+            let phi = Vector3::new(0.6, 0.48, -0.64) * (2.0 * half);
+            let got = exp_rotation(&phi).into_inner();
+            let want = UnitQuaternion::from_scaled_axis(phi).into_inner();
+            let d = (got.coords - want.coords).abs().max();
+            assert!(d < 4e-16, "half angle {half}: {d:e}");
+        }
+    }
+
+    /// One `propagate` is the dense `P ← Φ P Φᵀ + Q dt`, `Φ = [[A, B], [0, I]]` (error-state
+    /// transition, module docs) with the discrete noise of a gyro white noise `σ_g²` plus its
+    /// rate-proportional part `s_g² |ω|²` and a bias random walk `σ_b²`: `Q_θθ = (σ_g² +
+    /// s_g²|ω|²) dt + σ_b² dt³/3`, `Q_θb = −σ_b² dt²/2`, `Q_bb = σ_b² dt`, on a `P` with every
+    /// cross-covariance; and `q ← q ⊗ Exp(ω dt)`.
+    #[test]
+    fn propagation_is_the_dense_covariance_update() {
+        let p = Params::<f64> {
+            gyr_noise_density: 0.004,
+            gyr_scale_error: 0.03,
+            gyr_bias_random_walk: 2e-3,
+            ..Params::default()
+        };
+        let mut f = Mekf::new(p);
+        let dt = 0.012;
+        f.state.dtc.refresh(&f.params, &f.coef, dt);
+        let l = Matrix6::from_fn(|i, j| {
+            if j <= i {
+                0.01 * (1.0 + (i * 7 + j * 3) as f64 % 5.0)
+            } else {
+                0.0
+            }
+        });
+        let p0 = l * l.transpose();
+        f.state.p = p0;
+        let q0 = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        f.state.q = q0;
+        let omega = Vector3::new(0.9, -2.1, 1.4);
+        f.propagate(&omega, dt);
+        let (a, b, dq) = error_transition(&omega, dt);
+        let mut phi = Matrix6::identity();
+        phi.fixed_view_mut::<3, 3>(ATT, ATT).copy_from(&a);
+        phi.fixed_view_mut::<3, 3>(ATT, BIAS).copy_from(&b);
+        let (sg2, ss2, sb2) = (0.004f64 * 0.004, 0.03f64 * 0.03, 2e-3f64 * 2e-3);
+        let psd = sg2.max(f.state.gyr_noise.psd());
+        assert_eq!(psd, sg2, "no gyro noise measured yet");
+        let mut q = Matrix6::zeros();
+        for i in 0..3 {
+            q[(ATT + i, ATT + i)] = (psd + ss2 * omega.norm_squared()) * dt + sb2 * dt * dt * dt / 3.0;
+            q[(ATT + i, BIAS + i)] = -sb2 * dt * dt / 2.0;
+            q[(BIAS + i, ATT + i)] = -sb2 * dt * dt / 2.0;
+            q[(BIAS + i, BIAS + i)] = sb2 * dt;
+        }
+        let want = phi * p0 * phi.transpose() + q;
+        let err = (f.state.p - want).abs().max();
+        assert!(err < 1e-15, "P differs by {err:e}");
+        assert!(f.state.q.angle_to(&(q0 * dq)) < 1e-15);
     }
 }
