@@ -503,4 +503,156 @@ mod tests {
             (0.3f64.cos(), 0.3f64.sin(), 1.0)
         );
     }
+
+    const DT: f64 = 0.01;
+
+    /// A filter whose magnetic reference is learned: norm 50, dip 60°, heading 0 (world x),
+    /// the low-passes and the candidate at the reference, undisturbed for the minimum time.
+    fn with_reference() -> Mekf<f64> {
+        let mut f = Mekf::new(Params::<f64>::default());
+        let (dip, min_time) = (60f64.to_radians(), f.params.mag_min_undisturbed_time);
+        let mr = &mut f.state.mag;
+        mr.learn_time = f.params.mag_ref_learn_time;
+        (mr.count, mr.norm, mr.dip) = (100.0, 50.0, dip);
+        (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
+        (mr.norm_lp, mr.dip_lp) = (50.0, dip);
+        (mr.cand_norm, mr.cand_dip, mr.cand_cos_dip) = (50.0, dip, dip.cos());
+        mr.dir_lp = Vector2::new(1.0, 0.0);
+        mr.undisturbed_time = min_time;
+        f
+    }
+
+    /// The world-frame field of norm `n`, dip `dip` and heading `heading` (degrees; z down).
+    fn field(n: f64, dip: f64, heading: f64) -> Vector3<f64> {
+        let (d, h) = (dip.to_radians(), heading.to_radians());
+        Vector3::new(n * d.cos() * h.cos(), n * d.cos() * h.sin(), n * d.sin())
+    }
+
+    fn gate(f: &mut Mekf<f64>, w: &Vector3<f64>) -> bool {
+        f.gate_mag(w, w.norm_squared(), DT)
+    }
+
+    /// An undisturbed field is fused and the reference follows it (module docs): the current
+    /// norm and dip are low-passed with `a = dt/(MAG_CURRENT_TIME + dt)`, the reference moves
+    /// towards them by `k = dt/(mag_ref_time + dt)` (the dip's sin and cos turned to first
+    /// order), the undisturbed time grows by dt and the rejection time shrinks by 2 dt, down
+    /// to 0. Written out by hand for one sample.
+    #[test]
+    fn an_undisturbed_field_is_fused_and_followed_slowly() {
+        let mut f = with_reference();
+        f.state.mag.rejected_time = 0.05;
+        let w = field(51.0, 61.0, 3.0);
+        assert!(gate(&mut f, &w), "fused");
+        let (a, k) = (DT / (MAG_CURRENT_TIME + DT), DT / (f.params.mag_ref_time + DT));
+        let dip0 = 60f64.to_radians();
+        let norm_lp = 50.0 + (w.norm() - 50.0) * a;
+        let dip_lp = dip0 + ((w.z / w.norm()).asin() - dip0) * a;
+        let mr = f.state.mag;
+        assert!((mr.norm_lp - norm_lp).abs() < 1e-12 && (mr.dip_lp - dip_lp).abs() < 1e-12);
+        assert!(
+            (mr.norm - (50.0 + (norm_lp - 50.0) * k)).abs() < 1e-12,
+            "norm {}",
+            mr.norm
+        );
+        let dd = (dip_lp - dip0) * k;
+        assert!((mr.dip - (dip0 + dd)).abs() < 1e-15, "dip {}", mr.dip);
+        assert!((mr.sin_dip - (dip0.sin() + dip0.cos() * dd)).abs() < 1e-15);
+        assert!((mr.cos_dip - (dip0.cos() - dip0.sin() * dd)).abs() < 1e-15);
+        assert!((mr.undisturbed_time - (f.params.mag_min_undisturbed_time + DT)).abs() < 1e-15);
+        assert!((mr.rejected_time - 0.03).abs() < 1e-15, "rejected {}", mr.rejected_time);
+        assert_eq!(f.state.health.gated_mag, 0);
+        f.state.mag.rejected_time = 0.01;
+        assert!(gate(&mut f, &w));
+        assert_eq!(f.state.mag.rejected_time, 0.0, "floored at 0");
+    }
+
+    /// A field 20 % stronger (10 of 50 against a gate of 0.2 of the horizontal field, 5 at 60°
+    /// of dip: twice the gate) or with a dip 13° off (gate 10°: 1.3 times) is rejected once its
+    /// low-pass leaves the gate, at the first `n` with `D (1 − (1 − a)ⁿ) > 1` (`D` the excess in
+    /// gate units), each rejected sample counted and timed. Back in the reference field it is
+    /// inside the gate again at the first `n` with `D (1 − a)ⁿ ≤ 1`, and fused once it has
+    /// passed the gates for `mag_min_undisturbed_time` (50 samples) without a break.
+    #[test]
+    fn a_disturbed_field_is_rejected_until_the_field_has_been_undisturbed_for_a_while() {
+        let a = DT / (MAG_CURRENT_TIME + DT);
+        let first_n = |pred: &dyn Fn(i32) -> bool| (1..1000).find(|&n| pred(n)).unwrap() as usize;
+        for (w, d) in [(field(60.0, 60.0, 0.0), 2.0), (field(50.0, 73.0, 0.0), 1.3)] {
+            let mut f = with_reference();
+            let fused: std::vec::Vec<bool> = (0..100).map(|_| gate(&mut f, &w)).collect();
+            let out = first_n(&|n| d * (1.0 - (1.0 - a).powi(n)) > 1.0) - 1;
+            assert!(
+                fused[..out].iter().all(|x| *x) && fused[out..].iter().all(|x| !x),
+                "{w}: rejected from {:?}, want {out}",
+                fused.iter().position(|x| !x)
+            );
+            let rejected = 100 - out;
+            assert_eq!(f.state.health.gated_mag, rejected as u32);
+            assert!((f.state.mag.rejected_time - rejected as f64 * DT).abs() < 1e-9);
+            assert_eq!(f.state.mag.undisturbed_time, 0.0);
+            let back = field(50.0, 60.0, 0.0);
+            let fused: std::vec::Vec<bool> = (0..200).map(|_| gate(&mut f, &back)).collect();
+            let first = fused.iter().position(|x| *x).expect("fused again");
+            assert!(fused[first..].iter().all(|x| *x), "{w}: fused, then not");
+            let inside = first_n(&|n| d * (1.0 - a).powi(n) <= 1.0);
+            assert!(
+                (inside + 48..=inside + 49).contains(&first),
+                "{w}: fused again from sample {first}, inside the gate from {inside}"
+            );
+            assert_eq!(f.state.health.mag_readoptions, 0);
+        }
+    }
+
+    /// A new field (20 % stronger, dip 55°, heading 30°) is adopted after `mag_new_time` (20 s)
+    /// consistent with itself while the body turns faster than 20 °/s: norm and dip from the
+    /// candidate, heading from the field (30° is further from the reference than the norm gate
+    /// can turn it, 0.2 rad); a new field 5° off keeps the reference heading. Without turning it
+    /// is adopted only after `mag_max_rejection_time` (60 s) of rejection.
+    #[test]
+    fn a_new_field_is_adopted_after_its_time_with_its_norm_dip_and_heading() {
+        for (heading, turning, want_s, heading_after) in [
+            (30.0, true, 20.0, 30.0),
+            (5.0, true, 20.0, 0.0),
+            (30.0, false, 60.0, 30.0),
+        ] {
+            let mut f = with_reference();
+            if turning {
+                f.state.rest.gyr_mean = Vector3::new(0.0, 0.0, 0.5);
+            }
+            let w = field(60.0, 55.0, heading);
+            let mut restart = None;
+            let adopted = (0..8000).position(|i| {
+                gate(&mut f, &w);
+                if f.state.mag.cand_still_time == 0.0 && f.state.health.mag_readoptions == 0 {
+                    restart = Some((f.state.mag.cand_norm, f.state.mag.cand_dip, i));
+                }
+                f.state.health.mag_readoptions > 0
+            });
+            let t = adopted.expect("adopted") as f64 * DT;
+            assert!(
+                t >= want_s && t < want_s + 0.5,
+                "heading {heading}, turning {turning}: adopted at {t} s"
+            );
+            // the candidate restarted when the low-passed field left its gate, at (n_r, d_r), and
+            // followed the field with the 20-s constant since: 60 + (n_r − 60)(1 − k)^N
+            let (n_r, d_r, since) = restart.expect("the candidate restarted");
+            let k = DT / (f.params.mag_ref_time + DT);
+            let decay = (1.0 - k).powi((adopted.unwrap() - since) as i32);
+            let d55 = 55f64.to_radians();
+            let (want_n, want_d) = (60.0 + (n_r - 60.0) * decay, d55 + (d_r - d55) * decay);
+            let mr = f.state.mag;
+            assert!(
+                (mr.norm - want_n).abs() < 0.05 && (mr.dip - want_d).abs() < 1e-3,
+                "norm {} dip {} want {want_n} {want_d}",
+                mr.norm,
+                mr.dip
+            );
+            let h = mr.heading_sin.atan2(mr.heading_cos).to_degrees();
+            assert!(
+                (h - heading_after).abs() < 0.01,
+                "reference heading {h}, want {heading_after}"
+            );
+            assert!(gate(&mut f, &w), "the new field is fused");
+            assert_eq!(f.state.health.mag_readoptions, 1);
+        }
+    }
 }

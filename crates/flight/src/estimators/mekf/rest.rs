@@ -171,7 +171,7 @@ mod tests {
         let mean3 = mean + (g3 - mean) * a;
         assert!((r.gyr_var - (v2 + ((g3 - mean3).norm_squared() - v2) * a)).abs() < 1e-18);
         // each condition alone, alternating ±x about zero on one axis: variance ≈ x²
-        let alt = |i: usize, x: f64| if i % 2 == 0 { x } else { -x };
+        let alt = |i: usize, x: f64| if i.is_multiple_of(2) { x } else { -x };
         for (scale, at_rest) in [(2.0, false), (0.5, true)] {
             let xg = (scale * d.rest_gyr_th).sqrt();
             let (_, first) = run(400, zero, |i| Vector3::new(alt(i, xg), 0.0, 0.0), |_| g);
