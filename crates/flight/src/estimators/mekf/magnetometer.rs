@@ -655,4 +655,97 @@ mod tests {
             assert_eq!(f.state.health.mag_readoptions, 1);
         }
     }
+
+    /// One `fuse_mag3` (module docs, "3-axis magnetometer"): the reading is carried forward by the
+    /// delay estimate, `w = R̂ (m − δ̂ ω × m)`; the row is [`mag_heading_jacobian`] of that field,
+    /// the innovation the reference heading minus `atan2(w_y, w_x)`, the noise `(σ_m²/dt + σ_t²
+    /// |ω|²) |w|²/(w_x² + w_y²)`; once the field has been undisturbed for
+    /// [`MAG_DELAY_TRUST_TIME`] the delay is updated with the sensitivity `∂α/∂δ` taken here by
+    /// central finite differences of the heading in `δ`. An innovation beyond the gate is refused
+    /// and counted, until such refusals have lasted `mag_innovation_gate_time` (the fused one
+    /// restarts that time); a field within 6°
+    /// of vertical is refused; while learning, a sample whose tilt is not consistent is refused.
+    #[test]
+    fn the_magnetometer_update_fuses_the_heading_with_its_documented_noise() {
+        let q = UnitQuaternion::from_euler_angles(0.2, -0.3, 0.4);
+        let r_bw = q.to_rotation_matrix().into_inner();
+        let omega = Vector3::new(0.2, -0.3, 0.5);
+        let delay = 0.01;
+        // the body reading of a field 3° east of the reference heading, 60° of dip
+        let m = r_bw.transpose() * field(50.0, 60.0, 3.0);
+        let ready = |undisturbed: f64| {
+            let mut f = with_reference();
+            f.state.mag.undisturbed_time = undisturbed;
+            f.state.mag_delay.delay = delay;
+            f.state.dtc.refresh(&f.params, &f.coef, DT);
+            f
+        };
+        let w_of = |d: f64| r_bw * (m - omega.cross(&m) * d);
+        let heading = |w: &Vector3<f64>| w.y.atan2(w.x);
+        let w = w_of(delay);
+        for trusted in [false, true] {
+            let mut f = ready(if trusted { MAG_DELAY_TRUST_TIME } else { 1.0 });
+            let before = f.state.mag_delay;
+            let mut rows = Rows::new();
+            assert!(f.fuse_mag3(&m, &omega, &r_bw, DT, &mut rows), "fused");
+            assert_eq!(rows.n, 1);
+            let want_y = -heading(&w);
+            assert!((rows.y[0] - want_y).abs() < 1e-12, "y {} vs {want_y}", rows.y[0]);
+            let m_now = m - omega.cross(&m) * delay;
+            let h = mag_heading_jacobian(&q, &m_now);
+            assert!((rows.h[0] - h).norm() < 1e-12, "row {} vs {h}", rows.h[0]);
+            let (sm, st) = (f.params.mag_noise_density, f.params.mag_timing_std);
+            let want_r = (sm * sm / DT + st * st * omega.norm_squared()) * w.norm_squared() / (w.x * w.x + w.y * w.y);
+            assert!((rows.r[0] / want_r - 1.0).abs() < 1e-12, "r {} vs {want_r}", rows.r[0]);
+            let step = 1e-6;
+            let sens = (heading(&w_of(delay + step)) - heading(&w_of(delay - step))) / (2.0 * step);
+            let mut want = before;
+            if trusted {
+                want.update(rows.y[0], sens, rows.r[0], f.state.dtc.mag_delay_alpha);
+                assert!(want.delay != before.delay, "the case must move the delay");
+            }
+            let got = f.state.mag_delay;
+            assert!(
+                (got.delay - want.delay).abs() < 1e-9 * want.delay.abs().max(1e-6)
+                    && (got.var / want.var - 1.0).abs() < 1e-6,
+                "trusted {trusted}: delay {got:?} vs {want:?}"
+            );
+        }
+        // 40° off the reference heading against a tight P: refused and counted until 2 s of it
+        let m40 = r_bw.transpose() * field(50.0, 60.0, 40.0);
+        let mut f = ready(1.0);
+        for i in 0..3 {
+            f.state.p[(ATT + i, ATT + i)] = 1e-6;
+        }
+        let steps = (f.params.mag_innovation_gate_time / DT).round() as usize;
+        let zero = Vector3::zeros();
+        let fused: std::vec::Vec<bool> = (0..steps + 3)
+            .map(|_| f.fuse_mag3(&m40, &zero, &r_bw, DT, &mut Rows::new()))
+            .collect();
+        let first = fused.iter().position(|x| *x).expect("fused after the gate time");
+        assert!(
+            (steps..=steps + 1).contains(&first),
+            "fused from {first}, gate time {steps} samples"
+        );
+        // fusing it restarts the gate's time (here nothing corrects the heading)
+        assert_eq!(fused.iter().filter(|x| **x).count(), 1, "{fused:?}");
+        assert_eq!(f.state.health.gated_mag as usize, steps + 2);
+        // a field 5° from vertical (reference dip 85°): refused and counted
+        let mut f = ready(1.0);
+        let dip = 85f64.to_radians();
+        let mr = &mut f.state.mag;
+        (mr.dip, mr.dip_lp, mr.cand_dip) = (dip, dip, dip);
+        (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
+        let steep = r_bw.transpose() * field(50.0, 85.0, 0.0);
+        assert!(!f.fuse_mag3(&steep, &zero, &r_bw, DT, &mut Rows::new()));
+        assert_eq!(f.state.health.gated_mag, 1);
+        // learning: refused (and counted) without a consistent tilt, learned and fused with one
+        let mut f = Mekf::new(Params::<f64>::default());
+        f.state.dtc.refresh(&f.params, &f.coef, DT);
+        assert!(!f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()));
+        assert_eq!((f.state.health.gated_mag, f.state.mag.count), (1, 0.0));
+        f.state.tilt_consistent = true;
+        assert!(f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()));
+        assert_eq!((f.state.health.gated_mag, f.state.mag.count), (1, 1.0));
+    }
 }
