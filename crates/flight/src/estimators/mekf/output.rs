@@ -19,3 +19,22 @@ pub(super) fn inv_norm_near_one<T: Float>(n: T) -> T {
         T::one() / n.sqrt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `inv_norm_near_one(n)` is `1/√n`: to rounding near 1 (the Newton step, `|n − 1| ≤ √ε`),
+    /// and exactly the library's beyond it (including at `√ε` plus one step, and far off).
+    #[test]
+    fn the_renormalization_factor_is_one_over_the_root() {
+        let e = f64::EPSILON.sqrt();
+        for n in [1.0, 1.0 + 4.0 * f64::EPSILON, 1.0 - 3e-9, 1.0 + 0.9 * e, 1.0 - 0.9 * e] {
+            let (got, want) = (inv_norm_near_one(n), 1.0 / n.sqrt());
+            assert!((got - want).abs() <= 2.0 * f64::EPSILON, "n = {n}: {got} vs {want}");
+        }
+        for n in [1.0 + 1.1 * e, 1.0 - 1.1 * e, 0.25, 4.0, 1.5] {
+            assert_eq!(inv_norm_near_one(n), 1.0 / n.sqrt(), "n = {n}");
+        }
+    }
+}
