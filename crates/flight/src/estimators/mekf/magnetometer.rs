@@ -748,4 +748,44 @@ mod tests {
         assert!(f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()));
         assert_eq!((f.state.health.gated_mag, f.state.mag.count), (1, 1.0));
     }
+
+    /// One `fuse_compass` (eq. (10), module docs "2-axis compass"): the innovation is the angle
+    /// from the predicted reading `n = R̂ᵀ e_N` to the measured one, `wrap(atan2(y, x) −
+    /// atan2(n_y, n_x))`, the row [`compass_jacobian`] projected on the rotation about world down,
+    /// `u (H·u)` with `u = R̂ᵀ e_D`, the noise `compass_density²/dt`. A body pitched 70° (north's
+    /// horizontal fraction 0.12, below [`COMPASS_HORIZONTAL_MIN`]) is refused and counted; at 55°
+    /// (0.33) it is fused.
+    #[test]
+    fn the_compass_update_fuses_the_heading_about_world_down() {
+        let mut f = Mekf::new(Params::<f64>::default());
+        f.state.dtc.refresh(&f.params, &f.coef, DT);
+        let q = UnitQuaternion::from_euler_angles(0.2, -0.3, 0.4);
+        let r_bw = q.to_rotation_matrix().into_inner();
+        // the reading of a body turned 2° further, at another scale (the compass's units)
+        let n_true = UnitQuaternion::from_euler_angles(0.2, -0.3, 0.4 + 2f64.to_radians())
+            .inverse_transform_vector(&Vector3::x());
+        let (x, y) = (0.7 * n_true.x, 0.7 * n_true.y);
+        let mut rows = Rows::new();
+        assert!(f.fuse_compass(x, y, &r_bw, &mut rows));
+        let nb = q.inverse_transform_vector(&Vector3::x());
+        let want = crate::attitude::wrap_pi(y.atan2(x) - nb.y.atan2(nb.x));
+        assert!((rows.y[0] - want).abs() < 1e-12, "innovation {} vs {want}", rows.y[0]);
+        assert!(want.abs() > 1e-2, "the case must be informative");
+        let u = q.inverse_transform_vector(&Vector3::z());
+        let h = u * compass_jacobian(&q).dot(&u);
+        assert!((rows.h[0] - h).norm() < 1e-12, "row {} vs {h}", rows.h[0]);
+        let d = f.params.compass_noise_density;
+        assert!((rows.r[0] / (d * d / DT) - 1.0).abs() < 1e-12);
+        for (pitch, fused) in [(70.0, false), (55.0, true)] {
+            let q = UnitQuaternion::from_euler_angles(0.0, f64::to_radians(pitch), 0.3);
+            let r_bw = q.to_rotation_matrix().into_inner();
+            let gated = f.state.health.gated_mag;
+            assert_eq!(
+                f.fuse_compass(1.0, 0.2, &r_bw, &mut Rows::new()),
+                fused,
+                "pitch {pitch}"
+            );
+            assert_eq!(f.state.health.gated_mag, gated + u32::from(!fused));
+        }
+    }
 }
