@@ -153,10 +153,15 @@ mod tests {
         assert!((r.still_time() - 399.0 * DT).abs() < 1e-9, "still {}", r.still_time());
         // the second sample's variance about the updated mean, then the low-pass
         let (g1, g2) = (Vector3::new(0.01, 0.0, 0.0), Vector3::new(0.0, 0.02, 0.0));
+        let (a1, a2, a3) = (
+            g + Vector3::new(0.1, 0.0, 0.0),
+            g + Vector3::new(0.0, 0.2, 0.0),
+            g - Vector3::z() * 0.1,
+        );
         let mut r = RestDetector::new();
-        assert!(!r.update(&p, &k, &d, &g1, &g, &zero));
-        assert_eq!((r.gyr_mean, r.still_time()), (g1, 0.0));
-        r.update(&p, &k, &d, &g2, &g, &zero);
+        assert!(!r.update(&p, &k, &d, &g1, &a1, &zero));
+        assert_eq!((r.gyr_mean, r.acc_mean, r.still_time()), (g1, a1, 0.0));
+        r.update(&p, &k, &d, &g2, &a2, &zero);
         let a = DT / (p.rest_window + DT);
         let mean = g1 + (g2 - g1) * a;
         assert!((r.gyr_mean - mean).norm() < 1e-15);
@@ -165,11 +170,16 @@ mod tests {
             "var {}",
             r.gyr_var
         );
-        let v2 = r.gyr_var;
+        let acc_mean = a1 + (a2 - a1) * a;
+        assert!((r.acc_mean - acc_mean).norm() < 1e-14);
+        assert!((r.acc_var - (a2 - acc_mean).norm_squared()).abs() < 1e-15);
+        let (v2, av2) = (r.gyr_var, r.acc_var);
         let g3 = Vector3::new(0.0, 0.0, -0.01);
-        r.update(&p, &k, &d, &g3, &g, &zero);
+        r.update(&p, &k, &d, &g3, &a3, &zero);
         let mean3 = mean + (g3 - mean) * a;
         assert!((r.gyr_var - (v2 + ((g3 - mean3).norm_squared() - v2) * a)).abs() < 1e-18);
+        let acc_mean3 = acc_mean + (a3 - acc_mean) * a;
+        assert!((r.acc_var - (av2 + ((a3 - acc_mean3).norm_squared() - av2) * a)).abs() < 1e-15);
         // each condition alone, alternating ±x about zero on one axis: variance ≈ x²
         let alt = |i: usize, x: f64| if i.is_multiple_of(2) { x } else { -x };
         for (scale, at_rest) in [(2.0, false), (0.5, true)] {
@@ -207,5 +217,34 @@ mod tests {
             "still_time {} after the turn",
             r.still_time()
         );
+    }
+
+    /// The zero-rate pseudo-measurement `ω_m = b + n` (`H = [0, I]`, noise `σ_g²/dt +
+    /// rest_rate_std²`): with a diagonal bias covariance `p` and no cross-covariance it moves
+    /// the bias by the scalar gain `p/(p + r)` times `ω_m − b̂` per axis, and not the attitude.
+    #[test]
+    fn the_zero_rate_update_moves_the_bias_by_the_scalar_gain() {
+        let mut f = Mekf::new(Params::<f64>::default());
+        f.state.dtc.refresh(&f.params, &f.coef, DT);
+        let pb = 1e-4;
+        f.state.p = nalgebra::Matrix6::identity() * 1e-3;
+        for i in 0..3 {
+            f.state.p[(BIAS + i, BIAS + i)] = pb;
+        }
+        f.state.bias = Vector3::new(0.01, -0.02, 0.005);
+        let gyr = Vector3::new(0.013, -0.018, 0.001);
+        let mut dx = nalgebra::Vector6::zeros();
+        f.fuse_zero_rate(&gyr, &mut dx);
+        let p = &f.params;
+        let r = p.gyr_noise_density * p.gyr_noise_density / DT + p.rest_rate_std * p.rest_rate_std;
+        for i in 0..3 {
+            let want = pb / (pb + r) * (gyr[i] - f.state.bias[i]);
+            assert!(
+                (dx[BIAS + i] - want).abs() < 1e-15,
+                "axis {i}: {} vs {want}",
+                dx[BIAS + i]
+            );
+            assert_eq!(dx[ATT + i], 0.0);
+        }
     }
 }
