@@ -506,8 +506,12 @@ mod tests {
 
     const DT: f64 = 0.01;
 
-    /// A filter whose magnetic reference is learned: norm 50, dip 60°, heading 0 (world x),
-    /// the low-passes and the candidate at the reference, undisturbed for the minimum time.
+    /// The reference heading of [`with_reference`] (deg from world x).
+    const REF_HEADING: f64 = 20.0;
+
+    /// A filter whose magnetic reference is learned: norm 50, dip 60°, heading
+    /// [`REF_HEADING`], the low-passes and the candidate at the reference, undisturbed for the
+    /// minimum time.
     fn with_reference() -> Mekf<f64> {
         let mut f = Mekf::new(Params::<f64>::default());
         let (dip, min_time) = (60f64.to_radians(), f.params.mag_min_undisturbed_time);
@@ -517,7 +521,8 @@ mod tests {
         (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
         (mr.norm_lp, mr.dip_lp) = (50.0, dip);
         (mr.cand_norm, mr.cand_dip, mr.cand_cos_dip) = (50.0, dip, dip.cos());
-        mr.dir_lp = Vector2::new(1.0, 0.0);
+        (mr.heading_sin, mr.heading_cos) = REF_HEADING.to_radians().sin_cos();
+        mr.dir_lp = Vector2::new(mr.heading_cos, mr.heading_sin);
         mr.undisturbed_time = min_time;
         f
     }
@@ -602,26 +607,28 @@ mod tests {
         }
     }
 
-    /// A new field (20 % stronger, dip 55°, heading 30°) is adopted after `mag_new_time` (20 s)
-    /// consistent with itself while the body turns faster than 20 °/s: norm and dip from the
-    /// candidate, heading from the field (30° is further from the reference than the norm gate
-    /// can turn it, 0.2 rad); a new field 5° off keeps the reference heading. Without turning it
-    /// is adopted only after `mag_max_rejection_time` (60 s) of rejection.
+    /// A new field (20 % stronger, dip 55°, its heading alternating ±5° about 30° from the
+    /// reference's) is adopted after `mag_new_time` (20 s) consistent with itself while the body
+    /// turns faster than 20 °/s (the mean rate less the gyro bias): norm and dip from the
+    /// candidate, heading the mean of the field's unit horizontal directions over the candidate's
+    /// life (30° is further from the reference than the norm gate can turn it, 0.2 rad); a new
+    /// field 5° off keeps the reference heading. Without turning, or when the turn is the gyro's
+    /// bias, it is adopted only after `mag_max_rejection_time` (60 s) of rejection.
     #[test]
     fn a_new_field_is_adopted_after_its_time_with_its_norm_dip_and_heading() {
-        for (heading, turning, want_s, heading_after) in [
-            (30.0, true, 20.0, 30.0),
-            (5.0, true, 20.0, 0.0),
-            (30.0, false, 60.0, 30.0),
+        let (turning, still) = (Vector3::new(0.0, 0.0, 0.5), Vector3::zeros());
+        for (offset, rate, bias, want_s, heading_after) in [
+            (30.0, turning, still, 20.0, REF_HEADING + 30.0),
+            (5.0, turning, still, 20.0, REF_HEADING),
+            (30.0, still, still, 60.0, REF_HEADING + 30.0),
+            (30.0, turning, Vector3::new(0.0, 0.0, 0.3), 60.0, REF_HEADING + 30.0),
         ] {
             let mut f = with_reference();
-            if turning {
-                f.state.rest.gyr_mean = Vector3::new(0.0, 0.0, 0.5);
-            }
-            let w = field(60.0, 55.0, heading);
+            (f.state.rest.gyr_mean, f.state.bias) = (rate, bias);
+            let w = |i: usize| field(60.0, 55.0, REF_HEADING + offset + if i % 2 == 0 { 5.0 } else { -5.0 });
             let mut restart = None;
             let adopted = (0..8000).position(|i| {
-                gate(&mut f, &w);
+                gate(&mut f, &w(i));
                 if f.state.mag.cand_still_time == 0.0 && f.state.health.mag_readoptions == 0 {
                     restart = Some((f.state.mag.cand_norm, f.state.mag.cand_dip, i));
                 }
@@ -630,7 +637,7 @@ mod tests {
             let t = adopted.expect("adopted") as f64 * DT;
             assert!(
                 t >= want_s && t < want_s + 0.5,
-                "heading {heading}, turning {turning}: adopted at {t} s"
+                "offset {offset}, rate {rate}, bias {bias}: adopted at {t} s"
             );
             // the candidate restarted when the low-passed field left its gate, at (n_r, d_r), and
             // followed the field with the 20-s constant since: 60 + (n_r − 60)(1 − k)^N
@@ -648,10 +655,10 @@ mod tests {
             );
             let h = mr.heading_sin.atan2(mr.heading_cos).to_degrees();
             assert!(
-                (h - heading_after).abs() < 0.01,
+                (h - heading_after).abs() < 0.05,
                 "reference heading {h}, want {heading_after}"
             );
-            assert!(gate(&mut f, &w), "the new field is fused");
+            assert!(gate(&mut f, &w(0)), "the new field is fused");
             assert_eq!(f.state.health.mag_readoptions, 1);
         }
     }
@@ -671,31 +678,36 @@ mod tests {
         let r_bw = q.to_rotation_matrix().into_inner();
         let omega = Vector3::new(0.2, -0.3, 0.5);
         let delay = 0.01;
-        // the body reading of a field 3° east of the reference heading, 60° of dip
-        let m = r_bw.transpose() * field(50.0, 60.0, 3.0);
+        // the body reading of a field 15° east of the reference heading, 60° of dip
+        let m = r_bw.transpose() * field(50.0, 60.0, REF_HEADING + 15.0);
+        let w_of = |d: f64| r_bw * (m - omega.cross(&m) * d);
+        let heading = |w: &Vector3<f64>| w.y.atan2(w.x);
+        let w = w_of(delay);
+        let p = Params::<f64>::default();
+        let (sm, st) = (p.mag_noise_density, p.mag_timing_std);
+        let want_r = (sm * sm / DT + st * st * omega.norm_squared()) * w.norm_squared() / (w.x * w.x + w.y * w.y);
+        let h = mag_heading_jacobian(&q, &(m - omega.cross(&m) * delay));
+        // P = r/|h|² I makes H P Hᵀ = r: the 15° innovation (ν² = 0.07) passes the gate on
+        // S = 2r (4² · 0.04), but not on r, r², or without the gate's factor 4²
         let ready = |undisturbed: f64| {
             let mut f = with_reference();
             f.state.mag.undisturbed_time = undisturbed;
             f.state.mag_delay.delay = delay;
             f.state.dtc.refresh(&f.params, &f.coef, DT);
+            for i in 0..3 {
+                f.state.p[(ATT + i, ATT + i)] = want_r / h.norm_squared();
+            }
             f
         };
-        let w_of = |d: f64| r_bw * (m - omega.cross(&m) * d);
-        let heading = |w: &Vector3<f64>| w.y.atan2(w.x);
-        let w = w_of(delay);
         for trusted in [false, true] {
             let mut f = ready(if trusted { MAG_DELAY_TRUST_TIME } else { 1.0 });
             let before = f.state.mag_delay;
             let mut rows = Rows::new();
             assert!(f.fuse_mag3(&m, &omega, &r_bw, DT, &mut rows), "fused");
             assert_eq!(rows.n, 1);
-            let want_y = -heading(&w);
+            let want_y = crate::attitude::wrap_pi(REF_HEADING.to_radians() - heading(&w));
             assert!((rows.y[0] - want_y).abs() < 1e-12, "y {} vs {want_y}", rows.y[0]);
-            let m_now = m - omega.cross(&m) * delay;
-            let h = mag_heading_jacobian(&q, &m_now);
             assert!((rows.h[0] - h).norm() < 1e-12, "row {} vs {h}", rows.h[0]);
-            let (sm, st) = (f.params.mag_noise_density, f.params.mag_timing_std);
-            let want_r = (sm * sm / DT + st * st * omega.norm_squared()) * w.norm_squared() / (w.x * w.x + w.y * w.y);
             assert!((rows.r[0] / want_r - 1.0).abs() < 1e-12, "r {} vs {want_r}", rows.r[0]);
             let step = 1e-6;
             let sens = (heading(&w_of(delay + step)) - heading(&w_of(delay - step))) / (2.0 * step);
@@ -712,7 +724,7 @@ mod tests {
             );
         }
         // 40° off the reference heading against a tight P: refused and counted until 2 s of it
-        let m40 = r_bw.transpose() * field(50.0, 60.0, 40.0);
+        let m40 = r_bw.transpose() * field(50.0, 60.0, REF_HEADING + 40.0);
         let mut f = ready(1.0);
         for i in 0..3 {
             f.state.p[(ATT + i, ATT + i)] = 1e-6;
@@ -739,6 +751,21 @@ mod tests {
         let steep = r_bw.transpose() * field(50.0, 85.0, 0.0);
         assert!(!f.fuse_mag3(&steep, &zero, &r_bw, DT, &mut Rows::new()));
         assert_eq!(f.state.health.gated_mag, 1);
+        // 6° from vertical (n = 1.09 % of |w|², the limit 1 %) it is fused, whichever way the
+        // horizontal field points (10° and 80°: either component nearly all of it)
+        for heading in [10.0, 80.0] {
+            let mut f = ready(1.0);
+            let dip = 84f64.to_radians();
+            let mr = &mut f.state.mag;
+            (mr.dip, mr.dip_lp, mr.cand_dip) = (dip, dip, dip);
+            (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
+            (mr.heading_sin, mr.heading_cos) = f64::to_radians(heading).sin_cos();
+            let steep = r_bw.transpose() * field(50.0, 84.0, heading);
+            assert!(
+                f.fuse_mag3(&steep, &zero, &r_bw, DT, &mut Rows::new()),
+                "heading {heading}"
+            );
+        }
         // learning: refused (and counted) without a consistent tilt, learned and fused with one
         let mut f = Mekf::new(Params::<f64>::default());
         f.state.dtc.refresh(&f.params, &f.coef, DT);
@@ -751,7 +778,8 @@ mod tests {
 
     /// One `fuse_compass` (eq. (10), module docs "2-axis compass"): the innovation is the angle
     /// from the predicted reading `n = R̂ᵀ e_N` to the measured one, `wrap(atan2(y, x) −
-    /// atan2(n_y, n_x))`, the row [`compass_jacobian`] projected on the rotation about world down,
+    /// atan2(n_y, n_x))`, the row the derivative of [`compass_angle`] (central differences)
+    /// projected on the rotation about world down,
     /// `u (H·u)` with `u = R̂ᵀ e_D`, the noise `compass_density²/dt`. A body pitched 70° (north's
     /// horizontal fraction 0.12, below [`COMPASS_HORIZONTAL_MIN`]) is refused and counted; at 55°
     /// (0.33) it is fused.
@@ -771,9 +799,16 @@ mod tests {
         let want = crate::attitude::wrap_pi(y.atan2(x) - nb.y.atan2(nb.x));
         assert!((rows.y[0] - want).abs() < 1e-12, "innovation {} vs {want}", rows.y[0]);
         assert!(want.abs() > 1e-2, "the case must be informative");
+        // the model's derivative by central differences (step 1e-6), projected
         let u = q.inverse_transform_vector(&Vector3::z());
-        let h = u * compass_jacobian(&q).dot(&u);
-        assert!((rows.h[0] - h).norm() < 1e-12, "row {} vs {h}", rows.h[0]);
+        let hj = Vector3::from_fn(|a, _| {
+            let d = Vector3::from_fn(|i, _| if i == a { 1e-6 } else { 0.0 });
+            let plus = compass_angle(&(q * UnitQuaternion::from_scaled_axis(d)));
+            let minus = compass_angle(&(q * UnitQuaternion::from_scaled_axis(-d)));
+            crate::attitude::wrap_pi(plus - minus) / 2e-6
+        });
+        let h = u * hj.dot(&u);
+        assert!((rows.h[0] - h).norm() < 1e-7, "row {} vs {h}", rows.h[0]);
         let d = f.params.compass_noise_density;
         assert!((rows.r[0] / (d * d / DT) - 1.0).abs() < 1e-12);
         for (pitch, fused) in [(70.0, false), (55.0, true)] {
