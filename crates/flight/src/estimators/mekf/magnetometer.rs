@@ -625,7 +625,13 @@ mod tests {
         ] {
             let mut f = with_reference();
             (f.state.rest.gyr_mean, f.state.bias) = (rate, bias);
-            let w = |i: usize| field(60.0, 55.0, REF_HEADING + offset + if i % 2 == 0 { 5.0 } else { -5.0 });
+            let w = |i: usize| {
+                field(
+                    60.0,
+                    55.0,
+                    REF_HEADING + offset + if i.is_multiple_of(2) { 5.0 } else { -5.0 },
+                )
+            };
             let mut restart = None;
             let adopted = (0..8000).position(|i| {
                 gate(&mut f, &w(i));
