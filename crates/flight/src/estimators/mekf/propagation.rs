@@ -149,7 +149,8 @@ mod tests {
     /// series' bound (half angle 0.02), where its truncated terms would show.
     #[test]
     fn the_exp_series_is_the_quaternion_of_the_rotation_vector() {
-        for half in [0.001, 0.008, 0.015, 0.0199] {
+        // and above the bound (the library's own Exp: a series there would be off by 2.5e-13)
+        for half in [0.001, 0.008, 0.015, 0.0199, 0.05, 0.1] {
             let phi = Vector3::new(0.6, 0.48, -0.64) * (2.0 * half);
             let got = exp_rotation(&phi).into_inner();
             let want = UnitQuaternion::from_scaled_axis(phi).into_inner();
@@ -205,5 +206,15 @@ mod tests {
         let err = (f.state.p - want).abs().max();
         assert!(err < 1e-15, "P differs by {err:e}");
         assert!(f.state.q.angle_to(&(q0 * dq)) < 1e-15);
+    }
+
+    /// A zero rate (a still gyro with its bias removed exactly) gives `A = I`, `B = −I dt` and
+    /// the identity rotation, exactly: the series' side of `J_r` (the closed form is 0/0 there).
+    #[test]
+    fn a_zero_rate_transition_is_the_identity() {
+        let (a, b, dq) = error_transition(&Vector3::<f64>::zeros(), 0.01);
+        assert_eq!(a, Matrix3::identity());
+        assert_eq!(b, -Matrix3::identity() * 0.01);
+        assert_eq!(dq, UnitQuaternion::identity());
     }
 }
