@@ -611,8 +611,8 @@ mod tests {
     /// reference's) is adopted after `mag_new_time` (20 s) consistent with itself while the body
     /// turns faster than 20 °/s (the mean rate less the gyro bias): norm and dip from the
     /// candidate, heading the mean of the field's unit horizontal directions over the candidate's
-    /// life (30° is further from the reference than the norm gate can turn it, 0.2 rad); a new
-    /// field 5° off keeps the reference heading. Without turning, or when the turn is the gyro's
+    /// life (30° and 15° are further from the reference than the norm gate can turn it, 0.2 rad
+    /// = 11.5°); a new field 5° off keeps the reference heading. Without turning, or when the turn is the gyro's
     /// bias, it is adopted only after `mag_max_rejection_time` (60 s) of rejection.
     #[test]
     fn a_new_field_is_adopted_after_its_time_with_its_norm_dip_and_heading() {
@@ -620,17 +620,17 @@ mod tests {
         for (offset, rate, bias, want_s, heading_after) in [
             (30.0, turning, still, 20.0, REF_HEADING + 30.0),
             (5.0, turning, still, 20.0, REF_HEADING),
+            (15.0, turning, still, 20.0, REF_HEADING + 15.0),
             (30.0, still, still, 60.0, REF_HEADING + 30.0),
             (30.0, turning, Vector3::new(0.0, 0.0, 0.3), 60.0, REF_HEADING + 30.0),
         ] {
             let mut f = with_reference();
             (f.state.rest.gyr_mean, f.state.bias) = (rate, bias);
+            // the norm alternates with the heading (61 at +5°, 59 at −5°): the mean of the unit
+            // directions is the middle one, a mean weighted by the norm would not be
             let w = |i: usize| {
-                field(
-                    60.0,
-                    55.0,
-                    REF_HEADING + offset + if i.is_multiple_of(2) { 5.0 } else { -5.0 },
-                )
+                let e = if i.is_multiple_of(2) { 1.0 } else { -1.0 };
+                field(60.0 + e, 55.0, REF_HEADING + offset + 5.0 * e)
             };
             let mut restart = None;
             let adopted = (0..8000).position(|i| {
