@@ -382,6 +382,13 @@ mod tests {
             assert!(e1.dot(&h).abs() < 1e-12 && e2.dot(&h).abs() < 1e-12);
         }
     }
+    /// The low-pass time constant of the module docs, `τ = min(acc_lowpass_time,
+    /// acc_lowpass_fraction · (σ_a/g)/σ_g)`, from the parameters.
+    fn documented_tau(p: &Params<f64>) -> f64 {
+        p.acc_lowpass_time
+            .min(p.acc_lowpass_fraction * (p.acc_noise_density / p.gravity) / p.gyr_noise_density)
+    }
+
     /// A ±1 m/s² horizontal shake at 1.5 Hz under gravity `g`, sample `k` of step `dt`: about
     /// 0.3 (m/s²)² of variance about the low-pass, between the motion threshold (1.5 × 0.09) and
     /// ten times it.
@@ -439,10 +446,7 @@ mod tests {
     #[test]
     fn the_accelerometer_fuses_the_low_passed_direction_while_moving() {
         let p = Params::<f64>::default();
-        let (g, dt) = (p.gravity, 0.01);
-        let tau = p
-            .acc_lowpass_time
-            .min(p.acc_lowpass_fraction * (p.acc_noise_density / g) / p.gyr_noise_density);
+        let (g, dt, tau) = (p.gravity, 0.01, documented_tau(&p));
         let shake = |k: usize| shake(k, dt, g);
         let steps = 600;
         let (_, got) = fused_directions(p, steps, shake);
@@ -557,10 +561,7 @@ mod tests {
     #[test]
     fn the_low_passed_innovation_is_judged_against_the_low_passed_noise() {
         let p = Params::<f64>::default();
-        let (g, dt) = (p.gravity, 0.01);
-        let tau = p
-            .acc_lowpass_time
-            .min(p.acc_lowpass_fraction * (p.acc_noise_density / g) / p.gyr_noise_density);
+        let (g, dt, tau) = (p.gravity, 0.01, documented_tau(&p));
         let raw = Params {
             acc_lowpass_time: 0.0,
             ..p
