@@ -514,17 +514,24 @@ mod tests {
     /// minimum time.
     fn with_reference() -> Mekf<f64> {
         let mut f = Mekf::new(Params::<f64>::default());
-        let (dip, min_time) = (60f64.to_radians(), f.params.mag_min_undisturbed_time);
+        let min_time = f.params.mag_min_undisturbed_time;
         let mr = &mut f.state.mag;
         mr.learn_time = f.params.mag_ref_learn_time;
-        (mr.count, mr.norm, mr.dip) = (100.0, 50.0, dip);
-        (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
-        (mr.norm_lp, mr.dip_lp) = (50.0, dip);
-        (mr.cand_norm, mr.cand_dip, mr.cand_cos_dip) = (50.0, dip, dip.cos());
-        (mr.heading_sin, mr.heading_cos) = REF_HEADING.to_radians().sin_cos();
-        mr.dir_lp = Vector2::new(mr.heading_cos, mr.heading_sin);
+        (mr.count, mr.norm, mr.norm_lp, mr.cand_norm) = (100.0, 50.0, 50.0, 50.0);
         mr.undisturbed_time = min_time;
+        point_reference(mr, 60.0, REF_HEADING);
         f
+    }
+
+    /// Gives the reference, its low-pass and its candidate the dip `dip` and the heading
+    /// `heading` (degrees).
+    fn point_reference(mr: &mut MagReference<f64>, dip: f64, heading: f64) {
+        let dip = dip.to_radians();
+        (mr.dip, mr.dip_lp, mr.cand_dip) = (dip, dip, dip);
+        (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
+        mr.cand_cos_dip = mr.cos_dip;
+        (mr.heading_sin, mr.heading_cos) = heading.to_radians().sin_cos();
+        mr.dir_lp = Vector2::new(mr.heading_cos, mr.heading_sin);
     }
 
     /// The world-frame field of norm `n`, dip `dip` and heading `heading` (degrees; z down).
@@ -612,8 +619,8 @@ mod tests {
     /// turns faster than 20 °/s (the mean rate less the gyro bias): norm and dip from the
     /// candidate, heading the mean of the field's unit horizontal directions over the candidate's
     /// life (30° and 15° are further from the reference than the norm gate can turn it, 0.2 rad
-    /// = 11.5°); a new field 5° off keeps the reference heading. Without turning, or when the turn is the gyro's
-    /// bias, it is adopted only after `mag_max_rejection_time` (60 s) of rejection.
+    /// = 11.5°); a new field 5° off keeps the reference heading. Without turning, or when the
+    /// turn is the gyro's bias, it is adopted only after `mag_max_rejection_time` (60 s) of rejection.
     #[test]
     fn a_new_field_is_adopted_after_its_time_with_its_norm_dip_and_heading() {
         let (turning, still) = (Vector3::new(0.0, 0.0, 0.5), Vector3::zeros());
@@ -676,8 +683,8 @@ mod tests {
     /// [`MAG_DELAY_TRUST_TIME`] the delay is updated with the sensitivity `∂α/∂δ` taken here by
     /// central finite differences of the heading in `δ`. An innovation beyond the gate is refused
     /// and counted, until such refusals have lasted `mag_innovation_gate_time` (the fused one
-    /// restarts that time); a field within 6°
-    /// of vertical is refused; while learning, a sample whose tilt is not consistent is refused.
+    /// restarts that time); a field within 6° of vertical is refused; while learning, a sample
+    /// whose tilt is not consistent is refused.
     #[test]
     fn the_magnetometer_update_fuses_the_heading_with_its_documented_noise() {
         let q = UnitQuaternion::from_euler_angles(0.2, -0.3, 0.4);
@@ -750,10 +757,7 @@ mod tests {
         assert_eq!(f.state.health.gated_mag as usize, steps + 2);
         // a field 5° from vertical (reference dip 85°): refused and counted
         let mut f = ready(1.0);
-        let dip = 85f64.to_radians();
-        let mr = &mut f.state.mag;
-        (mr.dip, mr.dip_lp, mr.cand_dip) = (dip, dip, dip);
-        (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
+        point_reference(&mut f.state.mag, 85.0, REF_HEADING);
         let steep = r_bw.transpose() * field(50.0, 85.0, 0.0);
         assert!(!f.fuse_mag3(&steep, &zero, &r_bw, DT, &mut Rows::new()));
         assert_eq!(f.state.health.gated_mag, 1);
@@ -761,11 +765,7 @@ mod tests {
         // horizontal field points (10° and 80°: either component nearly all of it)
         for heading in [10.0, 80.0] {
             let mut f = ready(1.0);
-            let dip = 84f64.to_radians();
-            let mr = &mut f.state.mag;
-            (mr.dip, mr.dip_lp, mr.cand_dip) = (dip, dip, dip);
-            (mr.sin_dip, mr.cos_dip) = dip.sin_cos();
-            (mr.heading_sin, mr.heading_cos) = f64::to_radians(heading).sin_cos();
+            point_reference(&mut f.state.mag, 84.0, heading);
             let steep = r_bw.transpose() * field(50.0, 84.0, heading);
             assert!(
                 f.fuse_mag3(&steep, &zero, &r_bw, DT, &mut Rows::new()),
@@ -785,10 +785,9 @@ mod tests {
     /// One `fuse_compass` (eq. (10), module docs "2-axis compass"): the innovation is the angle
     /// from the predicted reading `n = R̂ᵀ e_N` to the measured one, `wrap(atan2(y, x) −
     /// atan2(n_y, n_x))`, the row the derivative of [`compass_angle`] (central differences)
-    /// projected on the rotation about world down,
-    /// `u (H·u)` with `u = R̂ᵀ e_D`, the noise `compass_density²/dt`. A body pitched 70° (north's
-    /// horizontal fraction 0.12, below [`COMPASS_HORIZONTAL_MIN`]) is refused and counted; at 55°
-    /// (0.33) it is fused.
+    /// projected on the rotation about world down, `u (H·u)` with `u = R̂ᵀ e_D`, the noise
+    /// `compass_density²/dt`. A body pitched 70° (north's horizontal fraction 0.12, below
+    /// [`COMPASS_HORIZONTAL_MIN`]) is refused and counted; at 55° (0.33) it is fused.
     #[test]
     fn the_compass_update_fuses_the_heading_about_world_down() {
         let mut f = Mekf::new(Params::<f64>::default());
