@@ -92,6 +92,21 @@ pub fn table(report: &RecordingReport) -> String {
                 f.name, d.ms, d.std_ms
             );
         }
+        if let Some(h) = f.hard_iron {
+            let [x, y, z] = h.offset;
+            let _ = writeln!(
+                s,
+                "  {}: hard-iron offset ({x:.2}, {y:.2}, {z:.2}) in the magnetometer's unit, {} at the end; taken off the reading for {:.1} s; residual std {:.2}",
+                f.name,
+                if h.corrected_at_end {
+                    "corrected"
+                } else {
+                    "not corrected"
+                },
+                h.corrected_s,
+                h.residual_std
+            );
+        }
     }
     s
 }

@@ -718,3 +718,96 @@ fn the_gyro_noise_density_is_measured_at_rest() {
     println!("gyro noise density in use {got:.3e} rad/s/√Hz, true {want:.3e}");
     assert!((got / want - 1.0).abs() < 0.25, "{got:e} vs {want:e}");
 }
+
+/// A BROAD-like body (285 Hz, dip 60°, unit field) settled 5 s at rest, then carrying a magnet
+/// whose field `offset` (body frame) adds to the earth's while it tumbles about all three axes
+/// for `seconds` (up to 2 rad/s); returns the filter, its simulator and the heading RMSE (deg)
+/// over the last half of the tumble.
+fn tumble_with_hard_iron(offset: Vector3<f64>, params: Params<f64>, seconds: f64) -> (Mekf<f64>, Sim, f64) {
+    let mut sim = broad_like_sim(21);
+    sim.bias = Vector3::new(0.3, -0.2, 0.4) * DEG;
+    let mut f = Mekf::new(params);
+    start(&mut f, &mut sim);
+    drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    sim.hard_iron = offset;
+    let rmse = tumble(&mut f, &mut sim, seconds);
+    (f, sim, rmse)
+}
+
+/// Tumble `sim` for `seconds` (rates up to 2 rad/s about every axis); the heading RMSE (deg)
+/// over the last half.
+fn tumble(f: &mut Mekf<f64>, sim: &mut Sim, seconds: f64) -> f64 {
+    let rate = |t: f64| {
+        Vector3::new(
+            1.5 * (0.7 * t).sin(),
+            1.2 * (0.5 * t + 1.0).sin(),
+            2.0 * (0.3 * t + 2.0).sin(),
+        )
+    };
+    let steps = (seconds / sim.dt) as usize;
+    let (mut sum, mut n) = (0.0, 0);
+    for k in 0..steps {
+        let est = f.update(&sim.step_continuous(rate, Vector3::zeros()));
+        if k >= steps / 2 {
+            sum += heading_error_deg(&est.q_body_to_world, &sim.q).powi(2);
+            n += 1;
+        }
+    }
+    (sum / n as f64).sqrt()
+}
+
+#[test]
+fn a_magnet_carried_by_the_body_is_estimated_and_taken_off_the_reading() {
+    // GIVEN a tumbling body that carries a magnet: a body-fixed field of 0.3 of the earth's,
+    // which turns the horizontal field by up to 37° and moves the norm past the norm gate
+    // (0.2 of the horizontal field) at most attitudes but not all
+    let offset = Vector3::new(0.1, -0.12, 0.25);
+    // WHEN the filter runs 60 s with the hard-iron estimate, and again without it
+    let (f, _, with) = tumble_with_hard_iron(offset, Params::default(), 60.0);
+    let without = Params {
+        mag_hard_iron: false,
+        ..Params::default()
+    };
+    let (g, _, no) = tumble_with_hard_iron(offset, without, 60.0);
+    let (b, active, corrected_s, _) = f.hard_iron();
+    println!(
+        "hard iron: estimate {b:?} (true {offset:?}), corrected {corrected_s:.1} s; heading RMSE {with:.3}° (without: {no:.3}°)"
+    );
+    // THEN the estimate is the magnet's field within 3 % of the earth's, it is being taken off,
+    // and the heading stays within 1° RMS over the last 30 s; without the estimate the fields
+    // that slip through the gates pull the heading by more
+    assert!(active, "offset not corrected");
+    assert!((b - offset).norm() < 0.03, "estimate {b:?}, true {offset:?}");
+    assert!(corrected_s > 40.0, "corrected for {corrected_s:.1} s of 60");
+    assert!(with < 1.0, "heading RMSE {with:.3}° with the hard-iron estimate");
+    assert!(no > 2.0 * with, "heading RMSE {no:.3}° without, {with:.3}° with");
+    assert_eq!(g.hard_iron().2, 0.0, "the disabled estimate corrected something");
+}
+
+#[test]
+fn a_magnet_taken_off_stops_being_corrected() {
+    // GIVEN the tumbling body of the previous test, its magnet's field corrected after 60 s
+    let offset = Vector3::new(0.1, -0.12, 0.25);
+    let (mut f, mut sim, _) = tumble_with_hard_iron(offset, Params::default(), 60.0);
+    assert!(f.hard_iron().1);
+    // WHEN the magnet is taken off and the body tumbles 60 s more
+    sim.hard_iron = Vector3::zeros();
+    let rmse = tumble(&mut f, &mut sim, 60.0);
+    let (b, active, _, _) = f.hard_iron();
+    println!("after the magnet is taken off: estimate {b:?}, corrected {active}, heading RMSE {rmse:.3}°");
+    // THEN the offset is no longer corrected and the heading is back within 1° RMS
+    assert!(!active, "a stale offset {b:?} is still taken off");
+    assert!(rmse < 1.0, "heading RMSE {rmse:.3}° over the last 30 s");
+}
+
+#[test]
+fn a_body_without_a_magnet_gets_no_hard_iron_correction() {
+    // GIVEN the tumbling body of the previous tests without a magnet
+    // WHEN the filter runs 60 s
+    let (f, _, rmse) = tumble_with_hard_iron(Vector3::zeros(), Params::default(), 60.0);
+    let (b, _, corrected_s, _) = f.hard_iron();
+    println!("no magnet: estimate {b:?}, corrected {corrected_s:.1} s, heading RMSE {rmse:.3}°");
+    // THEN nothing is taken off the reading (the estimate is noise, below the norm gate's tolerance)
+    assert_eq!(corrected_s, 0.0, "an offset {b:?} was corrected");
+    assert!(b.norm() < 0.03, "estimate {b:?} of a zero offset");
+}

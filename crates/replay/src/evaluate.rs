@@ -248,6 +248,21 @@ pub struct FilterRun {
     pub health: Health,
     /// `mekf` only: its final estimate of the magnetometer's delay behind the gyro
     pub mag_delay: Option<MagDelay>,
+    /// `mekf` only: its hard-iron offset
+    pub hard_iron: Option<HardIron>,
+}
+
+/// A hard-iron offset (`mekf`, [`hoverlab_flight::estimators::mekf::Mekf::hard_iron`]).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct HardIron {
+    /// the last estimate (body frame, the magnetometer's unit)
+    pub offset: [f64; 3],
+    /// it was being taken off the reading at the end
+    pub corrected_at_end: bool,
+    /// time it was taken off, in all (s)
+    pub corrected_s: f64,
+    /// the std per axis of its equation's residuals (the magnetometer's unit)
+    pub residual_std: f64,
 }
 
 /// An estimated magnetometer delay (`mekf`, [`hoverlab_flight::estimators::mekf::Mekf::mag_delay`]).
@@ -293,6 +308,18 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
         }
         _ => None,
     };
+    let hard_iron = match &est {
+        AnyEstimator::Mekf(m) if rec.has_mag => {
+            let (b, active, t, sd) = m.hard_iron();
+            Some(HardIron {
+                offset: [b.x, b.y, b.z],
+                corrected_at_end: active,
+                corrected_s: t,
+                residual_std: sd,
+            })
+        }
+        _ => None,
+    };
     Ok(FilterRun {
         kind,
         estimates,
@@ -300,6 +327,7 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
         trace,
         health: est.health(),
         mag_delay,
+        hard_iron,
     })
 }
 
@@ -323,6 +351,9 @@ pub struct FilterReport {
     /// `mekf` with a magnetometer: the magnetometer delay it estimated (absent otherwise)
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mag_delay: Option<MagDelay>,
+    /// `mekf` with a magnetometer: its hard-iron offset (absent otherwise)
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hard_iron: Option<HardIron>,
     /// what the filter did over the whole recording
     pub diagnostics: Diagnostics,
     /// attitude NEES and σ coverage over the scored samples ([`crate::consistency`]); null for
@@ -384,6 +415,7 @@ pub fn report_run(rec: &Recording, run: &FilterRun, window: &[bool]) -> FilterRe
         scored_samples: s.scored_samples,
         sensor_skips: run.health.skipped_total(),
         mag_delay: run.mag_delay,
+        hard_iron: run.hard_iron,
         diagnostics: diagnostics(&rec.samples, &run.trace, &run.health),
         consistency: run
             .trace

@@ -212,6 +212,8 @@ pub struct Sim {
     pub rng: Gauss,
     /// the magnetometer reads the field of this many steps ago (0: of now)
     pub mag_delay_steps: usize,
+    /// a field fixed in the body (hard iron: a magnet carried by the body), added to the reading
+    pub hard_iron: Vector3<f64>,
     /// the last `mag_delay_steps` field readings, oldest first
     mag_history: std::collections::VecDeque<Vector3<f64>>,
 }
@@ -229,6 +231,7 @@ impl Sim {
             mag_mode,
             rng: Gauss::new(seed),
             mag_delay_steps: 0,
+            hard_iron: Vector3::zeros(),
             mag_history: std::collections::VecDeque::new(),
         }
     }
@@ -269,8 +272,9 @@ impl Sim {
         let gyr = omega + self.bias + self.rng.vec(self.noise.gyr);
         let f_ned = acc_ned - Vector3::new(0.0, 0.0, G);
         let acc = self.q.inverse_transform_vector(&f_ned) + self.rng.vec(self.noise.acc);
-        let m_now =
-            self.q.inverse_transform_vector(&self.field_ned) + self.rng.vec(self.noise.mag * self.field_ned.norm());
+        let m_now = self.q.inverse_transform_vector(&self.field_ned)
+            + self.hard_iron
+            + self.rng.vec(self.noise.mag * self.field_ned.norm());
         self.mag_history.push_back(m_now);
         let m = if self.mag_history.len() > self.mag_delay_steps {
             self.mag_history.pop_front().expect("not empty")

@@ -205,9 +205,24 @@ impl<T: Float> Mekf<T> {
         dt: T,
         mag: &mut Rows<T>,
     ) -> bool {
+        // a body-fixed field (hard iron, module docs) is taken off once it is established; the
+        // rest of the reading is the world-fixed field the gyro turns
+        let delay = self.state.mag_delay.delay;
+        if self.params.mag_hard_iron {
+            let mr = &self.state.mag;
+            let floor = if mr.learning(&self.params) {
+                T::zero()
+            } else {
+                self.params.mag_norm_gate * mr.norm * mr.cos_dip
+            };
+            let hi = &mut self.state.hard_iron;
+            let m_now = m - omega.cross(&(m - hi.offset())) * delay;
+            hi.observe(&m_now, floor);
+        }
+        let m = &(m - self.state.hard_iron.offset());
         // the field now, from the delayed reading: m(t) ≈ m(t − δ) − δ ω × m (module docs)
         let wxm = omega.cross(m);
-        let w = r_bw * (m - wxm * self.state.mag_delay.delay);
+        let w = r_bw * (m - wxm * delay);
         let w2 = w.norm_squared();
         let n = w.x * w.x + w.y * w.y;
         if self.state.mag.learning(&self.params) {
@@ -232,7 +247,12 @@ impl<T: Float> Mekf<T> {
         // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
         let (h, inv_n) = mag_heading_row(&w, r_bw);
         let ts = self.params.mag_timing_std;
-        let r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
+        let mut r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
+        if st.hard_iron.active {
+            // the offset's own error turns the heading: ∂α/∂b = −(−w_y, w_x, 0) R̂ / n (module docs)
+            let g = r_bw.transpose() * Vector3::new(-w.y, w.x, T::zero()) * inv_n;
+            r += (st.hard_iron.cov * g).dot(&g);
+        }
         // innovation gate: a field that passes the norm and dip tests but disagrees with the
         // heading by more than the gate is a disturbance that mimics the earth's field — unless
         // the disagreement lasts (then the heading is wrong, not the field)

@@ -166,6 +166,26 @@
 //!   the delay is the sensor's and constant, and a disturbed field's innovations (BROAD's trial 35,
 //!   a magnet attached to the IMU) had pulled the estimate to −45 ms. The attitude's own update does not know the delay's error
 //!   (the two are fused apart, the heading innovation feeds both).
+//! * **Hard-iron offset** ([`Params::mag_hard_iron`]) — a magnet or a magnetized
+//!   part carried by the body adds a field `b` fixed in the body frame: `m = Rᵀ e + b`. Its
+//!   reading is disturbed at most attitudes (the gates reject it) but not at all: where
+//!   `|Rᵀ e + b| ≈ |e|` it passes the norm and dip gates with a heading up to `|b|/(|e| cos dip)`
+//!   off (on BROAD's trial 35, a magnet 4 cm from the IMU, 20–35°). The gyro alone tells `b`: over
+//!   a window of [`HARD_IRON_WINDOW`] whose gyro rotation is `A` (body at its end to body at its
+//!   start), a world-fixed field obeys `(I − A) b = m₁ − A m₂`, linear in `b`, free of the attitude
+//!   and of the earth field (the rate form `ṁ = −ω × (m − b)` of Troni & Whitcomb 2019's
+//!   angular-rate calibration). `b̂` is the least-squares solution over the windows of the last
+//!   [`HARD_IRON_MEMORY`] (a vehicle's hard iron is constant over a flight; the memory is VQF's
+//!   longest rejection, `mag_max_rejection_time`'s default), with its covariance `s² (Σ (I −
+//!   A)ᵀ(I − A))⁻¹` from the residuals' own variance `s²`. It is taken off the reading (the
+//!   delay-corrected one, before the gates) only when it is established: the body turned about
+//!   every axis ([`HARD_IRON_MIN_INFO`]), over [`HARD_IRON_MIN_WINDOWS`] windows, significant
+//!   ([`HARD_IRON_CHI2`]), and larger than the norm gate's tolerance `mag_norm_gate · |m| cos dip`
+//!   (a smaller offset never takes the field out of the gates, and the estimate's own error on
+//!   BROAD, ≈ 1 µT of 44, would then be most of it). The heading noise `r` adds the offset's
+//!   error, `g C_b gᵀ` with `g = ∂α/∂b = −(−w_y, w_x, 0) R̂ / n`. A window whose residual
+//!   disagrees with the corrected offset by more than [`HARD_IRON_CHI2`] (the magnet was taken off
+//!   or moved) ends the correction and restarts the estimate. [`Mekf::hard_iron`] reports it.
 //! * **2-axis compass** (paper eq. 10: a body-fixed sensor reading the body
 //!   x, y components of a horizontal north `N^I = e_N`). Predicted reading
 //!   `n̂ = R̂ᵀ e_N` ([`compass_angle`]), measured `z = atan2(y, x)`,
@@ -233,12 +253,15 @@ use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, V
 mod accelerometer;
 mod downsample;
 mod fusion;
+mod hard_iron;
 mod mag_delay;
 mod magnetometer;
 mod output;
 mod params;
 mod propagation;
 mod rest;
+#[cfg(test)]
+mod test_numbers;
 
 use accelerometer::NoiseMeter;
 pub use accelerometer::{
@@ -248,6 +271,8 @@ pub use accelerometer::{
 use downsample::Downsample;
 pub use fusion::{ATT_VAR_MAX, ATT_VAR_MIN, BIAS_VAR_MAX, BIAS_VAR_MIN};
 use fusion::{Rows, condition_covariance, fuse_batch, fuse_heading, fuse_rows, mul3, mul3_bt, mul3v};
+use hard_iron::HardIron;
+pub use hard_iron::{HARD_IRON_CHI2, HARD_IRON_MEMORY, HARD_IRON_MIN_INFO, HARD_IRON_MIN_WINDOWS, HARD_IRON_WINDOW};
 use mag_delay::MagDelay;
 pub use mag_delay::{MAG_DELAY_HIGHPASS_TIME, MAG_DELAY_MAX, MAG_DELAY_TRUST_TIME, MAG_DELAY_VAR_MIN};
 use magnetometer::MagReference;
@@ -308,6 +333,8 @@ struct State<T: Float> {
     gyr_psd: T,
     /// the magnetometer's delay behind the gyro, as estimated
     mag_delay: MagDelay<T>,
+    /// the body-fixed field added to the earth's, as estimated
+    hard_iron: HardIron<T>,
     /// the accelerometer's white noise, measured from successive samples
     acc_noise: NoiseMeter<T>,
     /// the gyro's white noise, likewise (its process noise is at least that)
@@ -367,6 +394,15 @@ impl<T: Float> Mekf<T> {
         (self.state.mag_delay.delay, self.state.mag_delay.var.sqrt())
     }
 
+    /// The hard-iron offset (module docs, "Hard-iron offset"): the last estimate (body frame, the
+    /// magnetometer's unit), whether it is being taken off the reading, and how long it has
+    /// been taken off in all (s), and the std of its equation's residuals per axis (the
+    /// magnetometer's unit).
+    pub fn hard_iron(&self) -> (Vector3<T>, bool, T, T) {
+        let h = &self.state.hard_iron;
+        (h.estimate, h.active, h.corrected_time, h.residual_std)
+    }
+
     /// The magnetic reference in use: norm (the magnetometer's unit) and dip (rad, positive
     /// down), and whether the current field counts as disturbed; `None` before one was learned.
     pub fn mag_reference(&self) -> Option<(T, T, bool)> {
@@ -405,6 +441,7 @@ impl<T: Float> Mekf<T> {
             acc_tau: T::zero(),
             gyr_psd: p.gyr_noise_density * p.gyr_noise_density,
             mag_delay: MagDelay::new(p.mag_delay_std),
+            hard_iron: HardIron::new(),
             acc_noise: NoiseMeter::new(),
             gyr_noise: NoiseMeter::new(),
             dtc: DtCache::new(),
@@ -558,7 +595,10 @@ impl<T: Float> Mekf<T> {
         let mag_valid = mag_valid(&sample.mag);
         self.state.dtc.refresh(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
-        self.propagate(&omega, dt);
+        let dq = self.propagate(&omega, dt);
+        if self.params.mag_hard_iron {
+            self.state.hard_iron.turn(&dq, dt);
+        }
 
         let mut dx = Vector6::zeros();
         let mut rows = Rows::new();

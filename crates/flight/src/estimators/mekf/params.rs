@@ -102,6 +102,10 @@ pub struct Params<T> {
     /// is the new field's heading learned from the estimate. Default 0 (world x = magnetic
     /// north, the paper's `N^I`).
     pub mag_declination: T,
+    /// Estimate a hard-iron offset (a field fixed in the body: a magnet or magnetized part on
+    /// the vehicle) from the gyro and take it off the 3-axis reading once it is established
+    /// (module docs, "Hard-iron offset"). Default true.
+    pub mag_hard_iron: bool,
     /// 2-axis compass heading white-noise density (rad/√Hz). Default 0.00617
     /// (the paper's 0.125 deg²/Hz).
     pub compass_noise_density: T,
@@ -155,6 +159,7 @@ impl<T: Float> Default for Params<T> {
             mag_innovation_gate: c(4.0),
             mag_innovation_gate_time: c(2.0),
             mag_declination: T::zero(),
+            mag_hard_iron: true,
             compass_noise_density: c::<T>(0.125).sqrt() * c::<T>(1f64.to_radians()),
             rest_window: c(0.5),
             rest_min_time: c(1.5),

@@ -56,8 +56,9 @@ pub fn exp_rotation<T: Float>(phi: &Vector3<T>) -> UnitQuaternion<T> {
 }
 
 impl<T: Float> Mekf<T> {
-    /// `P ← Φ P Φᵀ + Q` by 3×3 blocks (module docs, "Propagation"), and `q ← q ⊗ Exp(ω dt)`.
-    pub(super) fn propagate(&mut self, omega: &Vector3<T>, dt: T) {
+    /// `P ← Φ P Φᵀ + Q` by 3×3 blocks (module docs, "Propagation"), and `q ← q ⊗ Exp(ω dt)`;
+    /// returns `Exp(ω dt)`.
+    pub(super) fn propagate(&mut self, omega: &Vector3<T>, dt: T) -> UnitQuaternion<T> {
         let (a, b, dq) = error_transition(omega, dt);
         let gyr_psd = self.gyr_psd_in_use();
         let p = &mut self.state.p;
@@ -96,6 +97,7 @@ impl<T: Float> Mekf<T> {
         p.fixed_view_mut::<3, 3>(BIAS, ATT).copy_from(&ptb_new.transpose());
         p.fixed_view_mut::<3, 3>(BIAS, BIAS).copy_from(&pbb_new);
         self.state.q *= dq;
+        dq
     }
 }
 

@@ -1,0 +1,337 @@
+//! The hard-iron offset: a field fixed in the body (a magnet or a magnetized part carried by
+//! the vehicle) added to the earth's, estimated online from the gyro alone (parent module
+//! docs, "Hard-iron offset").
+//!
+//! The model is the magnetometer's classic hard-iron one, `m = Rᵀ e + b` with `e` the world
+//! field and `b` constant in the body frame. The gyro turns the body-frame reading of any
+//! world-fixed field: over a window from `t₁` to `t₂` whose gyro rotation is `A` (body at `t₂`
+//! to body at `t₁`), `m₁ − b = A (m₂ − b)`, so
+//!
+//! `(I − A) b = m₁ − A m₂`
+//!
+//! is linear in `b` and needs neither the attitude nor the earth field (its rate form,
+//! `ṁ = −ω × (m − b)`, is the one of Troni & Whitcomb 2019's angular-rate calibration). Its least-squares
+//! solution over the windows of the last [`HARD_IRON_MEMORY`] is `b̂`; the residuals give the
+//! noise, so a field that is not body-fixed plus uniform (a magnet the body moves past, a field
+//! that varies in space) shows as large residuals, not as an offset.
+
+use super::*;
+
+/// Length of one window of the offset's equation (s): long enough for the body to turn, short
+/// enough that the gyro's bias error over it (a few °/s · 0.25 s) is far below the turn.
+pub const HARD_IRON_WINDOW: f64 = 0.25;
+
+/// Memory of the least-squares estimate (s): older windows are forgotten with this time
+/// constant, so an offset that changes (a magnet taken off) is followed.
+pub const HARD_IRON_MEMORY: f64 = 60.0;
+
+/// The offset is corrected only when it is this far from zero in its own uncertainty
+/// (`b̂ᵀ I b̂ / s² ≥` this; χ² with 3 dof at probability 1e-4, 21.1) ...
+pub const HARD_IRON_CHI2: f64 = 21.1;
+
+/// ... when it is larger than the field error the norm gate lets through
+/// (`mag_norm_gate · |m| cos dip`: smaller offsets never take the field out of the gates, and are
+/// left to them, as the field's own small differences are; the estimate's own error, about 1 % of
+/// the field, is far below that) ...
+///
+/// ... when the windows in memory have turned the body about every axis, the smallest
+/// eigenvalue of `Σ (I − A)ᵀ(I − A)` at least this (a quarter turn about each axis gives 2) ...
+pub const HARD_IRON_MIN_INFO: f64 = 2.0;
+
+/// Fewest windows (in memory, by weight) before the offset may be corrected: 2 s.
+pub const HARD_IRON_MIN_WINDOWS: f64 = 8.0;
+
+/// The residuals' std is taken as at least this fraction of the reading's norm (rounding: an f32
+/// reading resolves 6e-8 of itself), so that noiseless data do not make every rounding error a change.
+pub const HARD_IRON_RESOLUTION: f64 = 1e-6;
+
+/// The online hard-iron estimate (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct HardIron<T: Float> {
+    /// gyro rotation since the window's start: body now → body at the start
+    rot: UnitQuaternion<T>,
+    /// the reading at the window's start
+    m_start: Vector3<T>,
+    /// time since the window's start (s)
+    elapsed: T,
+    /// a window is open
+    open: bool,
+    /// `Σ λ (I − A)ᵀ(I − A)`, `Σ λ (I − A)ᵀ y`, `Σ λ |y|²`, `Σ λ` over the windows in memory
+    info: Matrix3<T>,
+    rhs: Vector3<T>,
+    yy: T,
+    windows: T,
+    /// the least-squares offset
+    pub(super) estimate: Vector3<T>,
+    /// the offset is corrected (it passed the tests of [`HARD_IRON_CHI2`] and below)
+    pub(super) active: bool,
+    /// the estimate's covariance, `s² (Σ (I − A)ᵀ(I − A))⁻¹`
+    pub(super) cov: Matrix3<T>,
+    /// time the offset has been corrected, in all (s)
+    pub(super) corrected_time: T,
+    /// the residuals' std per axis, `s` (the magnetometer's unit)
+    pub(super) residual_std: T,
+}
+
+/// Whether the symmetric `m − x I` is positive definite (Sylvester: its leading minors),
+/// i.e. whether every eigenvalue of `m` exceeds `x`.
+fn eigenvalues_above<T: Float>(m: &Matrix3<T>, x: T) -> bool {
+    let (a, b, cc) = (m[(0, 0)] - x, m[(1, 1)] - x, m[(2, 2)] - x);
+    let (d, e, f) = (m[(0, 1)], m[(0, 2)], m[(1, 2)]);
+    let minor2 = a * b - d * d;
+    let det = a * (b * cc - f * f) - d * (d * cc - f * e) + e * (d * f - b * e);
+    a > T::zero() && minor2 > T::zero() && det > T::zero()
+}
+
+impl<T: Float> HardIron<T> {
+    pub(super) fn new() -> Self {
+        Self {
+            rot: UnitQuaternion::identity(),
+            m_start: Vector3::zeros(),
+            elapsed: T::zero(),
+            open: false,
+            info: Matrix3::zeros(),
+            rhs: Vector3::zeros(),
+            yy: T::zero(),
+            windows: T::zero(),
+            estimate: Vector3::zeros(),
+            active: false,
+            cov: Matrix3::zeros(),
+            corrected_time: T::zero(),
+            residual_std: T::zero(),
+        }
+    }
+
+    /// The offset to take off the reading: the estimate when it is corrected, else zero.
+    pub(super) fn offset(&self) -> Vector3<T> {
+        if self.active { self.estimate } else { Vector3::zeros() }
+    }
+
+    /// The gyro turned the body by `dq` (body after → body before) over `dt`.
+    pub(super) fn turn(&mut self, dq: &UnitQuaternion<T>, dt: T) {
+        if self.open {
+            self.rot *= *dq;
+            self.elapsed += dt;
+        }
+        if self.active {
+            self.corrected_time += dt;
+        }
+    }
+
+    /// A reading `m`; `floor` is the smallest offset that is corrected (the norm gate's
+    /// tolerance, [`HARD_IRON_CHI2`]; zero before the reference is learned: no correction).
+    pub(super) fn observe(&mut self, m: &Vector3<T>, floor: T) {
+        if !self.open {
+            self.restart(m);
+            return;
+        }
+        if self.elapsed < c(HARD_IRON_WINDOW) {
+            return;
+        }
+        let a = self.rot.to_rotation_matrix().into_inner();
+        let mm = Matrix3::identity() - a;
+        let y = self.m_start - a * m;
+        let resolution = m.norm_squared() * c::<T>(HARD_IRON_RESOLUTION * HARD_IRON_RESOLUTION);
+        if self.active {
+            // the newest window disagrees with the offset in use: the offset changed (a magnet
+            // taken off or moved); start over
+            let e = y - mm * self.estimate;
+            if e.norm_squared() > c::<T>(HARD_IRON_CHI2) * self.variance(resolution) {
+                *self = Self {
+                    corrected_time: self.corrected_time,
+                    ..Self::new()
+                };
+                self.restart(m);
+                return;
+            }
+        }
+        let forget = T::one() - self.elapsed / c::<T>(HARD_IRON_MEMORY);
+        let forget = forget.max(T::zero());
+        self.info = self.info * forget + mm.transpose() * mm;
+        self.rhs = self.rhs * forget + mm.transpose() * y;
+        self.yy = self.yy * forget + y.norm_squared();
+        self.windows = self.windows * forget + T::one();
+        self.restart(m);
+        self.solve(floor, resolution);
+    }
+
+    /// The residuals' variance per axis, `s² = (Σ|y|² − rhsᵀ b̂) / (3 n − 3)` (the sum of squared
+    /// residuals at the least-squares solution over its degrees of freedom), at least `resolution`.
+    fn variance(&self, resolution: T) -> T {
+        let dof = c::<T>(3.0) * (self.windows - T::one());
+        if dof <= T::zero() {
+            return resolution;
+        }
+        ((self.yy - self.rhs.dot(&self.estimate)) / dof).max(resolution)
+    }
+
+    fn solve(&mut self, floor: T, resolution: T) {
+        self.active = false;
+        let informed = eigenvalues_above(&self.info, c(HARD_IRON_MIN_INFO));
+        if !informed {
+            return;
+        }
+        let Some(inv) = self.info.try_inverse() else {
+            return;
+        };
+        self.estimate = inv * self.rhs;
+        if self.windows < c(HARD_IRON_MIN_WINDOWS) {
+            return;
+        }
+        // significant when b̂ᵀ I b̂ ≥ χ² s²
+        let s2 = self.variance(resolution);
+        self.cov = inv * s2;
+        self.residual_std = s2.sqrt();
+        let significant = (self.info * self.estimate).dot(&self.estimate) >= c::<T>(HARD_IRON_CHI2) * s2;
+        let large = self.estimate.norm() >= floor;
+        self.active = significant && large && floor > T::zero();
+    }
+
+    fn restart(&mut self, m: &Vector3<T>) {
+        self.m_start = *m;
+        self.rot = UnitQuaternion::identity();
+        self.elapsed = T::zero();
+        self.open = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    const DT: f64 = 0.01;
+
+    use super::super::test_numbers::Numbers;
+
+    /// A body, level at first, whose magnetometer reads the world field turned into the body,
+    /// plus an offset, plus white noise `sigma` per axis; the estimate sees each step's `Exp(ω dt)`
+    /// and reading, with floor `floor`.
+    struct Body {
+        est: HardIron<f64>,
+        q: UnitQuaternion<f64>,
+        t: f64,
+        sigma: f64,
+        floor: f64,
+        noise: Numbers,
+    }
+
+    impl Body {
+        fn new(seed: u64, sigma: f64, floor: f64) -> Self {
+            let (est, q, t, noise) = (HardIron::new(), UnitQuaternion::identity(), 0.0, Numbers(seed));
+            Self {
+                est,
+                q,
+                t,
+                sigma,
+                floor,
+                noise,
+            }
+        }
+
+        /// Turn at `rate(t)` for `seconds` with the body-fixed field `offset`.
+        fn run(&mut self, seconds: f64, rate: impl Fn(f64) -> Vector3<f64>, offset: Vector3<f64>) {
+            let e = Vector3::new(0.3, 0.0, 0.5);
+            for _ in 0..(seconds / DT).round() as usize {
+                let dq = UnitQuaternion::from_scaled_axis(rate(self.t) * DT);
+                self.q *= dq;
+                self.t += DT;
+                self.est.turn(&dq, DT);
+                // uniform noise of std `sigma` per axis
+                let noise = self.noise.vec3() * (self.sigma * 3f64.sqrt());
+                let m = self.q.inverse_transform_vector(&e) + offset + noise;
+                self.est.observe(&m, self.floor);
+            }
+        }
+    }
+
+    fn tumbling(t: f64) -> Vector3<f64> {
+        Vector3::new(
+            1.5 * (0.7 * t).sin(),
+            1.2 * (0.5 * t + 1.0).sin(),
+            2.0 * (0.3 * t + 2.0).sin(),
+        )
+    }
+
+    /// Without noise, the least-squares offset is the true one (the windows' equation
+    /// `(I − A) b = m₁ − A m₂` holds exactly), and it is corrected when above the floor only.
+    #[test]
+    fn a_noiseless_offset_is_recovered_exactly_and_corrected_above_the_floor() {
+        let b = Vector3::new(0.05, -0.08, 0.12);
+        for (floor, corrected) in [(0.1, true), (0.2, false)] {
+            let mut body = Body::new(1, 0.0, floor);
+            body.run(20.0, tumbling, b);
+            let est = body.est;
+            assert!((est.estimate - b).norm() < 1e-9, "estimate {:?}", est.estimate);
+            assert_eq!(est.active, corrected, "floor {floor} for |b| = {}", b.norm());
+            assert_eq!(est.offset(), if corrected { est.estimate } else { Vector3::zeros() });
+        }
+    }
+
+    /// A body that turns about one axis only cannot tell the offset along that axis from the
+    /// field's: the information's smallest eigenvalue stays zero, nothing is corrected.
+    #[test]
+    fn turning_about_one_axis_only_corrects_nothing() {
+        let mut body = Body::new(2, 0.001, 0.01);
+        let about_z = |t: f64| Vector3::new(0.0, 0.0, 2.0 * (0.5 * t).sin());
+        body.run(30.0, about_z, Vector3::new(0.1, 0.1, 0.2));
+        assert!(!body.est.active);
+        assert_eq!(body.est.corrected_time, 0.0);
+    }
+
+    /// With white noise σ per axis, each window's `y = m₁ − A m₂` has noise `√2 σ` per axis (A is
+    /// a rotation); the residual std is that, and the estimate's error lies within its reported
+    /// covariance (Mahalanobis distance below χ²(3) at 1e-4).
+    #[test]
+    fn the_residuals_measure_the_noise_and_the_covariance_bounds_the_error() {
+        let (b, sigma) = (Vector3::new(0.1, 0.0, -0.1), 0.01);
+        for seed in 3..8 {
+            let mut body = Body::new(seed, sigma, 0.05);
+            body.run(40.0, tumbling, b);
+            let est = body.est;
+            let want = 2f64.sqrt() * sigma;
+            assert!(
+                (est.residual_std - want).abs() < 0.15 * want,
+                "residual std {}, want {want}",
+                est.residual_std
+            );
+            let d = est.estimate - b;
+            let cov_inv = est.cov.try_inverse().unwrap();
+            assert!(
+                (cov_inv * d).dot(&d) < HARD_IRON_CHI2,
+                "error {d:?}, covariance {:?}",
+                est.cov
+            );
+            assert!(est.active);
+        }
+    }
+
+    /// When the offset changes (the magnet is taken off), the first window that disagrees with
+    /// the corrected offset ends the correction, and the new (zero) offset is not corrected.
+    #[test]
+    fn a_changed_offset_ends_the_correction_at_once() {
+        let mut body = Body::new(9, 0.005, 0.05);
+        body.run(20.0, tumbling, Vector3::new(0.1, -0.1, 0.2));
+        assert!(body.est.active);
+        let before = body.est.corrected_time;
+        body.run(2.0 * HARD_IRON_WINDOW, tumbling, Vector3::zeros());
+        let est = &body.est;
+        assert!(!est.active, "still corrected after the change: {:?}", est.estimate);
+        assert!(est.corrected_time - before <= 2.0 * HARD_IRON_WINDOW + 1e-9);
+        body.run(20.0, tumbling, Vector3::zeros());
+        assert!(!body.est.active);
+        assert!(body.est.estimate.norm() < 0.01, "new estimate {:?}", body.est.estimate);
+    }
+
+    /// `eigenvalues_above` against known eigenvalues (1, 2, 3) of a rotated diagonal matrix.
+    #[test]
+    fn the_eigenvalue_test_is_the_smallest_eigenvalue() {
+        let r = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0)
+            .to_rotation_matrix()
+            .into_inner();
+        let m = r * Matrix3::from_diagonal(&Vector3::new(2.0, 1.0, 3.0)) * r.transpose();
+        assert!(eigenvalues_above(&m, 0.99));
+        assert!(!eigenvalues_above(&m, 1.01));
+        assert!(!eigenvalues_above(&Matrix3::zeros(), 0.0));
+    }
+}
