@@ -151,6 +151,9 @@ impl<T: Float> HardIron<T> {
         self.rhs = self.rhs * forget + mm.transpose() * y;
         self.yy = self.yy * forget + y.norm_squared();
         self.windows = self.windows * forget + T::one();
+        // the next window starts at this reading: chained windows telescope (their sum is the
+        // long baseline from the first reading to the last); the covariance below ignores the
+        // shared readings' correlation and so overstates the error (module docs)
         self.restart(m);
         self.solve(floor, resolution);
     }
@@ -265,6 +268,20 @@ mod tests {
             assert!((est.estimate - b).norm() < 1e-9, "estimate {:?}", est.estimate);
             assert_eq!(est.active, corrected, "floor {floor} for |b| = {}", b.norm());
             assert_eq!(est.offset(), if corrected { est.estimate } else { Vector3::zeros() });
+            // corrected from some time on, to the end; never when below the floor
+            let t = est.corrected_time;
+            assert!(
+                if corrected { t > 1.0 && t < 18.0 } else { t == 0.0 },
+                "corrected for {t} s"
+            );
+            // noiseless residuals: the variance is the resolution's, 1e-6 of the reading's norm
+            // (|m| lies within |e| ± |b| = 0.583 ± 0.153)
+            let (lo, hi) = (1e-6 * (0.583 - 0.153), 1e-6 * (0.583 + 0.153));
+            assert!(
+                est.residual_std >= lo && est.residual_std <= hi,
+                "residual std {}",
+                est.residual_std
+            );
         }
     }
 
@@ -281,10 +298,11 @@ mod tests {
 
     /// With white noise σ per axis, each window's `y = m₁ − A m₂` has noise `√2 σ` per axis (A is
     /// a rotation); the residual std is that, and the estimate's error lies within its reported
-    /// covariance (Mahalanobis distance below χ²(3) at 1e-4).
+    /// covariance (Mahalanobis distance below χ²(3) at 1e-4), which overstates it (chained windows).
     #[test]
     fn the_residuals_measure_the_noise_and_the_covariance_bounds_the_error() {
         let (b, sigma) = (Vector3::new(0.1, 0.0, -0.1), 0.01);
+        let mut mean_d2 = 0.0;
         for seed in 3..8 {
             let mut body = Body::new(seed, sigma, 0.05);
             body.run(40.0, tumbling, b);
@@ -297,13 +315,20 @@ mod tests {
             );
             let d = est.estimate - b;
             let cov_inv = est.cov.try_inverse().unwrap();
-            assert!(
-                (cov_inv * d).dot(&d) < HARD_IRON_CHI2,
-                "error {d:?}, covariance {:?}",
-                est.cov
-            );
+            let d2 = (cov_inv * d).dot(&d);
+            assert!(d2 < HARD_IRON_CHI2, "error {d:?}, covariance {:?}", est.cov);
+            mean_d2 += d2 / 5.0;
             assert!(est.active);
         }
+        // the covariance is conservative: a consistent estimate's squared Mahalanobis error has
+        // mean 3 (3 dof), but chained windows share a reading, whose noise enters the two with
+        // opposite signs and partly cancels in the sum, which the covariance ignores; measured
+        // 0.38 here, so the reported std is about 2.8 times the error's (and no more than 10 times)
+        std::println!("mean squared Mahalanobis error {mean_d2}");
+        assert!(
+            mean_d2 > 0.03 && mean_d2 < 3.0,
+            "mean squared Mahalanobis error {mean_d2}"
+        );
     }
 
     /// When the offset changes (the magnet is taken off), the first window that disagrees with
@@ -317,21 +342,100 @@ mod tests {
         body.run(2.0 * HARD_IRON_WINDOW, tumbling, Vector3::zeros());
         let est = &body.est;
         assert!(!est.active, "still corrected after the change: {:?}", est.estimate);
-        assert!(est.corrected_time - before <= 2.0 * HARD_IRON_WINDOW + 1e-9);
+        // the total time corrected is kept through the restart, and grew by at most the windows
+        // before the change was seen
+        assert!(est.corrected_time >= before && est.corrected_time - before <= 2.0 * HARD_IRON_WINDOW + 1e-9);
         body.run(20.0, tumbling, Vector3::zeros());
         assert!(!body.est.active);
         assert!(body.est.estimate.norm() < 0.01, "new estimate {:?}", body.est.estimate);
     }
 
-    /// `eigenvalues_above` against known eigenvalues (1, 2, 3) of a rotated diagonal matrix.
+    /// `eigenvalues_above` against nalgebra's symmetric eigen-decomposition, on random symmetric
+    /// matrices just above and below their smallest eigenvalue and between the others, on one
+    /// with two negative eigenvalues, and on a singular case exactly at its smallest
+    /// (`diag(3, 2, 1)` at 1: its determinant is 0, not above).
     #[test]
     fn the_eigenvalue_test_is_the_smallest_eigenvalue() {
-        let r = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.0)
-            .to_rotation_matrix()
-            .into_inner();
-        let m = r * Matrix3::from_diagonal(&Vector3::new(2.0, 1.0, 3.0)) * r.transpose();
-        assert!(eigenvalues_above(&m, 0.99));
-        assert!(!eigenvalues_above(&m, 1.01));
+        let mut n = Numbers(5);
+        for _ in 0..200 {
+            let a = Matrix3::from_fn(|_, _| n.next());
+            let m = a * a.transpose() - Matrix3::identity() * (0.5 * n.next());
+            let mut l = m.symmetric_eigen().eigenvalues;
+            l.as_mut_slice().sort_by(f64::total_cmp);
+            for dx in [-1e-6, 1e-6] {
+                let x = l[0] + dx;
+                assert_eq!(eigenvalues_above(&m, x), dx < 0.0, "{m:?} at {x} (eigenvalues {l:?})");
+            }
+            // between the other eigenvalues too (one or two of m − x I negative: not above)
+            for x in [(l[0] + l[1]) / 2.0, (l[1] + l[2]) / 2.0, l[2] + 1.0] {
+                assert!(!eigenvalues_above(&m, x), "{m:?} at {x} (eigenvalues {l:?})");
+            }
+        }
+        // positive diagonal and determinant, but two negative eigenvalues (3, −1, −1): only the
+        // second leading minor (1 − 4) says so
+        let m = Matrix3::new(1.0, 2.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0, -1.0);
+        assert!(!eigenvalues_above(&m, 0.0));
+        let m = Matrix3::from_diagonal(&Vector3::new(3.0, 2.0, 1.0));
+        assert!(!eigenvalues_above(&m, 1.0));
+        assert!(eigenvalues_above(&m, 0.999));
         assert!(!eigenvalues_above(&Matrix3::zeros(), 0.0));
+    }
+
+    /// Windows older than the memory are forgotten: an offset that moves slowly (every window
+    /// agrees with the estimate, so nothing restarts it) is followed, and two memories after it
+    /// stopped the estimate is the new offset to a small part of the move.
+    #[test]
+    fn an_offset_that_moves_slowly_is_followed_within_the_memory() {
+        let (b1, b2) = (Vector3::new(0.1, -0.1, 0.2), Vector3::new(0.2, -0.05, 0.15));
+        let mut body = Body::new(12, 0.02, 0.05);
+        body.run(30.0, tumbling, b1);
+        assert!(body.est.active);
+        let (t0, before) = (body.t, body.est.corrected_time);
+        for k in 0..60 {
+            let f = (k as f64 + 0.5) / 60.0;
+            body.run(1.0, tumbling, b1 + (b2 - b1) * f);
+        }
+        body.run(2.0 * HARD_IRON_MEMORY, tumbling, b2);
+        // followed, not restarted: corrected without a break since
+        let t = body.est.corrected_time - before;
+        assert!(
+            body.est.active && t > body.t - t0 - 0.02,
+            "corrected {t} s of {} s",
+            body.t - t0
+        );
+        let err = (body.est.estimate - b2).norm();
+        assert!(
+            err < 0.2 * (b2 - b1).norm(),
+            "estimate {:?}, offset {b2:?}",
+            body.est.estimate
+        );
+        assert!(body.est.active);
+    }
+
+    /// The offset is corrected only after [`HARD_IRON_MIN_WINDOWS`] windows, even when a fast
+    /// tumble informs it in a few.
+    #[test]
+    fn nothing_is_corrected_before_the_fewest_windows() {
+        let fast = |t: f64| {
+            Vector3::new(
+                6.0 * (3.0 * t).sin(),
+                6.0 * (2.3 * t).cos(),
+                5.0 * (1.7 * t + 1.0).sin(),
+            )
+        };
+        let mut body = Body::new(13, 0.001, 0.05);
+        body.run(1.5, fast, Vector3::new(0.1, -0.1, 0.2));
+        assert!(
+            eigenvalues_above(&body.est.info, HARD_IRON_MIN_INFO),
+            "not informed yet"
+        );
+        assert!(!body.est.active, "corrected after {} windows", body.est.windows);
+        body.run(3.0, fast, Vector3::new(0.1, -0.1, 0.2));
+        let e = &body.est;
+        assert!(
+            e.active,
+            "not corrected after 4.5 s: {} windows, info {:?}",
+            e.windows, e.info
+        );
     }
 }
