@@ -180,9 +180,9 @@
 //!   A)ᵀ(I − A))⁻¹` from the residuals' own variance `s²`. Each window starts at the last one's
 //!   reading, so their sum telescopes to the long baseline (on BROAD, windows apart gave a mean of
 //!   1.80° against 1.74°: trial 35 1.88° against 0.91°, 33 1.67° against 1.99°); the covariance
-//!   ignores that shared reading's
-//!   correlation and so overstates the error (about 2.8 times in std in the unit test). It is taken off the reading (the
-//!   delay-corrected one, before the gates) only when it is established: the body turned about
+//!   ignores that shared reading's correlation and so overstates the error (about 2.8 times in
+//!   std in the unit test). It is taken off the reading (the delay-corrected one, before the
+//!   gates) only when it is established: the body turned about
 //!   every axis ([`HARD_IRON_MIN_INFO`]), over [`HARD_IRON_MIN_WINDOWS`] windows, significant
 //!   ([`HARD_IRON_CHI2`]), and larger than the norm gate's tolerance `mag_norm_gate · |m| cos dip`
 //!   (a smaller offset never takes the field out of the gates, and the estimate's own error on
