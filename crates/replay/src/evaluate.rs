@@ -298,27 +298,25 @@ pub fn run_filter(rec: &Recording, kind: FilterKind, params: &FilterParams<f64>,
     }
     let mut trace = run_samples(&mut est, &rec.samples, true);
     let estimates = std::mem::take(&mut trace.estimates);
-    let mag_delay = match &est {
+    // what only `mekf` with a magnetometer estimates: its delay and its hard-iron offset
+    let (mag_delay, hard_iron) = match &est {
         AnyEstimator::Mekf(m) if rec.has_mag => {
             let (d, sd) = m.mag_delay();
-            Some(MagDelay {
-                ms: d * 1e3,
-                std_ms: sd * 1e3,
-            })
+            let (b, active, t, residual_std) = m.hard_iron();
+            (
+                Some(MagDelay {
+                    ms: d * 1e3,
+                    std_ms: sd * 1e3,
+                }),
+                Some(HardIron {
+                    offset: [b.x, b.y, b.z],
+                    corrected_at_end: active,
+                    corrected_s: t,
+                    residual_std,
+                }),
+            )
         }
-        _ => None,
-    };
-    let hard_iron = match &est {
-        AnyEstimator::Mekf(m) if rec.has_mag => {
-            let (b, active, t, sd) = m.hard_iron();
-            Some(HardIron {
-                offset: [b.x, b.y, b.z],
-                corrected_at_end: active,
-                corrected_s: t,
-                residual_std: sd,
-            })
-        }
-        _ => None,
+        _ => (None, None),
     };
     Ok(FilterRun {
         kind,
