@@ -4,7 +4,8 @@ use anyhow::{Context, Result};
 use hoverlab_flight::estimators::any::FilterParams;
 use hoverlab_model::Vehicle;
 use hoverlab_replay::evaluate::{Init, Selection, load_filter_params};
-use hoverlab_replay::io::{Format, Frame, LoadOptions, mcap::Topics};
+use hoverlab_replay::io::{Format, Frame, LoadOptions, Recording, ReferenceKind, mcap::Topics};
+use hoverlab_replay::reference_timing::reference_at;
 use std::path::{Path, PathBuf};
 
 /// `--vehicle FILE`: every command that uses the vehicle takes it.
@@ -228,8 +229,11 @@ impl FilterArgs {
     }
 }
 
-/// How to read the inputs: `--format`, `--frame` and the MCAP topics, shared by estimate, evaluate
-/// and tune.
+/// The largest `--reference-shift-ms` (ms): a second is far beyond any clock offset a dataset leaves.
+pub const MAX_REFERENCE_SHIFT_MS: f64 = 1000.0;
+
+/// How to read the inputs: `--format`, `--frame`, the MCAP topics and `--reference-shift-ms`, shared
+/// by estimate, evaluate and tune.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct ReadArgs {
     /// Format of the input (default: from the extension and the first bytes).
@@ -247,9 +251,42 @@ pub struct ReadArgs {
     /// MCAP: the reference topic, geometry_msgs/msg/PoseStamped or nav_msgs/msg/Odometry (default: the bag's only one, if any).
     #[arg(long, value_name = "TOPIC")]
     pub topic_ref: Option<String>,
+    /// Score against the reference read this many ms later than each sample (interpolated), to
+    /// take out a time offset between the reference's clock and the IMU's; the scores are then no
+    /// longer the dataset's own (a note says so). Default 0: the reference as recorded.
+    #[arg(long, value_name = "MS", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub reference_shift_ms: f64,
 }
 
 impl ReadArgs {
+    /// Read one recording with these options, and shift its reference by
+    /// `--reference-shift-ms` (with a note).
+    pub fn load(&self, path: &Path) -> Result<Recording> {
+        let mut rec = hoverlab_replay::io::load(path, self.options())?;
+        self.shift_reference(&mut rec)?;
+        Ok(rec)
+    }
+
+    /// Apply `--reference-shift-ms` to a recording read with [`ReadArgs::options`].
+    pub fn shift_reference(&self, rec: &mut Recording) -> Result<()> {
+        let ms = self.reference_shift_ms;
+        anyhow::ensure!(
+            ms.is_finite() && ms.abs() <= MAX_REFERENCE_SHIFT_MS,
+            "--reference-shift-ms must be a number of ms within ±{MAX_REFERENCE_SHIFT_MS}, got {ms}"
+        );
+        if ms != 0.0 && rec.reference_kind != ReferenceKind::None {
+            let before = rec.len() - rec.reference_nan();
+            rec.reference = reference_at(rec, ms * 1e-3);
+            let lost = before.saturating_sub(rec.len() - rec.reference_nan());
+            let when = if ms < 0.0 { "earlier" } else { "later" };
+            rec.notes.push(format!(
+                "reference read {} ms {when} than each sample's time (--reference-shift-ms {ms}; interpolated, {lost} samples lost it at the ends or next to gaps): these are not the dataset's own scores",
+                ms.abs()
+            ));
+        }
+        Ok(())
+    }
+
     /// The options of [`hoverlab_replay::io::load`].
     pub fn options(&self) -> LoadOptions {
         LoadOptions {

@@ -130,3 +130,50 @@ fn a_trial_held_as_hdf5_and_std_csv_counts_once_and_the_skipped_files_are_listed
         t.stdout
     );
 }
+
+/// A motion-capture reference gets its clock offset measured (`reference_timing`), and
+/// `--reference-shift-ms` by that offset leaves none (with a note that the scores are no longer
+/// the dataset's); a shift beyond a second, or not a number, is refused naming the option.
+#[test]
+fn the_reference_clock_offset_is_measured_and_can_be_taken_out() {
+    let path = data(BROAD_EXCERPT);
+    let path = path.to_str().unwrap();
+    let r = hoverlab(&["evaluate", path, "--filter", "mekf", "--json"]);
+    assert!(r.ok(), "{}", r.stderr);
+    let rec = &r.json()["recordings"][0];
+    let shift = rec["reference_timing"]["shift_ms"].as_f64().expect("a shift");
+    assert!(shift.abs() < 20.0, "{shift}");
+    assert!(
+        !rec["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("--reference-shift-ms"))
+    );
+    let arg = format!("{shift}");
+    let r = hoverlab(&[
+        "evaluate",
+        path,
+        "--filter",
+        "mekf",
+        "--json",
+        "--reference-shift-ms",
+        &arg,
+    ]);
+    assert!(r.ok(), "{}", r.stderr);
+    let rec = &r.json()["recordings"][0];
+    let left = rec["reference_timing"]["shift_ms"].as_f64().expect("a shift");
+    assert!(left.abs() < 0.3, "after shifting by {shift} ms, {left} ms is left");
+    assert!(
+        rec["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("not the dataset's own scores"))
+    );
+    for bad in ["5000", "nan"] {
+        let r = hoverlab(&["evaluate", path, "--filter", "mekf", "--reference-shift-ms", bad]);
+        assert!(!r.ok());
+        assert!(r.stderr.contains("--reference-shift-ms"), "{bad}: {}", r.stderr);
+    }
+}

@@ -142,6 +142,59 @@ fn the_readme_broad_figures_are_what_evaluate_and_vqf_give_on_the_14_trials() {
     );
 }
 
+/// The README's clock-offset prose: the measured shift of every trial within the stated range,
+/// and `mekf`'s means (and worst trial) against the reference read 2.5 ms earlier.
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn the_readme_clock_offset_figures_are_what_evaluate_measures_on_the_14_trials() {
+    let md = readme();
+    let key = "measures BROAD's optical reference ";
+    let (lo, hi) = {
+        let rest = &md[md.find(key).expect("the README's clock-offset prose") + key.len()..];
+        let (lo, rest) = rest.split_once('–').unwrap();
+        (lo.parse::<f64>().unwrap(), after(rest, ""))
+    };
+    let broad = shared_data().join("broad");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["evaluate", broad.to_str().unwrap(), "--filter", "mekf", "--json"];
+        args.extend_from_slice(extra);
+        let r = hoverlab(&args);
+        assert!(r.ok(), "{}", r.stderr);
+        r.json()
+    };
+    let j = run(&[]);
+    let recs = j["recordings"].as_array().unwrap();
+    assert_eq!(recs.len(), 14);
+    for rec in recs {
+        let shift = rec["reference_timing"]["shift_ms"].as_f64().expect("a measured shift");
+        // the README prints one decimal
+        assert!(
+            -shift >= lo - 0.05 && -shift <= hi + 0.05,
+            "{}: shift {shift:.2} ms, README −{lo} to −{hi}",
+            rec["input"]
+        );
+    }
+    let j = run(&["--reference-shift-ms", "-2.5"]);
+    let key = "`--reference-shift-ms -2.5`, no longer BROAD's own metric), `mekf` is ";
+    let prose = triple(
+        md[md.find(key).expect("the aligned figures") + key.len()..]
+            .split('°')
+            .next()
+            .unwrap(),
+    );
+    let m = &j["mean"]["mekf"];
+    for (k, key) in ["total", "inclination", "heading"].iter().enumerate() {
+        close(prose[k], m[key].as_f64().unwrap(), &format!("aligned mean mekf {key}"));
+    }
+    let worst = j["recordings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["filters"][0]["rmse_deg"]["total"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    close(after(&md, "1.45° (worst "), worst, "aligned worst mekf trial");
+}
+
 #[test]
 #[ignore = "needs ../shared/data (run by .ci/real-data)"]
 fn the_readme_tune_example_on_the_14_trials() {

@@ -21,6 +21,7 @@
 use crate::consistency::{self, Consistency};
 use crate::io::{self, Format, LoadOptions, Recording, ReferenceKind};
 use crate::metrics::{self, EulerError, Rmse};
+use crate::reference_timing::{self, ReferenceTiming};
 use anyhow::{Context, Result, bail};
 use hoverlab_flight::calibration::{CalibrationParams, StartupCalibration};
 use hoverlab_flight::estimators::FilterKind;
@@ -442,6 +443,10 @@ pub struct RecordingReport {
     pub scored_over: String,
     /// what the reader and the filter selection did (conversions, alignments, skipped filters)
     pub notes: Vec<String>,
+    /// an external reference: its time offset from the IMU, as the accelerometer shows it
+    /// ([`crate::reference_timing`]); the scores do not correct for it
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference_timing: Option<ReferenceTiming>,
     /// one entry per filter
     pub filters: Vec<FilterReport>,
 }
@@ -489,6 +494,7 @@ pub fn recording_header(rec: &Recording, skip_s: f64, notes: Vec<String>) -> Rec
         reference_nan_samples: rec.reference_nan(),
         scored_over,
         notes: all_notes,
+        reference_timing: None,
         filters: Vec::new(),
     }
 }
@@ -511,6 +517,9 @@ pub fn evaluate_recording(
         .collect::<Result<Vec<_>>>()?;
     let mut report = recording_header(rec, skip_s, notes);
     report.filters = runs.iter().map(|r| report_run(rec, r, &window)).collect();
+    if rec.reference_kind == ReferenceKind::GroundTruth {
+        report.reference_timing = reference_timing::measure(rec, &window);
+    }
     Ok(Evaluation { report, runs })
 }
 

@@ -6,6 +6,7 @@
 //! | [`io`] | readers: `_std.csv` layout (the `csv` crate: UTF-8 BOM, quoted headers, CRLF, `-` for stdin), RepoIMU, PX4 ULog (truncated logs read up to their last whole record), BROAD's HDF5, ROS 2 bags in MCAP, ArduPilot DataFlash; frame conversions |
 //! | [`recording`] | [`Recording`]: time, gyro, accelerometer, magnetometer, reference, movement, PWM, frame, notes |
 //! | [`metrics`] | BROAD's total / inclination / heading error and RMSE |
+//! | [`reference_timing`] | the time offset between a reference and its IMU (from the accelerometer), the reference at shifted times |
 //! | [`consistency`] | attitude NEES and σ coverage from [`hoverlab_flight::AttitudeCovariance`] |
 //! | [`evaluate`] | run estimators over recordings (rayon), the per-recording report, the mean over recordings |
 //! | [`tune`] | Nelder–Mead over an estimator's positive parameters |
@@ -32,6 +33,7 @@ pub mod filter_config;
 pub mod io;
 pub mod metrics;
 pub mod recording;
+pub mod reference_timing;
 pub mod tune;
 
 pub use recording::{Format, Frame, Recording, ReferenceKind};

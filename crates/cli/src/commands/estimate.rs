@@ -6,7 +6,7 @@ use crate::common::{FilterArgs, InputArg, NoVehicleArg, ReadArgs, warn_unused_re
 use crate::tables::table;
 use anyhow::{Result, bail};
 use hoverlab_replay::evaluate::{FilterRun, evaluate_recording, filters_for};
-use hoverlab_replay::io::{self, Recording};
+use hoverlab_replay::io::Recording;
 use hoverlab_replay::{consistency, metrics};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -85,7 +85,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let selection = args.filters.selection()?;
     let params = args.filters.params()?;
-    let rec = io::load(args.input.path("estimate")?, args.read.options())?;
+    let rec = args.read.load(args.input.path("estimate")?)?;
     warn_unused_read_options(&rec, args.skip_s, &args.read);
     let mut notes = Vec::new();
     let kinds = filters_for(&selection, &rec, &mut notes)?;

@@ -66,13 +66,12 @@ pub fn run(args: Args) -> Result<()> {
     // Streamed (issue 16): each recording is read, evaluated and dropped on its thread, so memory
     // does not grow with the number of recordings. One whose usable fraction is below
     // io::checks::MIN_USABLE_FRACTION is left out of the mean and listed with the reason.
-    let opts = args.read.options();
     let results: Vec<Result<(RecordingReport, String), io::SkippedFile>> = inputs
         .files
         .par_iter()
         .zip(&pages)
         .map(|(path, page)| -> Result<_> {
-            let rec = io::load(path, opts.clone())?;
+            let rec = args.read.load(path)?;
             warn_unused_read_options(&rec, args.skip_s, &args.read);
             let usable = io::checks::usable_fraction(&rec);
             if usable < io::checks::MIN_USABLE_FRACTION {

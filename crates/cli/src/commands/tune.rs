@@ -76,7 +76,10 @@ pub fn run(args: Args) -> Result<()> {
         bail!("--max-evals must be at least 1");
     }
     let paths = io::expand_inputs(&args.input.paths("tune FILES_OR_DIRS... --filter NAME [OPTIONS]")?)?.files;
-    let recs = load_all(&paths, &args.read.options())?;
+    let mut recs = load_all(&paths, &args.read.options())?;
+    for rec in &mut recs {
+        args.read.shift_reference(rec)?;
+    }
     for rec in &recs {
         warn_unused_read_options(rec, args.skip_s, &args.read);
         if kind.needs_pwm() && !rec.has_pwm {
