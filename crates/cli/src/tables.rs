@@ -29,15 +29,7 @@ pub fn table(report: &RecordingReport) -> String {
         let _ = writeln!(s, "  note: {n}");
     }
     if let Some(t) = report.reference_timing {
-        let _ = writeln!(
-            s,
-            "  reference timing: the gyro's turn rate agrees best with the reference's {:.1} ms {} (RMS difference {:.1} °/s, {:.1} unshifted; {} samples); the scores use the reference as recorded (--reference-shift-ms aligns it)",
-            t.shift_ms.abs(),
-            if t.shift_ms < 0.0 { "earlier" } else { "later" },
-            t.residual_dps,
-            t.residual_unshifted_dps,
-            t.samples
-        );
+        let _ = writeln!(s, "  {}", t.describe());
     }
     let _ = writeln!(
         s,

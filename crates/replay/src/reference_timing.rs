@@ -39,6 +39,10 @@ pub const RATE_HALF_SPAN: usize = 2;
 /// gives no measurement: without a turn the timing does not show.
 pub const MIN_RMS_RATE: f64 = 0.1;
 
+/// A shift whose standard error exceeds this (ms) is not reported: the turn rate's changes are
+/// too slow or too noisy to time it.
+pub const MAX_STD_MS: f64 = 0.5;
+
 /// Fewer samples than this give no measurement.
 pub const MIN_SAMPLES: usize = 1000;
 
@@ -48,12 +52,29 @@ pub struct ReferenceTiming {
     /// the gyro at `t` agrees best with the reference at `t + shift_ms` (ms): negative when the
     /// IMU lags the reference
     pub shift_ms: f64,
+    /// its standard error (ms)
+    pub std_ms: f64,
     /// the samples the measurement used
     pub samples: usize,
     /// RMS difference of the two turn rates at that shift (deg/s): the reference's noise, mostly
     pub residual_dps: f64,
     /// the same at no shift (deg/s)
     pub residual_unshifted_dps: f64,
+}
+
+impl ReferenceTiming {
+    /// The measurement in a sentence (the text table's and the HTML report's line).
+    pub fn describe(&self) -> String {
+        format!(
+            "reference timing: the gyro's turn rate agrees best with the reference's {:.1} ± {:.2} ms {} (RMS difference {:.1} °/s, {:.1} unshifted; {} samples); the scores use the reference as recorded (--reference-shift-ms aligns it)",
+            self.shift_ms.abs(),
+            self.std_ms,
+            if self.shift_ms < 0.0 { "earlier" } else { "later" },
+            self.residual_dps,
+            self.residual_unshifted_dps,
+            self.samples
+        )
+    }
 }
 
 /// `q₀` and `q₁` interpolated at `x ∈ [0, 1]`: normalized linear interpolation on the same
@@ -133,7 +154,7 @@ fn cost(rec: &Recording, rates: &[Option<f64>], samples: &[(usize, f64, f64)], s
 
 /// The offset between `rec`'s reference and its IMU (module docs), over the samples where
 /// `window` is true; `None` when fewer than [`MIN_SAMPLES`] can be compared, when the gyro turns
-/// slower than [`MIN_RMS_RATE`], or when the best
+/// slower than [`MIN_RMS_RATE`], when the shift's standard error exceeds [`MAX_STD_MS`], or when the best
 /// shift lies at the edge of the search (beyond it, or no clear minimum).
 pub fn measure(rec: &Recording, window: &[bool]) -> Option<ReferenceTiming> {
     let rates = reference_rates(rec);
@@ -169,15 +190,23 @@ pub fn measure(rec: &Recording, window: &[bool]) -> Option<ReferenceTiming> {
     }
     let (c0, c2) = (costs[best - 1]?.0, costs[best + 1]?.0);
     let curvature = c0 - 2.0 * c1 + c2;
-    let offset = if curvature > 0.0 {
-        0.5 * (c0 - c2) / curvature
-    } else {
-        0.0
-    };
+    if curvature <= 0.0 {
+        return None;
+    }
+    let offset = 0.5 * (c0 - c2) / curvature;
     let shift_ms = (f64::from(best as i32 - steps) + offset) * STEP_MS;
+    // least squares in one unknown: var(ŝ) = σ² / Σ J², with σ² the residual's variance (c₁),
+    // Σ J² = N_eff κ / 2 (κ the cost's curvature per ms²), N_eff the samples over the reference
+    // rate's span (its differences of neighbouring samples share their reference samples)
+    let n_eff = n as f64 / (2 * RATE_HALF_SPAN + 1) as f64;
+    let std_ms = (2.0 * c1 / (n_eff * curvature / (STEP_MS * STEP_MS))).sqrt();
+    if std_ms > MAX_STD_MS {
+        return None;
+    }
     let unshifted = costs[steps as usize].map_or(f64::NAN, |c| c.0);
     Some(ReferenceTiming {
         shift_ms,
+        std_ms,
         samples: n,
         residual_dps: c1.sqrt().to_degrees(),
         residual_unshifted_dps: unshifted.sqrt().to_degrees(),
@@ -251,6 +280,7 @@ mod tests {
                 m.shift_ms
             );
             assert!(m.residual_dps <= m.residual_unshifted_dps + 1e-12);
+            assert!(m.std_ms < 0.05, "{}", m.std_ms);
             assert!(m.samples >= MIN_SAMPLES);
         }
     }
@@ -302,7 +332,8 @@ mod tests {
         assert!(reference_near(&rec, rec.t_s[51] + 0.5 * DT).is_some());
     }
 
-    /// A body at rest shows no timing (every shift fits alike), and too short a window none either.
+    /// A body at rest shows no timing (every shift fits alike), a gyro lost in noise none that can
+    /// be trusted, and too short a window none either.
     #[test]
     fn no_turn_or_too_few_samples_gives_no_measurement() {
         let mut still = turning(10.0, 0.0);
@@ -312,6 +343,16 @@ mod tests {
         let q = UnitQuaternion::from_euler_angles(0.1, 0.2, 0.3);
         still.reference = vec![Some(q); still.len()];
         assert_eq!(measure(&still, &vec![true; still.len()]), None);
+        // a gyro swamped by noise (uniform ±6 rad/s, a deterministic LCG) cannot be timed to 0.5 ms
+        let mut noisy = turning(10.0, 2e-3);
+        let mut x: u64 = 12345;
+        for s in &mut noisy.samples {
+            for v in s.gyr_body.iter_mut() {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *v += 12.0 * ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+            }
+        }
+        assert_eq!(measure(&noisy, &vec![true; noisy.len()]), None);
         let rec = turning(10.0, 2e-3);
         let mut window = vec![false; rec.len()];
         for w in window.iter_mut().take(MIN_SAMPLES - 1) {

@@ -239,8 +239,10 @@ pub fn recording_doc(rec: &Recording, ev: &Evaluation, vqf: &VqfReference, back:
             vqf.source
         ))
     )));
-    if !report.notes.is_empty() {
-        doc.push(Block::List(report.notes.clone()));
+    let mut notes = report.notes.clone();
+    notes.extend(report.reference_timing.map(|t| t.describe()));
+    if !notes.is_empty() {
+        doc.push(Block::List(notes));
     }
     doc.push(filters_table(report, broad));
     doc.push(Block::Paragraph(
