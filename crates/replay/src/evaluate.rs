@@ -443,7 +443,7 @@ pub struct RecordingReport {
     pub scored_over: String,
     /// what the reader and the filter selection did (conversions, alignments, skipped filters)
     pub notes: Vec<String>,
-    /// an external reference: its time offset from the IMU, as the accelerometer shows it
+    /// an external reference: its time offset from the IMU, as the gyro's turn rate shows it
     /// ([`crate::reference_timing`]); the scores do not correct for it
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reference_timing: Option<ReferenceTiming>,

@@ -15,12 +15,19 @@
 //! per second against the hundreds of a turn) nor the accelerometer's linear acceleration enters
 //! it. A gyro sample is the mean rate over the step it ends (every estimator here integrates it
 //! from the previous sample's time to its own), so it is compared at the step's middle,
-//! `t − dt/2`: the shift found is then the one that aligns the attitudes. The reference's rate at sample `k` is `|Log(q_{k−h}⁻¹ q_{k+h})| / (t_{k+h} − t_{k−h})`,
-//! `h` = [`RATE_HALF_SPAN`] samples (centred, so its smoothing does not shift it in time); for a
-//! shift `s` it is read at `t + s` by linear interpolation. The offset is the `s` that minimizes
-//! the mean of `(|ω_gyro(t)| − |ω_ref|(t + s))²` over the scored samples; the search runs over
-//! ±[`SEARCH_MS`] in steps of [`STEP_MS`], refined by the parabola through the smallest value and
-//! its neighbours.
+//! `t − dt/2`: the shift found is then the one that aligns the attitudes. The reference's rate at
+//! sample `k` is `|Log(q_{k−h}⁻¹ q_{k+h})| / (t_{k+h} − t_{k−h})`, `h` = [`RATE_HALF_SPAN`] samples
+//! (centred, so its smoothing does not shift it in time); for a shift `s` it is read at `t + s` by
+//! linear interpolation. The offset is the `s` that minimizes the mean of
+//! `(|ω_gyro(t)| − |ω_ref|(t + s))²` over the scored samples; the search runs over ±[`SEARCH_MS`]
+//! in steps of [`STEP_MS`], refined by the parabola through the smallest value and its
+//! neighbours. Its standard error is that of a least-squares fit in one unknown (the residual's
+//! variance over `Σ J²`, from the cost's curvature, counting the samples over the reference
+//! rate's span as one); a shift known worse than [`MAX_STD_MS`] is not reported.
+//!
+//! On BROAD's 14 trials the reference is 2.4–2.6 ms ahead of the IMU (± 0.02 ms); an
+//! accelerometer-based first version (gravity's direction against the reference's) gave −7.5 to
+//! +14.7 ms on nine of them and nothing on five, its linear acceleration being the noise.
 
 use crate::recording::Recording;
 use nalgebra::{Quaternion, UnitQuaternion};
