@@ -528,6 +528,28 @@ impl PyRecording {
     fn source(&self) -> String {
         self.rec.source.display().to_string()
     }
+    /// The offset between a motion-capture reference's clock and the IMU's, as `estimate` reports
+    /// it (`hoverlab_replay::reference_timing`): a dict of `shift_ms` (the gyro at `t` agrees best
+    /// with the reference at `t + shift_ms`), `std_ms`, `samples`, `residual_dps`,
+    /// `residual_unshifted_dps`, over the samples the scores use (`movement`, else those from
+    /// `skip_s` on); None without such a reference or when it cannot be timed.
+    #[pyo3(signature = (skip_s = 0.0))]
+    fn reference_timing<'py>(&self, py: Python<'py>, skip_s: f64) -> PyResult<Option<Bound<'py, PyDict>>> {
+        if self.rec.reference_kind != ReferenceKind::GroundTruth {
+            return Ok(None);
+        }
+        let window = hoverlab_replay::metrics::scoring_window(&self.rec, skip_s);
+        let Some(t) = hoverlab_replay::reference_timing::measure(&self.rec, &window) else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("shift_ms", t.shift_ms)?;
+        d.set_item("std_ms", t.std_ms)?;
+        d.set_item("samples", t.samples)?;
+        d.set_item("residual_dps", t.residual_dps)?;
+        d.set_item("residual_unshifted_dps", t.residual_unshifted_dps)?;
+        Ok(Some(d))
+    }
     fn __len__(&self) -> usize {
         self.rec.len()
     }

@@ -54,3 +54,19 @@ def test_the_recording_carries_what_the_file_has():
     assert abs(f[2] + 9.8) < 0.2 and abs(f[0]) < 0.2 and abs(f[1]) < 0.2
     u = hoverlab.read(ULOG)
     assert u.format == "ulog" and "not ground truth" in u.reference_kind
+
+
+@pytest.mark.parametrize("path", [BROAD_CSV, SYNTHETIC], ids=lambda p: p.name)
+def test_the_reference_timing_is_the_clis(cli, path):
+    """The clock offset Recording.reference_timing measures is the one `estimate` reports (the
+    same code; its accuracy is tested in Rust against a known offset), and both omit it where the
+    timing cannot be trusted (the synthetic sequence's noisy gyro)."""
+    report = cli("estimate", "--input", str(path), "--filter", "mekf")
+    got = hoverlab.read(path).reference_timing()
+    want = report.get("reference_timing")
+    if want is None:
+        assert got is None
+        return
+    assert got is not None and got["samples"] == want["samples"]
+    for key in ("shift_ms", "std_ms", "residual_dps", "residual_unshifted_dps"):
+        assert abs(got[key] - want[key]) <= 1e-12, key
