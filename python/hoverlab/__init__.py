@@ -124,7 +124,7 @@ def estimate(
         yaw of ``quat``; ``bias`` (N, 3) gyro-bias estimate (rad/s) or None for filters without
         one; ``sigma_deg`` (N, 3) the filter's reported 1σ (in its own parametrization, NED/FRD)
         or None; ``flags``: dict of bool arrays ``acc_rejected``, ``mag_rejected``,
-        ``gyr_rejected``, ``at_rest``, ``gimbal_clamped``; ``ns_per_sample``: wall time of the
+        ``gyr_rejected``, ``at_rest``, ``gimbal_clamped``, ``mag_hard_iron``; ``ns_per_sample``: wall time of the
         Rust loop.
     """
     g = _rows(gyr, "gyr", 3)

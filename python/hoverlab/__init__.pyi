@@ -17,6 +17,7 @@ class Flags(TypedDict):
     gyr_rejected: npt.NDArray[np.bool_]
     at_rest: npt.NDArray[np.bool_]
     gimbal_clamped: npt.NDArray[np.bool_]
+    mag_hard_iron: npt.NDArray[np.bool_]
 
 class EstimateResult(TypedDict):
     quat: npt.NDArray[np.float64]

@@ -92,6 +92,9 @@ pub struct EstimateFlags {
     pub gimbal_clamped: bool,
     /// A rest detector says the vehicle is still (filters that have one).
     pub at_rest: bool,
+    /// A hard-iron offset was taken off the magnetometer reading (`mekf`'s online estimate, once
+    /// established).
+    pub mag_hard_iron: bool,
 }
 
 /// Counts of what the estimator had to skip since its last reset.

@@ -777,6 +777,10 @@ fn a_magnet_carried_by_the_body_is_estimated_and_taken_off_the_reading() {
     // and the heading stays within 1° RMS over the last 30 s; without the estimate the fields
     // that slip through the gates pull the heading by more
     assert!(active, "offset not corrected");
+    assert!(
+        f.estimate().flags.mag_hard_iron,
+        "the last reading's correction is not flagged"
+    );
     assert!((b - offset).norm() < 0.03, "estimate {b:?}, true {offset:?}");
     assert!(corrected_s > 40.0, "corrected for {corrected_s:.1} s of 60");
     assert!(with < 1.0, "heading RMSE {with:.3}° with the hard-iron estimate");
@@ -797,6 +801,7 @@ fn a_magnet_taken_off_stops_being_corrected() {
     println!("after the magnet is taken off: estimate {b:?}, corrected {active}, heading RMSE {rmse:.3}°");
     // THEN the offset is no longer corrected and the heading is back within 1° RMS
     assert!(!active, "a stale offset {b:?} is still taken off");
+    assert!(!f.estimate().flags.mag_hard_iron, "a reading is flagged as corrected");
     assert!(rmse < 1.0, "heading RMSE {rmse:.3}° over the last 30 s");
 }
 

@@ -630,6 +630,8 @@ impl<T: Float> Mekf<T> {
             );
         }
         flags.mag_rejected = !mag_fused;
+        flags.mag_hard_iron =
+            self.state.hard_iron.active && matches!((sample.mag, mag_valid), (MagReading::Mag3(_), Some(true)));
         if mag_fused {
             self.state.mag.ever_fused = true;
             self.state.mag.since_fused = T::zero();
