@@ -536,9 +536,6 @@ impl PyRecording {
     /// `skip_s` on); None without such a reference or when it cannot be timed.
     #[pyo3(signature = (skip_s = 0.0))]
     fn reference_timing<'py>(&self, py: Python<'py>, skip_s: f64) -> PyResult<Option<Bound<'py, PyDict>>> {
-        if self.rec.reference_kind != ReferenceKind::GroundTruth {
-            return Ok(None);
-        }
         let window = hoverlab_replay::metrics::scoring_window(&self.rec, skip_s);
         let Some(t) = hoverlab_replay::reference_timing::measure(&self.rec, &window) else {
             return Ok(None);

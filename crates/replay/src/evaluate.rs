@@ -517,9 +517,7 @@ pub fn evaluate_recording(
         .collect::<Result<Vec<_>>>()?;
     let mut report = recording_header(rec, skip_s, notes);
     report.filters = runs.iter().map(|r| report_run(rec, r, &window)).collect();
-    if rec.reference_kind == ReferenceKind::GroundTruth {
-        report.reference_timing = reference_timing::measure(rec, &window);
-    }
+    report.reference_timing = reference_timing::measure(rec, &window);
     Ok(Evaluation { report, runs })
 }
 

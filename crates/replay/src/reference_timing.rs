@@ -25,11 +25,11 @@
 //! variance over `Σ J²`, from the cost's curvature, counting the samples over the reference
 //! rate's span as one); a shift known worse than [`MAX_STD_MS`] is not reported.
 //!
-//! On BROAD's 14 trials the reference is 2.4–2.6 ms ahead of the IMU (± 0.02 ms); an
+//! On BROAD's 14 trials the reference is 2.4–2.6 ms ahead of the IMU (± 0.01–0.05 ms); an
 //! accelerometer-based first version (gravity's direction against the reference's) gave −7.5 to
 //! +14.7 ms on nine of them and nothing on five, its linear acceleration being the noise.
 
-use crate::recording::Recording;
+use crate::recording::{Recording, ReferenceKind};
 use nalgebra::{Quaternion, UnitQuaternion};
 use serde::Serialize;
 
@@ -93,24 +93,28 @@ fn interpolate(q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>, x: f64) -> Un
     UnitQuaternion::new_normalize(Quaternion::from(a.coords * (1.0 - x) + b.coords * x))
 }
 
-/// The reference at time `t` (s, the recording's clock), interpolated between the two samples
-/// around it (a sample's own time gives its own reference); `None` outside the recording or where
-/// either of them has no reference.
-pub fn reference_near(rec: &Recording, t: f64) -> Option<UnitQuaternion<f64>> {
-    let ts = &rec.t_s;
+/// Where time `t` falls among the samples: the index `i` of the sample at or before it and the
+/// fraction `x ∈ [0, 1)` of the way to the next (`x = 0` exactly at a sample's time, the last
+/// one's included); `None` before the first sample or after the last.
+fn bracket(ts: &[f64], t: f64) -> Option<(usize, f64)> {
     let j = ts.partition_point(|&x| x <= t);
     if j == 0 {
         return None;
     }
     if ts[j - 1] == t {
-        return rec.reference[j - 1];
+        return Some((j - 1, 0.0));
     }
-    if j >= ts.len() {
-        return None;
+    (j < ts.len()).then(|| (j - 1, (t - ts[j - 1]) / (ts[j] - ts[j - 1])))
+}
+
+/// The reference at time `t` (s, the recording's clock), interpolated between the two samples
+/// around it (a sample's own time gives its own reference); `None` outside the recording or where
+/// either of them has no reference.
+pub fn reference_near(rec: &Recording, t: f64) -> Option<UnitQuaternion<f64>> {
+    match bracket(&rec.t_s, t)? {
+        (i, 0.0) => rec.reference[i],
+        (i, x) => Some(interpolate(&rec.reference[i]?, &rec.reference[i + 1]?, x)),
     }
-    let (q0, q1) = (rec.reference[j - 1]?, rec.reference[j]?);
-    let span = ts[j] - ts[j - 1];
-    Some(interpolate(&q0, &q1, (t - ts[j - 1]) / span))
 }
 
 /// The reference read `shift` seconds later than each sample's time (`--reference-shift-ms`).
@@ -136,14 +140,13 @@ fn reference_rates(rec: &Recording) -> Vec<Option<f64>> {
 
 /// `rates` read at time `t` by linear interpolation between the samples around it.
 fn rate_at(rec: &Recording, rates: &[Option<f64>], t: f64) -> Option<f64> {
-    let ts = &rec.t_s;
-    let j = ts.partition_point(|&x| x <= t);
-    if j == 0 || j >= ts.len() {
-        return None;
+    match bracket(&rec.t_s, t)? {
+        (i, 0.0) => rates[i],
+        (i, x) => {
+            let (r0, r1) = (rates[i]?, rates[i + 1]?);
+            Some(r0 + (r1 - r0) * x)
+        }
     }
-    let (r0, r1) = (rates[j - 1]?, rates[j]?);
-    let x = (t - ts[j - 1]) / (ts[j] - ts[j - 1]);
-    Some(r0 + (r1 - r0) * x)
 }
 
 /// The mean of `(|ω_gyro| − |ω_ref|(t + shift))²` over `samples` (index, gyro rate, the time the
@@ -160,10 +163,14 @@ fn cost(rec: &Recording, rates: &[Option<f64>], samples: &[(usize, f64, f64)], s
 }
 
 /// The offset between `rec`'s reference and its IMU (module docs), over the samples where
-/// `window` is true; `None` when fewer than [`MIN_SAMPLES`] can be compared, when the gyro turns
+/// `window` is true; `None` for a reference that is not an external measurement (another
+/// estimator's output shares the IMU's clock), when fewer than [`MIN_SAMPLES`] can be compared, when the gyro turns
 /// slower than [`MIN_RMS_RATE`], when the shift's standard error exceeds [`MAX_STD_MS`], or when the best
 /// shift lies at the edge of the search (beyond it, or no clear minimum).
 pub fn measure(rec: &Recording, window: &[bool]) -> Option<ReferenceTiming> {
+    if rec.reference_kind != ReferenceKind::GroundTruth {
+        return None;
+    }
     let rates = reference_rates(rec);
     // a gyro sample is the mean rate over the step it ends (every estimator here integrates it
     // from the last sample's time to its own): it stands for the step's middle
@@ -223,7 +230,7 @@ pub fn measure(rec: &Recording, window: &[bool]) -> Option<ReferenceTiming> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::recording::{Format, Frame, ReferenceKind};
+    use crate::recording::{Format, Frame};
     use hoverlab_flight::ImuSample;
     use nalgebra::{Unit, Vector3};
 
