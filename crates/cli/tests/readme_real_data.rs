@@ -195,6 +195,38 @@ fn the_readme_clock_offset_figures_are_what_evaluate_measures_on_the_14_trials()
     close(after(&md, "1.45° (worst "), worst, "aligned worst mekf trial");
 }
 
+/// The README's start-up calibration prose: on none of the 14 trials does the calibration take a
+/// turn off the gyro bias (the IMU rests on the table for its first 2 s, the optical reference
+/// still).
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn the_readme_start_up_calibration_sees_no_turn_on_the_14_trials() {
+    let md = readme().split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        md.contains("now all 14 take the mean gyro"),
+        "the README's calibration prose"
+    );
+    let broad = shared_data().join("broad");
+    let r = hoverlab(&["evaluate", broad.to_str().unwrap(), "--filter", "mekf", "--json"]);
+    assert!(r.ok(), "{}", r.stderr);
+    let j = r.json();
+    let recs = j["recordings"].as_array().unwrap();
+    assert_eq!(recs.len(), 14);
+    for rec in recs {
+        let notes: Vec<&str> = rec["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|n| n.as_str())
+            .collect();
+        let cal = notes
+            .iter()
+            .find(|n| n.contains("start-up calibration over"))
+            .unwrap_or_else(|| panic!("{}: no calibration note in {notes:?}", rec["input"]));
+        assert!(!cal.contains("less a turn"), "{}: {cal}", rec["input"]);
+    }
+}
+
 #[test]
 #[ignore = "needs ../shared/data (run by .ci/real-data)"]
 fn the_readme_tune_example_on_the_14_trials() {

@@ -44,7 +44,13 @@
 //! 3. **Heading: observed.** A hovering vehicle does turn about the vertical,
 //!    and only the compass sees it: with the field `m` turning about down `d`,
 //!    `ṁ · (d × m) = −ω_v |m_h|²`, so the field's trend gives the mean heading
-//!    rate ω_v and, from the measured magnetic noise, its variance. The window
+//!    rate ω_v and, from the measured magnetic noise, its variance: the larger of
+//!    the white noise's and the one the means of 0.25-s blocks show, so that a
+//!    magnetometer slower than the loop, whose repeated or interpolated samples
+//!    hide most of its noise from successive differences, is not taken for a
+//!    turning one (`window` module; on BROAD's first 2 s at rest, 6 of 14 trials
+//!    saw turns of 0.3–0.55 °/s at 3.2–6 white-noise σ, with the optical reference
+//!    still, and took them off the bias). The window
 //!    is *still* when `|ω_v| ≤` [`TURN_TEST_SIGMAS`] `σ(ω_v)`: then the bias is
 //!    the mean gyro (standard error `σ/√N`) and the attitude is the TRIAD of the
 //!    mean readings, as in the paper. When it demonstrably **turns**, the bias's
@@ -506,21 +512,21 @@ impl<T: Float> StartupCalibration<T> {
         if self.acc.unsteady(p.acc_motion_std_max * p.acc_motion_std_max) {
             return Err(CalibrationError::AccNotAtRest);
         }
-        let acc_norm = self.acc.mean.norm();
+        let acc_norm = self.acc.mean().norm();
         let norm_error = (acc_norm - p.gravity).abs();
         if !norm_error.is_finite() || norm_error > p.acc_norm_tol {
             return Err(CalibrationError::AccNormNotGravity);
         }
         let mag = self.mag_window();
         if let Some(m) = mag {
-            let norm2 = m.mean.norm_squared();
+            let norm2 = m.mean().norm_squared();
             if m.unsteady(p.mag_motion_std_max * p.mag_motion_std_max * norm2) {
                 return Err(CalibrationError::MagNotSteady);
             }
         }
         // 2. tilt: a hovering vehicle's tilt is bounded, so its accelerometer shows no steady trend
-        let down = -self.acc.mean / acc_norm;
-        let acc_slope_var = self.acc.noise_var().sum() / c::<T>(3.0) / self.acc.t_m2;
+        let down = -self.acc.mean() / acc_norm;
+        let acc_slope_var = self.acc.noise_var().sum() / c::<T>(3.0) / self.acc.t_m2();
         let down_trend = self.acc.slope() - down * down.dot(&self.acc.slope());
         // (as a product, so that noise-free data with no trend passes and with one is refused)
         if down_trend.norm_squared() > c::<T>(TILT_TEST_CHI2) * acc_slope_var {
@@ -552,11 +558,11 @@ impl<T: Float> StartupCalibration<T> {
                 return Err(CalibrationError::Turning);
             }
             let vertical = self.gyr_angle.slope().dot(&down) - turn_rate;
-            let bias = self.gyr.mean + down * (vertical - self.gyr.mean.dot(&down));
+            let bias = self.gyr.mean() + down * (vertical - self.gyr.mean().dot(&down));
             let var = mean_var.component_mul(&d2.map(|x| T::one() - x)) + d2 * vertical_var;
             (bias, horizontal_var(var))
         } else {
-            (self.gyr.mean, horizontal_var(mean_var))
+            (self.gyr.mean(), horizontal_var(mean_var))
         };
         let bias_norm = gyro_bias.norm();
         if !bias_norm.is_finite() || bias_norm > p.gyro_bias_max {
@@ -564,20 +570,20 @@ impl<T: Float> StartupCalibration<T> {
         }
         // 5. the attitude: TRIAD of the means (at the mean time), turned back to the first sample
         let mag_mean = if self.mag3.n > 0 {
-            MagReading::Mag3(self.mag3.mean)
+            MagReading::Mag3(self.mag3.mean())
         } else if self.compass2.n > 0 {
             MagReading::Compass2 {
-                x: self.compass2.mean.x,
-                y: self.compass2.mean.y,
+                x: self.compass2.mean().x,
+                y: self.compass2.mean().y,
             }
         } else {
             MagReading::None
         };
         let (q_mean, heading_observable) =
-            attitude_from_acc_mag(&self.acc.mean, &mag_mean).ok_or(CalibrationError::AccNormNotGravity)?;
+            attitude_from_acc_mag(&self.acc.mean(), &mag_mean).ok_or(CalibrationError::AccNormNotGravity)?;
         let q_body_to_world = if turning {
             // body rates: R(t) = R(t̄) Exp(ω (t − t̄)), so R(t_first) = R(t̄) Exp(−ω (t̄ − t_first))
-            q_mean * UnitQuaternion::from_scaled_axis(down * (-turn_rate * (self.acc.t_mean - self.acc.t_first)))
+            q_mean * UnitQuaternion::from_scaled_axis(down * (-turn_rate * (self.acc.t_mean() - self.acc.t_first)))
         } else {
             q_mean
         };
@@ -596,7 +602,7 @@ impl<T: Float> StartupCalibration<T> {
     /// The magnetic window in use: 3-axis if any, else 2-axis, if it has enough samples for a trend.
     fn mag_window(&self) -> Option<&Window3<T>> {
         let w = if self.mag3.n > 0 { &self.mag3 } else { &self.compass2 };
-        (w.n >= 3 && w.t_m2 > T::zero() && w.mean.norm_squared() > c::<T>(1e-20)).then_some(w)
+        (w.n >= 3 && w.t_m2() > T::zero() && w.mean().norm_squared() > c::<T>(1e-20)).then_some(w)
     }
 
     /// The mean rate about down ω_v (rad/s) that the trend of the magnetic window shows, and its
@@ -605,13 +611,13 @@ impl<T: Float> StartupCalibration<T> {
     /// as level (d = body z). `None` if the field has no horizontal part.
     fn heading_rate(&self, w: &Window3<T>, down: &Vector3<T>) -> Option<(T, T)> {
         let d = if self.mag3.n == 0 { Vector3::z() } else { *down };
-        let east = d.cross(&w.mean);
+        let east = d.cross(&w.mean());
         let h2 = east.norm_squared();
-        if !h2.is_finite() || h2 <= c::<T>(MAG_HORIZONTAL_MIN_FRACTION) * w.mean.norm_squared() {
+        if !h2.is_finite() || h2 <= c::<T>(MAG_HORIZONTAL_MIN_FRACTION) * w.mean().norm_squared() {
             return None;
         }
         let axes = if self.mag3.n == 0 { 2.0 } else { 3.0 };
-        let slope_var = w.noise_var().sum() / c::<T>(axes) / w.t_m2;
+        let slope_var = w.trend_var().sum() / c::<T>(axes);
         let rate = -w.slope().dot(&east) / h2;
         let var = slope_var / h2;
         (rate.is_finite() && var.is_finite()).then_some((rate, var))

@@ -11,6 +11,20 @@
 //!   100 Hz changes little between two samples, so this measures the sensor's
 //!   noise (vibration included) even while the vehicle moves, where the plain
 //!   variance measures noise plus motion.
+//! - The trend's variance. For a white noise of variance σ² the fitted slope has
+//!   `σ² / Σ (t − t̄)²`. A sensor whose noise is correlated from sample to sample
+//!   has more: a magnetometer that samples slower than the IMU and is repeated or
+//!   interpolated up to its rate (BROAD's: the lag-2 differences are 2.7 times the
+//!   lag-1, where a white noise gives 1 and no first-order low-pass more than 2)
+//!   has successive differences far smaller than its noise, and the white-noise
+//!   formula puts the slope's standard error 3–5 times too low on BROAD's first
+//!   2 s at rest. The same line is therefore also fitted to the means of blocks of
+//!   [`BLOCK_TIME`]: block means further apart than the noise's correlation are
+//!   independent, so the residual variance of the block means about their line,
+//!   times the samples per block, is the noise's variance per sample over times
+//!   longer than its correlation (the long-run variance), whatever the correlation
+//!   within a block; over `Σ (t − t̄)²` it gives the slope's variance
+//!   ([`Window3::trend_var`] takes the larger of that and the white noise's).
 //!
 //! Variance of the fitted slope of a white noise of variance σ²: `σ² / Σ (t − t̄)²`.
 
@@ -18,15 +32,17 @@ use super::STEADINESS_TEST_SIGMAS;
 use crate::types::{Float, c};
 use nalgebra::Vector3;
 
-/// Mean, spread, noise and trend of a 3-vector signal sampled at times `t`.
+/// Length of the blocks whose means measure the trend's variance (s): longer than the output
+/// period of the slow magnetometers a vehicle carries (8–15 Hz: AK8963's 8 Hz, HMC5883L's
+/// 15 Hz), so that their repeated or interpolated samples fall within one block, and short
+/// enough that the 2-s window holds 8 of them (6 degrees of freedom for the residual variance).
+pub const BLOCK_TIME: f64 = 0.25;
+
+/// The least-squares line through points `(t, x)`, accumulated point by point (Welford).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Window3<T: Float> {
-    /// Samples pushed.
+pub(crate) struct Line3<T: Float> {
+    /// Points pushed.
     pub n: u32,
-    /// Time of the first sample (s).
-    pub t_first: T,
-    /// Time of the last sample (s).
-    pub t_last: T,
     /// Mean time (s).
     pub t_mean: T,
     /// `Σ (t − t̄)²` (s²).
@@ -37,10 +53,76 @@ pub(crate) struct Window3<T: Float> {
     m2: Vector3<T>,
     /// `Σ (t − t̄)(x − x̄)` per axis.
     c_tx: Vector3<T>,
+}
+
+impl<T: Float> Line3<T> {
+    fn new() -> Self {
+        Self {
+            n: 0,
+            t_mean: T::zero(),
+            t_m2: T::zero(),
+            mean: Vector3::zeros(),
+            m2: Vector3::zeros(),
+            c_tx: Vector3::zeros(),
+        }
+    }
+
+    fn push(&mut self, t: T, x: &Vector3<T>) {
+        self.n += 1;
+        let nt: T = nalgebra::convert(self.n as f64);
+        let dt = t - self.t_mean;
+        self.t_mean += dt / nt;
+        let dx = x - self.mean;
+        self.mean += dx / nt;
+        self.m2 += dx.component_mul(&(x - self.mean));
+        self.c_tx += dx * (t - self.t_mean);
+        self.t_m2 += dt * (t - self.t_mean);
+    }
+
+    /// The slope (unit of x per s); zero while all points share one time.
+    fn slope(&self) -> Vector3<T> {
+        if self.t_m2 > T::zero() {
+            self.c_tx / self.t_m2
+        } else {
+            Vector3::zeros()
+        }
+    }
+
+    /// The variance per axis left about the line, `(m2 − c²/Σ(t − t̄)²) / (n − 2)`.
+    fn residual_var(&self) -> Vector3<T> {
+        let d: T = nalgebra::convert((self.n.max(3) - 2) as f64);
+        let explained = if self.t_m2 > T::zero() {
+            self.c_tx.component_mul(&self.c_tx) / self.t_m2
+        } else {
+            Vector3::zeros()
+        };
+        ((self.m2 - explained) / d).map(|v| v.max(T::zero()))
+    }
+}
+
+/// Mean, spread, noise and trend of a 3-vector signal sampled at times `t`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Window3<T: Float> {
+    /// Samples pushed.
+    pub n: u32,
+    /// Time of the first sample (s).
+    pub t_first: T,
+    /// Time of the last sample (s).
+    pub t_last: T,
+    /// The samples' line.
+    line: Line3<T>,
     /// The previous sample (for the successive differences).
     last: Vector3<T>,
     /// `Σ (x_k − x_{k−1})²` per axis.
     diff2: Vector3<T>,
+    /// The open block: its first time, and the sums of its samples' times and values.
+    block_t0: T,
+    block_n: u32,
+    block_t: T,
+    block_x: Vector3<T>,
+    /// The line through the closed blocks' means, and the samples in those blocks.
+    blocks: Line3<T>,
+    blocks_samples: u32,
 }
 
 impl<T: Float> Window3<T> {
@@ -49,13 +131,15 @@ impl<T: Float> Window3<T> {
             n: 0,
             t_first: T::zero(),
             t_last: T::zero(),
-            t_mean: T::zero(),
-            t_m2: T::zero(),
-            mean: Vector3::zeros(),
-            m2: Vector3::zeros(),
-            c_tx: Vector3::zeros(),
+            line: Line3::new(),
             last: Vector3::zeros(),
             diff2: Vector3::zeros(),
+            block_t0: T::zero(),
+            block_n: 0,
+            block_t: T::zero(),
+            block_x: Vector3::zeros(),
+            blocks: Line3::new(),
+            blocks_samples: 0,
         }
     }
 
@@ -70,21 +154,44 @@ impl<T: Float> Window3<T> {
         }
         self.last = *x;
         self.t_last = t;
-        let nt: T = nalgebra::convert(self.n as f64);
-        let dt = t - self.t_mean;
-        self.t_mean += dt / nt;
-        let dx = x - self.mean;
-        self.mean += dx / nt;
-        self.m2 += dx.component_mul(&(x - self.mean));
-        self.c_tx += dx * (t - self.t_mean);
-        self.t_m2 += dt * (t - self.t_mean);
+        self.line.push(t, x);
+        // a block closes at its first sample at least BLOCK_TIME after the block's first
+        if self.block_n > 0 && t - self.block_t0 >= c::<T>(BLOCK_TIME) {
+            let k: T = nalgebra::convert(self.block_n as f64);
+            self.blocks.push(self.block_t / k, &(self.block_x / k));
+            self.blocks_samples += self.block_n;
+            self.block_n = 0;
+        }
+        if self.block_n == 0 {
+            self.block_t0 = t;
+            self.block_t = T::zero();
+            self.block_x = Vector3::zeros();
+        }
+        self.block_n += 1;
+        self.block_t += t;
+        self.block_x += x;
+    }
+
+    /// Mean of the signal.
+    pub fn mean(&self) -> Vector3<T> {
+        self.line.mean
+    }
+
+    /// Mean time (s).
+    pub fn t_mean(&self) -> T {
+        self.line.t_mean
+    }
+
+    /// `Σ (t − t̄)²` (s²).
+    pub fn t_m2(&self) -> T {
+        self.line.t_m2
     }
 
     /// The sample variance per axis (noise and motion).
     #[cfg(test)]
     pub fn var(&self) -> Vector3<T> {
         let d: T = nalgebra::convert((self.n.max(2) - 1) as f64);
-        (self.m2 / d).map(|v| v.max(T::zero()))
+        (self.line.m2 / d).map(|v| v.max(T::zero()))
     }
 
     /// The per-sample noise variance per axis, from successive differences.
@@ -96,23 +203,28 @@ impl<T: Float> Window3<T> {
     /// The slope of the least-squares line through the samples (unit of x per s);
     /// zero while all samples share one time.
     pub fn slope(&self) -> Vector3<T> {
-        if self.t_m2 > T::zero() {
-            self.c_tx / self.t_m2
-        } else {
-            Vector3::zeros()
-        }
+        self.line.slope()
     }
 
     /// The variance per axis left about the least-squares line, `(m2 − c²/Σ(t − t̄)²) / (n − 2)`:
     /// noise plus the part of the motion that is not a steady drift.
     pub fn residual_var(&self) -> Vector3<T> {
-        let d: T = nalgebra::convert((self.n.max(3) - 2) as f64);
-        let explained = if self.t_m2 > T::zero() {
-            self.c_tx.component_mul(&self.c_tx) / self.t_m2
-        } else {
-            Vector3::zeros()
-        };
-        ((self.m2 - explained) / d).map(|v| v.max(T::zero()))
+        self.line.residual_var()
+    }
+
+    /// The variance per axis of [`Window3::slope`] (module docs): the larger of the white
+    /// noise's, `σ² / Σ (t − t̄)²`, and the one the block means give, `L s_b² / Σ (t − t̄)²`,
+    /// with `s_b²` their residual variance about their line and `L` the samples per block
+    /// (`L s_b²` is the noise's variance per sample over times longer than its correlation);
+    /// from 4 closed blocks on, before that the white noise's alone.
+    pub fn trend_var(&self) -> Vector3<T> {
+        let white = self.noise_var() / self.line.t_m2;
+        if self.blocks.n < 4 {
+            return white;
+        }
+        let per_block: T = nalgebra::convert(self.blocks_samples as f64 / self.blocks.n as f64);
+        let blocks = self.blocks.residual_var() * per_block / self.line.t_m2;
+        white.zip_map(&blocks, |w, b| if b > w { b } else { w })
     }
 
     /// The motion's variance per axis beyond the steady drift and the noise:
@@ -133,6 +245,7 @@ impl<T: Float> Window3<T> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
 
     /// A deterministic pseudo-noise in [−1, 1] (variance 1/3).
@@ -168,6 +281,54 @@ mod tests {
         // while the plain variance of x holds the drift: (0.5 · 20 s)² / 12 ≈ 8.3
         assert!(w.var().x > 8.0);
         assert!((w.t_first - 0.01).abs() < 1e-15 && (w.t_last - 20.0).abs() < 1e-12);
+    }
+
+    /// The slope of 2 s at 100 Hz of `x(k)` for one realization `seed`, and the window.
+    fn window_of(seed: usize, x: impl Fn(usize) -> f64) -> Window3<f64> {
+        let mut w = Window3::<f64>::new();
+        for k in 0..200 {
+            let v = x(seed * 1_000 + k);
+            w.push(0.01 * (k + 1) as f64, &Vector3::new(v, 0.0, 0.0));
+        }
+        w
+    }
+
+    /// Over 400 realizations: the mean of `trend_var` over the empirical variance of the slope
+    /// (the independent reference), and the same for the white-noise formula.
+    fn trend_var_ratios(x: impl Fn(usize) -> f64) -> (f64, f64) {
+        let (mut slopes, mut trend, mut white) = (std::vec::Vec::new(), 0.0, 0.0);
+        for seed in 0..400 {
+            let w = window_of(seed, &x);
+            slopes.push(w.slope().x);
+            trend += w.trend_var().x;
+            white += w.noise_var().x / w.t_m2();
+        }
+        let n = slopes.len() as f64;
+        let mean = slopes.iter().sum::<f64>() / n;
+        let var = slopes.iter().map(|s| (s - mean) * (s - mean)).sum::<f64>() / (n - 1.0);
+        (trend / n / var, white / n / var)
+    }
+
+    #[test]
+    fn the_trend_variance_holds_for_a_sensor_read_slower_than_the_window_is_sampled() {
+        // a magnetometer at 20 Hz read by a 100 Hz loop: each value repeated 5 times
+        let held = |k: usize| noise(3 * (k / 5) + 7);
+        let (trend, white) = trend_var_ratios(held);
+        std::println!("held: trend_var {trend:.3}, white {white:.3} of the slope variance");
+        // the white-noise formula sees only the steps between values, one in five: its noise is
+        // σ²/5 where the slope's variance is that of a noise of 5 σ² per sample, 25 times more
+        assert!(white < 0.1, "white-noise formula {white:.2} of the slope's variance");
+        // the block means see the whole of it (the empirical variance of 400 slopes is good to
+        // ±7 %, the block residual's 5 degrees of freedom average out over 400 windows)
+        assert!(
+            (0.8..1.25).contains(&trend),
+            "trend_var {trend:.2} of the slope's variance"
+        );
+        // and a white noise keeps its own formula, raised a little by taking the larger
+        let (trend_w, white_w) = trend_var_ratios(|k| noise(3 * k + 7));
+        std::println!("white: trend_var {trend_w:.3}, white {white_w:.3}");
+        assert!((0.85..1.15).contains(&white_w), "white {white_w:.2}");
+        assert!((0.9..1.6).contains(&trend_w), "trend_var {trend_w:.2} on a white noise");
     }
 
     #[test]
