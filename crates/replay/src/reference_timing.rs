@@ -97,7 +97,11 @@ fn interpolate(q0: &UnitQuaternion<f64>, q1: &UnitQuaternion<f64>, x: f64) -> Un
 /// fraction `x ∈ [0, 1)` of the way to the next (`x = 0` exactly at a sample's time, the last
 /// one's included); `None` before the first sample or after the last.
 fn bracket(ts: &[f64], t: f64) -> Option<(usize, f64)> {
-    let j = ts.partition_point(|&x| x <= t);
+    bracket_at(ts, t, ts.partition_point(|&x| x <= t))
+}
+
+/// [`bracket`] given `j`, the number of samples at or before `t`.
+fn bracket_at(ts: &[f64], t: f64, j: usize) -> Option<(usize, f64)> {
     if j == 0 {
         return None;
     }
@@ -107,19 +111,61 @@ fn bracket(ts: &[f64], t: f64) -> Option<(usize, f64)> {
     (j < ts.len()).then(|| (j - 1, (t - ts[j - 1]) / (ts[j] - ts[j - 1])))
 }
 
+/// [`bracket`] for a sweep of times: a cursor that moves forward while the times do (linear in
+/// the samples over a whole sweep, where a binary search per time is `N log N`), and starts
+/// again from a binary search at a time earlier than the last (or NaN).
+struct Sweep<'a> {
+    ts: &'a [f64],
+    /// samples at or before the last time
+    j: usize,
+    last: f64,
+}
+
+impl<'a> Sweep<'a> {
+    fn new(ts: &'a [f64]) -> Self {
+        Self {
+            ts,
+            j: 0,
+            last: f64::NEG_INFINITY,
+        }
+    }
+
+    fn bracket(&mut self, t: f64) -> Option<(usize, f64)> {
+        if t >= self.last {
+            while self.j < self.ts.len() && self.ts[self.j] <= t {
+                self.j += 1;
+            }
+        } else {
+            self.j = self.ts.partition_point(|&x| x <= t);
+        }
+        self.last = t;
+        bracket_at(self.ts, t, self.j)
+    }
+}
+
 /// The reference at time `t` (s, the recording's clock), interpolated between the two samples
 /// around it (a sample's own time gives its own reference); `None` outside the recording or where
 /// either of them has no reference.
 pub fn reference_near(rec: &Recording, t: f64) -> Option<UnitQuaternion<f64>> {
-    match bracket(&rec.t_s, t)? {
-        (i, 0.0) => rec.reference[i],
-        (i, x) => Some(interpolate(&rec.reference[i]?, &rec.reference[i + 1]?, x)),
+    reference_in(rec, bracket(&rec.t_s, t)?)
+}
+
+/// The reference at a bracketed time.
+fn reference_in(rec: &Recording, (i, x): (usize, f64)) -> Option<UnitQuaternion<f64>> {
+    if x == 0.0 {
+        rec.reference[i]
+    } else {
+        Some(interpolate(&rec.reference[i]?, &rec.reference[i + 1]?, x))
     }
 }
 
 /// The reference read `shift` seconds later than each sample's time (`--reference-shift-ms`).
 pub fn reference_at(rec: &Recording, shift: f64) -> Vec<Option<UnitQuaternion<f64>>> {
-    rec.t_s.iter().map(|&t| reference_near(rec, t + shift)).collect()
+    let mut sweep = Sweep::new(&rec.t_s);
+    rec.t_s
+        .iter()
+        .map(|&t| reference_in(rec, sweep.bracket(t + shift)?))
+        .collect()
 }
 
 /// The reference's turn rate (rad/s) centred on each sample (module docs); `None` where it has
@@ -139,8 +185,8 @@ fn reference_rates(rec: &Recording) -> Vec<Option<f64>> {
 }
 
 /// `rates` read at time `t` by linear interpolation between the samples around it.
-fn rate_at(rec: &Recording, rates: &[Option<f64>], t: f64) -> Option<f64> {
-    match bracket(&rec.t_s, t)? {
+fn rate_at(sweep: &mut Sweep, rates: &[Option<f64>], t: f64) -> Option<f64> {
+    match sweep.bracket(t)? {
         (i, 0.0) => rates[i],
         (i, x) => {
             let (r0, r1) = (rates[i]?, rates[i + 1]?);
@@ -153,8 +199,9 @@ fn rate_at(rec: &Recording, rates: &[Option<f64>], t: f64) -> Option<f64> {
 /// gyro sample stands for); `None` when fewer than [`MIN_SAMPLES`] have a reference rate there.
 fn cost(rec: &Recording, rates: &[Option<f64>], samples: &[(usize, f64, f64)], shift: f64) -> Option<(f64, usize)> {
     let (mut sum, mut n) = (0.0, 0usize);
+    let mut sweep = Sweep::new(&rec.t_s);
     for &(_, w, t) in samples {
-        if let Some(r) = rate_at(rec, rates, t + shift) {
+        if let Some(r) = rate_at(&mut sweep, rates, t + shift) {
             sum += (w - r) * (w - r);
             n += 1;
         }
@@ -348,6 +395,33 @@ mod tests {
 
     /// A body at rest shows no timing (every shift fits alike), a gyro lost in noise none that can
     /// be trusted, and too short a window none either.
+    /// The sweep's cursor is the binary search's answer for every time: increasing and repeated
+    /// times, exact sample times, before the first and after the last, a step back, NaN.
+    #[test]
+    fn a_sweep_brackets_as_the_binary_search_does() {
+        let ts: Vec<f64> = (0..50)
+            .map(|k| k as f64 * 0.01 + 0.003 * ((k * 7) % 5) as f64)
+            .collect();
+        let mut times: Vec<f64> = vec![-1.0, ts[0], ts[0]];
+        times.extend((0..400).map(|k| -0.02 + k as f64 * 0.0014));
+        times.extend([
+            ts[49],
+            ts[49] + 0.1,
+            ts[10],
+            ts[10] - 1e-9,
+            0.2,
+            f64::NAN,
+            0.2,
+            0.1,
+            0.35,
+            ts[30],
+        ]);
+        let mut sweep = Sweep::new(&ts);
+        for &t in &times {
+            assert_eq!(sweep.bracket(t), bracket(&ts, t), "t = {t}");
+        }
+    }
+
     #[test]
     fn no_turn_or_too_few_samples_gives_no_measurement() {
         let mut still = turning(10.0, 0.0);
