@@ -283,22 +283,25 @@ mod tests {
         assert!((w.t_first - 0.01).abs() < 1e-15 && (w.t_last - 20.0).abs() < 1e-12);
     }
 
-    /// The slope of 2 s at 100 Hz of `x(k)` for one realization `seed`, and the window.
-    fn window_of(seed: usize, x: impl Fn(usize) -> f64) -> Window3<f64> {
+    /// A window of `samples` at 100 Hz from time `t0` of the line `slope · t` plus `x(k)`, for
+    /// one realization `seed`.
+    fn window_of(seed: usize, samples: usize, t0: f64, slope: f64, x: &impl Fn(usize) -> f64) -> Window3<f64> {
         let mut w = Window3::<f64>::new();
-        for k in 0..200 {
-            let v = x(seed * 1_000 + k);
-            w.push(0.01 * (k + 1) as f64, &Vector3::new(v, 0.0, 0.0));
+        for k in 0..samples {
+            // from a late start, the loop's period jitters by ±20 % (blocks of 24 to 26 samples)
+            let jitter = if t0 > 0.0 { 0.002 * noise(7 * k + 5) } else { 0.0 };
+            let t = t0 + 0.01 * (k + 1) as f64 + jitter;
+            w.push(t, &Vector3::new(slope * t + x(seed * 1_000 + k), 0.0, 0.0));
         }
         w
     }
 
     /// Over 400 realizations: the mean of `trend_var` over the empirical variance of the slope
     /// (the independent reference), and the same for the white-noise formula.
-    fn trend_var_ratios(x: impl Fn(usize) -> f64) -> (f64, f64) {
+    fn trend_var_ratios(samples: usize, t0: f64, slope: f64, x: impl Fn(usize) -> f64) -> (f64, f64) {
         let (mut slopes, mut trend, mut white) = (std::vec::Vec::new(), 0.0, 0.0);
         for seed in 0..400 {
-            let w = window_of(seed, &x);
+            let w = window_of(seed, samples, t0, slope, &x);
             slopes.push(w.slope().x);
             trend += w.trend_var().x;
             white += w.noise_var().x / w.t_m2();
@@ -311,24 +314,64 @@ mod tests {
 
     #[test]
     fn the_trend_variance_holds_for_a_sensor_read_slower_than_the_window_is_sampled() {
-        // a magnetometer at 20 Hz read by a 100 Hz loop: each value repeated 5 times
+        // a magnetometer at 20 Hz read by a 100 Hz loop: each value repeated 5 times; 2 s that
+        // start at 0 and at 100 s (with a jittered loop), on a flat line and on a steep one (a
+        // turn), and 1.1 s, whose 4 closed blocks are the fewest the block estimate is used with
         let held = |k: usize| noise(3 * (k / 5) + 7);
-        let (trend, white) = trend_var_ratios(held);
-        std::println!("held: trend_var {trend:.3}, white {white:.3} of the slope variance");
-        // the white-noise formula sees only the steps between values, one in five: its noise is
-        // σ²/5 where the slope's variance is that of a noise of 5 σ² per sample, 25 times more
-        assert!(white < 0.1, "white-noise formula {white:.2} of the slope's variance");
-        // the block means see the whole of it (the empirical variance of 400 slopes is good to
-        // ±7 %, the block residual's 5 degrees of freedom average out over 400 windows)
-        assert!(
-            (0.8..1.25).contains(&trend),
-            "trend_var {trend:.2} of the slope's variance"
-        );
+        for (samples, t0, slope) in [(200, 0.0, 0.0), (200, 100.0, 5.0), (110, 0.0, -3.0)] {
+            let (trend, white) = trend_var_ratios(samples, t0, slope, held);
+            let case = std::format!("{samples} samples from {t0} s, slope {slope}");
+            std::println!("held, {case}: trend_var {trend:.3}, white {white:.3} of the slope variance");
+            // the white-noise formula sees only the steps between values, one in five: its noise
+            // is σ²/5 where the slope's variance is that of a noise of 5 σ² per sample, 25 times more
+            assert!(
+                white < 0.1,
+                "{case}: white-noise formula {white:.2} of the slope's variance"
+            );
+            // the block means see the whole of it (the empirical variance of 400 slopes is good
+            // to ±7 %, the block residual's few degrees of freedom average out over 400 windows)
+            assert!(
+                (0.8..1.25).contains(&trend),
+                "{case}: trend_var {trend:.2} of the slope's variance"
+            );
+        }
         // and a white noise keeps its own formula, raised a little by taking the larger
-        let (trend_w, white_w) = trend_var_ratios(|k| noise(3 * k + 7));
+        let (trend_w, white_w) = trend_var_ratios(200, 0.0, 0.0, |k| noise(3 * k + 7));
         std::println!("white: trend_var {trend_w:.3}, white {white_w:.3}");
         assert!((0.85..1.15).contains(&white_w), "white {white_w:.2}");
         assert!((0.9..1.6).contains(&trend_w), "trend_var {trend_w:.2} on a white noise");
+    }
+
+    #[test]
+    fn samples_at_one_time_have_no_trend_and_keep_their_spread() {
+        let mut w = Window3::<f64>::new();
+        w.push(3.0, &Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!(w.slope(), Vector3::zeros());
+        assert_eq!(w.residual_var(), Vector3::zeros());
+        // (a sample whose dt was unusable adds no time)
+        w.push(3.0, &Vector3::new(3.0, 2.0, 3.0));
+        w.push(3.0, &Vector3::new(5.0, 2.0, 3.0));
+        assert_eq!(w.slope(), Vector3::zeros());
+        // Σ (x − x̄)² = 8 over n − 2 = 1
+        assert_eq!(w.residual_var(), Vector3::new(8.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_swing_just_beyond_the_limit_is_unsteady_by_the_margin_of_its_standard_error() {
+        // white noise of variance 1/3 over 2000 samples: the margin is 3 σ²/√N ≈ 0.022; a swing
+        // of variance 0.15 is 0.1 beyond a limit of 0.05 (and 0.1 short of one of 0.25)
+        let mut w = Window3::<f64>::new();
+        for k in 0..2000 {
+            let t = 0.01 * k as f64;
+            let swing = 0.15f64.sqrt() * core::f64::consts::SQRT_2 * (2.0 * core::f64::consts::PI * 0.5 * t).sin();
+            w.push(
+                t,
+                &Vector3::new(swing + noise(3 * k), noise(3 * k + 1), noise(3 * k + 2)),
+            );
+        }
+        assert!((w.unsteady_var().x - 0.15).abs() < 0.03, "{:?}", w.unsteady_var());
+        assert!(w.unsteady(0.05));
+        assert!(!w.unsteady(0.25));
     }
 
     #[test]
