@@ -67,8 +67,10 @@
 //!
 //! On `hover_vibration_100hz.csv` over the first 2 s (the yaw turns at ≈ 6 °/s)
 //! this gives the bias (−0.41, 1.20, 0.17) °/s against the truth
-//! (−0.8, 1.2, 0.6) °/s, the vertical component within 1.2 of its standard
-//! error of 0.36 °/s, and the attitude at the first sample to 2.1°; the mean
+//! (−0.8, 1.2, 0.6) °/s, the vertical component within 0.9 of its standard
+//! error of 0.46 °/s (0.36 °/s by the white-noise formula alone: the block means
+//! also carry the part of the yaw's course that is not a straight line, so the
+//! error is on the safe side here), and the attitude at the first sample to 2.1°; the mean
 //! gyro is off by 5.9 °/s there, and the paper's rule refused it ("mean gyro
 //! too large for a bias"). The horizontal components' reported error, ≈ 1.9 °/s,
 //! is the net tilt that 2 s of accelerometer at σ ≈ 3 m/s² cannot exclude.

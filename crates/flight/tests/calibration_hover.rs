@@ -84,7 +84,7 @@ fn hover_fixture_first_2_s_give_the_bias_and_attitude_within_their_errors() {
                 c.gyro_bias_std[i].to_degrees()
             );
         }
-        // the vertical component, the one the turn corrupts, to 1 °/s (σ ≈ 0.36 °/s)
+        // the vertical component, the one the turn corrupts, to 1 °/s (σ ≈ 0.46 °/s)
         assert!(
             err.z.abs() < 1f64.to_radians(),
             "{mag:?}: z error {:.2} °/s",

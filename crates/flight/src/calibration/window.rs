@@ -25,8 +25,6 @@
 //!   longer than its correlation (the long-run variance), whatever the correlation
 //!   within a block; over `Σ (t − t̄)²` it gives the slope's variance
 //!   ([`Window3::trend_var`] takes the larger of that and the white noise's).
-//!
-//! Variance of the fitted slope of a white noise of variance σ²: `σ² / Σ (t − t̄)²`.
 
 use super::STEADINESS_TEST_SIGMAS;
 use crate::types::{Float, c};
@@ -35,7 +33,8 @@ use nalgebra::Vector3;
 /// Length of the blocks whose means measure the trend's variance (s): longer than the output
 /// period of the slow magnetometers a vehicle carries (8–15 Hz: AK8963's 8 Hz, HMC5883L's
 /// 15 Hz), so that their repeated or interpolated samples fall within one block, and short
-/// enough that the 2-s window holds 8 of them (6 degrees of freedom for the residual variance).
+/// enough that the 2-s window closes 7 of them (5 degrees of freedom for the residual variance;
+/// a block closes at the first sample a block's length after its start).
 pub const BLOCK_TIME: f64 = 0.25;
 
 /// The least-squares line through points `(t, x)`, accumulated point by point (Welford).
