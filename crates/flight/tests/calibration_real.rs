@@ -3,9 +3,9 @@
 //! table. Its magnetometer's noise is correlated from sample to sample (lag-2
 //! differences 2.7 times the lag-1 ones: a slower sensor brought to the IMU's
 //! 286 Hz), which the white-noise formula for the heading trend's error did not
-//! know: on 2-s windows it saw turns of 0.3–0.5 °/s at 3.6–4.7 of its σ, and took
-//! them off the gyro bias. The optical reference is the independent witness that
-//! the body did not turn.
+//! know: on several 2-s windows it saw turns of 0.3–0.5 °/s beyond 3 of its σ, and
+//! took them off the gyro bias. The optical reference is the independent witness
+//! that the body did not turn.
 
 use hoverlab_flight::calibration::{CalibrationParams, StartupCalibration};
 use hoverlab_flight::{ImuSample, MagReading};

@@ -393,8 +393,6 @@ mod tests {
         assert!(reference_near(&rec, rec.t_s[51] + 0.5 * DT).is_some());
     }
 
-    /// A body at rest shows no timing (every shift fits alike), a gyro lost in noise none that can
-    /// be trusted, and too short a window none either.
     /// The sweep's cursor is the binary search's answer for every time: increasing and repeated
     /// times, exact sample times, before the first and after the last, a step back, NaN.
     #[test]
@@ -422,6 +420,8 @@ mod tests {
         }
     }
 
+    /// A body at rest shows no timing (every shift fits alike), a gyro lost in noise none that can
+    /// be trusted, and too short a window none either.
     #[test]
     fn no_turn_or_too_few_samples_gives_no_measurement() {
         let mut still = turning(10.0, 0.0);
