@@ -3,51 +3,111 @@
 
 use super::*;
 
-/// The tuning of [`Mekf`], in physical units. `Default` fits the fixture's
-/// inexpensive MEMS sensors (the class of the paper's) and stays robust on real
-/// flights; noise is given as densities, so it scales with `dt`.
+/// The tuning of [`Mekf`], in physical units; noise is given as densities, so it scales with
+/// `dt`. Each default says where it comes from: a sensor's physics or datasheet class (an
+/// inexpensive MEMS IMU, the class of the paper's), VQF's (Laidig & Seel 2023) where the
+/// mechanism is VQF's, or a gate's false-alarm rate. It then gives what the whole development
+/// set (BROAD's 14 trials, the synthetic sequence and the prototype's vibration hover) shows at
+/// half and twice the default, as `tools/mekf-defaults` measures it, one parameter at a time.
+/// No parameter, so varied or with its gate off, takes BROAD's mean below 1.71° (the defaults:
+/// 1.74°) or its mean inclination below 0.759° (0.765°). The defaults were not fitted to a
+/// trial, and a change that gains on BROAD but has no physical argument, or loses elsewhere,
+/// is not taken.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 #[cfg_attr(feature = "serde", serde(bound(deserialize = "T: Float + serde::Deserialize<'de>")))]
 pub struct Params<T> {
     /// Gyro white-noise density σ_g (rad/s/√Hz). The per-sample std is `σ_g/√dt`.
-    /// Default 0.005 (0.05 rad/s per sample at 100 Hz; 0.29 °/s/√Hz).
+    /// Default 0.005 (0.05 rad/s per sample at 100 Hz; 0.29 °/s/√Hz): the prior for a gyro not
+    /// yet seen at rest. The propagation uses the larger of it and the noise measured from
+    /// successive samples (module docs, "Vibration"), and, once the body has rested, the value
+    /// measured there instead of it ("Gyro noise learned at rest"); the rest detector's
+    /// thresholds and the zero-rate update's noise use it as given. It lies between a consumer
+    /// MEMS gyro's datasheet density (0.005–0.015 °/s/√Hz, which the filter learns at rest) and
+    /// the paper's vibrating prototype (0.50 °/s/√Hz from its 0.25 (°/s)²/Hz, which the
+    /// successive samples measure in flight): a gyro of unknown noise is trusted as a vehicle's,
+    /// not as a bench part's. It is also the synthetic sequence's noise, whose gyro never rests.
+    /// On the development set (`tools/mekf-defaults`) BROAD moves by at most 0.01° from half to
+    /// twice it (its gyro is measured at rest within seconds); the synthetic sequence goes from
+    /// 0.35° to 0.38° at twice it.
     pub gyr_noise_density: T,
     /// Gyro errors that grow with the rate — scale-factor and cross-axis errors, relative
     /// (module docs, "Propagation"). Default 0.001 (0.1 %, what is left of a MEMS gyro's
     /// scale-factor error after its factory calibration).
     pub gyr_scale_error: T,
-    /// Gyro bias random walk σ_b (rad/s/√s). Default 1e-4.
+    /// Gyro bias random walk σ_b (rad/s/√s). Default 1e-4 (0.0057 °/s/√s: 0.34 °/s of drift
+    /// in an hour, 0.06 °/s in 100 s). A MEMS gyro's bias moves mostly with its temperature, and
+    /// a vehicle's electronics and motors warm it; the Allan rate random walk of a gyro at a
+    /// constant temperature is one to two orders smaller and would make the filter deaf to that
+    /// drift. VQF (Laidig & Seel 2023) lets its bias uncertainty grow by 0.1 °/s in 100 s during
+    /// motion (`biasSigmaMotion`, `biasForgettingTime`), a random walk of 1.7e-4: the same
+    /// order. On the development set half of it gives a BROAD mean of 1.72° (inclination 0.768°
+    /// against 0.765°), twice it 1.79°.
     pub gyr_bias_random_walk: T,
-    /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, docs/vehicle.md).
+    /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, docs/vehicle.md: a consumer
+    /// MEMS gyro's turn-on bias after its factory trim is of that order; VQF assumes 0.5 °/s). It
+    /// sets how fast the first updates move the bias, which the start-up calibration has
+    /// usually measured already: on the development set half and twice it move nothing by more
+    /// than 0.02°.
     pub gyr_bias_init_std: T,
-    /// Initial attitude std per axis after TRIAD or [`AttitudeEstimator::initialize`] (rad). Default 0.0873 (5°).
+    /// Initial attitude std per axis after TRIAD or [`AttitudeEstimator::initialize`] (rad).
+    /// Default 0.0873 (5°: TRIAD from the start-up calibration's mean readings is within a
+    /// degree or two in tilt, and its heading is as good as the local field, a few degrees
+    /// indoors). The first updates take it down within a second; half and twice it move nothing
+    /// by more than 0.001°.
     pub attitude_init_std: T,
     /// Accelerometer white-noise density σ_a (m/s²/√Hz), including vibration.
-    /// Per-sample std `σ_a/√dt`. Default 0.03 (0.3 m/s² per sample at 100 Hz).
+    /// Per-sample std `σ_a/√dt`. Default 0.03 (0.3 m/s² per sample at 100 Hz): the least noise
+    /// the accelerometer update assumes; the noise measured from successive samples replaces it
+    /// when larger (module docs, "Vibration"). It is ten times a consumer MEMS accelerometer's
+    /// datasheet density (100–300 µg/√Hz, 0.001–0.003): a calibrated accelerometer's offset and
+    /// scale residuals (a few mg, correlated over minutes) and a hand's or a frame's small
+    /// accelerations do not average out like its white noise. At rest, with a gyro of 0.01
+    /// °/s/√Hz, a floor at the datasheet figure would let the filter believe its tilt to about
+    /// 0.01° (`√(σ_g σ_a/g)`), while a few mg of offset tilt it by 0.1–0.3°; the default
+    /// gives 0.04°, still confident, less so. It is
+    /// also the synthetic sequence's noise. On the development set half of it gives a BROAD mean
+    /// of 1.740° (inclination 0.767°), twice it 1.760° (0.777°) and the synthetic 0.38°.
     pub acc_noise_density: T,
-    /// Gravity g (m/s²). Default 9.81.
+    /// Gravity g (m/s²). Default 9.81 (standard gravity 9.80665; the local value differs by at
+    /// most 0.3 %, which the norm gate and the direction-only update do not notice).
     pub gravity: T,
     /// The accelerometer is not fused when `| |a| − g |` exceeds this (m/s²). Default 5.0:
     /// the low-pass in the world frame averages linear accelerations out, the gate only
     /// keeps shocks (a 2 g push reads `| |a| − g | ≈ 12`) away from it.
     pub acc_norm_gate: T,
     /// The accelerometer is not fused when its innovation's Mahalanobis distance
-    /// exceeds this (standard deviations, 2 degrees of freedom). Default 4.0.
+    /// exceeds this (standard deviations, 2 degrees of freedom). Default 4.0: a consistent
+    /// filter's innovation passes with probability `1 − e^(−8)` (a χ² of 2 degrees of freedom
+    /// beyond 16: one sample in 3000), so the gate drops shocks, not data. With the noise
+    /// inflation below it rarely acts: on the development set 8 or no gate changes nothing by
+    /// more than 0.001°; 2 takes the vibration hover from 1.44° to 1.76°.
     pub acc_innovation_gate: T,
     /// Time constant of the innovation-consistency mean that inflates the
-    /// accelerometer noise during motion (s). Default 1.0.
+    /// accelerometer noise during motion (s). Default 1.0: a hand's or a vehicle's
+    /// manoeuvres accelerate it for seconds, and the mean must follow their start within one;
+    /// over 1 s at 100 Hz the mean of a consistent filter's `d²/2` (std 1 per sample) has a std
+    /// of 0.07, so λ does not chatter. On the development set 0.5 gives a BROAD mean of 1.754°, 2 gives 1.740°.
     pub acc_adapt_time: T,
     /// Longest time constant of the low-pass filter applied to the specific force in
     /// the (quasi-inertial) estimated world frame before it is fused (s); 0 fuses each raw
     /// sample. The time constant in use is `min(acc_lowpass_time, acc_lowpass_fraction · τ)`
-    /// with `τ = (σ_a/g)/σ_g` the filter's own tilt time constant (module docs). Default 1.5.
+    /// with `τ = (σ_a/g)/σ_g` the filter's own tilt time constant (module docs). Default 1.5
+    /// (VQF's `tauAcc` is 3 s for the same world-frame low-pass, in a filter that corrects the
+    /// tilt at that time constant; here the Kalman gain corrects it and the low-pass need only
+    /// span the hand-held or flown accelerations, a second or two, while the gyro's drift within
+    /// τ grows with it). On the development set 0.75 s and 3 s give BROAD means of 1.79° and
+    /// 1.88° (inclination 0.82° and 0.83°): the whole set's optimum lies between them.
     pub acc_lowpass_time: T,
-    /// See [`Params::acc_lowpass_time`]. Default 0.5.
+    /// See [`Params::acc_lowpass_time`]. Default 0.5: half the filter's own tilt time constant,
+    /// so that the low-pass's lag stays a fraction of the time over which the filter corrects
+    /// the tilt. It binds only for a noisy gyro (on the development set 0.25 and 1 change
+    /// nothing: BROAD's quiet gyro makes `τ` longer than `acc_lowpass_time`).
     pub acc_lowpass_fraction: T,
     /// Measure the gyro white noise at rest and use it when it is below
-    /// [`Params::gyr_noise_density`] (the smallest seen so far). Default true.
+    /// [`Params::gyr_noise_density`] (the smallest seen so far). Default true: a gyro's own noise
+    /// is best seen when nothing turns it. Without it BROAD's mean is 2.63° (16: 5.47°).
     pub gyr_noise_from_rest: bool,
     /// Magnetometer white-noise density σ_m, relative to the field's norm (1/√Hz).
     /// It stands for the calibration residuals and local field gradients as well as the
@@ -65,7 +125,10 @@ pub struct Params<T> {
     /// Default 0.02 (a 50 Hz magnetometer's period).
     pub mag_delay_std: T,
     /// The reference field (norm, dip, horizontal direction) is learned over this
-    /// time after initialization or re-adoption (s). Default 1.0.
+    /// time after initialization or re-adoption (s). Default 1.0: the mean of 100 readings at
+    /// 100 Hz, whose field errors (about 1 % correlated over 0.25 s, see
+    /// [`Params::mag_noise_density`]) then average to 0.5 %; longer delays the heading's first
+    /// correction. Half and twice it move nothing by more than 0.002°.
     pub mag_ref_learn_time: T,
     /// The magnetometer is rejected when its norm departs from the reference's by more than this
     /// fraction of the reference's *horizontal* field, `|m_ref| cos dip`: a disturbance of norm δ
@@ -73,7 +136,10 @@ pub struct Params<T> {
     /// Default 0.2 (≈ 11° at most; at BROAD's dip of 69° the gate is 7 % of the field).
     pub mag_norm_gate: T,
     /// The magnetometer is rejected when its dip departs from the reference dip by more than this (rad).
-    /// Default 0.1745 (10°).
+    /// Default 0.1745 (10°, as VQF's `magDipTh`): the dip of a clean field changes by a few
+    /// degrees across a room (BROAD's lab: 71° on the table, 69° in the motion volume), while a
+    /// disturbance that passes the norm gate turns it by more. On the development set 5° gives a
+    /// BROAD mean of 1.76°, 20° changes nothing.
     pub mag_dip_gate: T,
     /// After this long with the magnetometer rejected (s), a field consistent with itself for
     /// [`Params::mag_new_time`] becomes the reference even if the body did not turn. Default 60 (as VQF).
@@ -90,10 +156,17 @@ pub struct Params<T> {
     /// the field differs a few percent between places a body moves through. Default 20 (as VQF).
     pub mag_ref_time: T,
     /// A field whose heading innovation exceeds this many standard deviations is not fused
-    /// (it passed the norm and dip gates but disagrees with the heading). Default 4.
+    /// (it passed the norm and dip gates but disagrees with the heading). Default 4: a
+    /// Gaussian innovation lies beyond it once in 16 000 readings, so a consistent filter loses
+    /// nothing. On the development set a gate of 2 gives a BROAD mean of 1.71° against 1.74°,
+    /// but it would reject one reading in 22 of a consistent filter and leave a heading that
+    /// has drifted more than 2σ uncorrected: not taken.
     pub mag_innovation_gate: T,
     /// ... unless such fields keep coming for this long in all (s): then the heading is wrong
-    /// and the field right. Default 2.
+    /// and the field right. Default 2: a disturbance that slips through the norm and dip gates
+    /// does so at some attitudes, briefly; a heading off by more than 4σ gives such fields at
+    /// every attitude.
+    /// Half and twice it change nothing on the development set.
     pub mag_innovation_gate_time: T,
     /// Magnetic declination: the heading of the horizontal field in the world frame (rad,
     /// from world x towards world y; east of north in NED). The world frame's x is
@@ -109,18 +182,34 @@ pub struct Params<T> {
     /// 2-axis compass heading white-noise density (rad/√Hz). Default 0.00617
     /// (the paper's 0.125 deg²/Hz).
     pub compass_noise_density: T,
-    /// Rest detector: time constant of the low-pass mean and variance (s). Default 0.5.
+    /// Rest detector: time constant of the low-pass mean and variance (s). Default 0.5 (VQF's
+    /// `restFilterTau`): long enough to average a gyro's white noise to a few hundredths of a
+    /// °/s, short enough to see a hand pick the body up. On the development set 0.25 s gives a
+    /// BROAD mean of 1.76°, 1 s 1.73°.
     pub rest_window: T,
-    /// Rest detector: the conditions must hold this long before rest is declared (s). Default 1.5.
+    /// Rest detector: the conditions must hold this long before rest is declared (s). Default
+    /// 1.5 (VQF's `restMinT`): three of its windows, so that the pause between two strokes of a
+    /// hand-held motion is not rest. Half and twice it change nothing on the development set.
     pub rest_min_time: T,
-    /// Rest detector: allowed gyro std beyond its white noise (rad/s). Default 0.02 (1.1 °/s).
+    /// Rest detector: allowed gyro std beyond its white noise (rad/s). Default 0.02 (1.1 °/s;
+    /// VQF allows a 2 °/s deviation from its low-pass): a body on a table or on the ground with
+    /// its motors off turns by less; a hand holding it still turns by more. Half and twice it
+    /// change nothing on the development set.
     pub rest_gyr_std: T,
-    /// Rest detector: allowed accelerometer std beyond its white noise (m/s²). Default 0.2.
+    /// Rest detector: allowed accelerometer std beyond its white noise (m/s²). Default 0.2 (VQF:
+    /// 0.5 m/s² from its low-pass): a body set down is still within that; a hand's tremor is
+    /// not. Half and twice it change nothing on the development set.
     pub rest_acc_std: T,
-    /// Rest detector: largest bias-corrected mean rate at rest (rad/s). Default 0.035 (2 °/s).
+    /// Rest detector: largest bias-corrected mean rate at rest (rad/s). Default 0.035 (2 °/s,
+    /// twice [`Params::gyr_bias_init_std`]: a bias not yet learned must not keep the body from
+    /// rest, a slow turn must). Half and twice it move BROAD's mean by at most 0.002°.
     pub rest_rate_max: T,
     /// Std of the true rate allowed at rest, added to the gyro noise of the
-    /// zero-rate pseudo-measurement (rad/s). Default 0.002.
+    /// zero-rate pseudo-measurement (rad/s). Default 0.002 (0.11 °/s: a building's or a
+    /// table's sway is far less; the margin is for the rate a body turns at below the
+    /// detector's thresholds). The pseudo-measurement's noise is dominated by
+    /// [`Params::gyr_noise_density`]`²/dt` (0.05 rad/s per sample at 100 Hz), so half and twice
+    /// it change nothing on the development set.
     pub rest_rate_std: T,
     /// Shortest interval between two fusions (s): the samples of a faster IMU are down-sampled
     /// to it (module docs, "Fusion rate"); 0 fuses every sample. Default 0.01 (100 Hz, the
