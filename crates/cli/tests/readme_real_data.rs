@@ -192,7 +192,8 @@ fn the_readme_clock_offset_figures_are_what_evaluate_measures_on_the_14_trials()
         .iter()
         .map(|r| r["filters"][0]["rmse_deg"]["total"].as_f64().unwrap())
         .fold(0.0, f64::max);
-    close(after(&md, "1.45° (worst "), worst, "aligned worst mekf trial");
+    let aligned = &md[md.find(key).expect("the aligned figures")..];
+    close(after(aligned, "(worst "), worst, "aligned worst mekf trial");
 }
 
 /// The README's start-up calibration prose: on none of the 14 trials does the calibration take a

@@ -483,7 +483,7 @@ fn a_filter_is_initialized_by_its_first_sample_and_a_compass_facing_south_is_rea
     assert!(worst_last_5s < 1.0, "worst error {worst_last_5s:.3}°");
 }
 
-/// Inclination RMSE (deg) of a filter with `params` over 20 s of a hand-held translation at
+/// Inclination RMSE (deg) of a filter with `params` over 60 s of a hand-held translation at
 /// 285 Hz: a slow turn while the body is shaken horizontally by ±4 m/s² at 1.5 Hz.
 fn shaken_inclination_rmse(params: Params<f64>) -> f64 {
     let mut sim = broad_like_sim(21);
@@ -495,7 +495,7 @@ fn shaken_inclination_rmse(params: Params<f64>) -> f64 {
         let t = t - t0;
         Vector3::new(0.3 * (0.4 * t).sin(), 0.25 * (0.3 * t + 1.0).sin(), 0.3)
     };
-    let steps = (20.0 / sim.dt) as usize;
+    let steps = (60.0 / sim.dt) as usize;
     let mut sum2 = 0.0;
     for k in 0..steps {
         let t = (k + 1) as f64 * sim.dt;
@@ -520,9 +520,10 @@ fn a_shaken_body_keeps_its_inclination_through_the_world_frame_low_pass() {
         ..Params::default()
     });
     println!("shaken: inclination RMSE {lowpassed:.3}° low-passed, {raw:.3}° raw");
-    // THEN the low-pass keeps the inclination within 1.3× of its measured figure (0.57°; raw 2.15°), and well
-    // below the raw sample's
-    assert!(lowpassed < 0.74, "low-passed {lowpassed:.3}°");
+    // THEN the low-pass keeps the inclination within 1.3× of its measured figure (0.171°; raw
+    // 0.419°), and well below the raw sample's. (Over the first 20 s alone the two were 0.28° and
+    // 0.34°: the bias learned at rest, at the gyro's own noise, holds the raw filter for a while.)
+    assert!(lowpassed < 0.22, "low-passed {lowpassed:.3}°");
     assert!(lowpassed < 0.5 * raw, "low-passed {lowpassed:.3}° vs raw {raw:.3}°");
 }
 

@@ -17,11 +17,11 @@ const TABLE3_MEASURED: &[(&str, [f64; 3])] = &[
     ("linear-kf", [2.05, 2.60, 25.8]),
     ("madgwick", [0.270, 0.263, 0.837]),
     ("mahony", [0.134, 0.129, 0.876]),
-    ("mekf", [0.212, 0.209, 0.867]),
+    ("mekf", [0.152, 0.113, 0.843]),
     ("passive-complementary", [0.115, 0.0945, 0.773]),
     ("passive-complementary-bias", [0.306, 0.247, 0.891]),
 ];
-const TABLE7_MEASURED: &[(&str, [f64; 3])] = &[("ekf", [1.70, 1.84, 0.326]), ("mekf", [0.155, 0.135, 0.111])];
+const TABLE7_MEASURED: &[(&str, [f64; 3])] = &[("ekf", [1.70, 1.84, 0.326]), ("mekf", [0.171, 0.130, 0.079])];
 const TABLE3_DESIGN_NOISE_MEASURED: &[(&str, [f64; 3])] = &[
     ("dcm-complementary", [3.38, 2.07, 1.17]),
     ("ekf", [14.9, 15.1, 4.12]),

@@ -203,7 +203,20 @@
 //!   gyro and accelerometer over [`Params::rest_window`], held for
 //!   [`Params::rest_min_time`]) adds the zero-rate pseudo-measurement
 //!   `ω_m = b + n_g` (`H = [0, I]`), which learns the bias on all three axes,
-//!   heading included, even without a magnetometer.
+//!   heading included, even without a magnetometer. Its thresholds and the pseudo-measurement's
+//!   noise come from the gyro's and the accelerometer's noise as the filter has measured it,
+//!   not from the parameters, which are priors: noise `(N_g/dt) + rest_rate_std²` with `N_g`
+//!   the larger of the white-noise density in use and the still stretch's *long-run* density,
+//!   the variance of its 0.25-s block means times the block length ([`REST_BLOCK_TIME`]; the
+//!   prior [`Params::gyr_noise_density`] until [`REST_BLOCKS_MIN`] blocks have closed). A noise
+//!   correlated over more than a sample — a band-limited gyro, the sway of a body that only
+//!   looks still, a controlled hover — shows in the block means and not in successive samples;
+//!   taken as white, the pseudo-measurement would pull the bias after it. (With the prior as
+//!   the noise, as before, a good gyro's rest taught its bias 500 times more slowly than its
+//!   noise allows: on BROAD the prior's 0.29 °/s/√Hz against the 0.005–0.008 measured at rest,
+//!   white there, long-run and sample densities alike, plus `rest_rate_std²`. With the
+//!   white noise alone, the paper's Table VII hover, whose gyro noise is band-limited to 1 Hz,
+//!   went from 0.15 / 0.15 / 0.09° to 0.20 / 0.17 / 0.30°.)
 //!
 //! # Fusion rate
 //! An IMU faster than [`Params::fusion_period`] (default 10 ms, 100 Hz) is down-sampled before
@@ -289,7 +302,7 @@ use output::inv_norm_near_one;
 pub use params::Params;
 use params::{Coefficients, DtCache};
 pub use propagation::{EXP_SERIES_HALF_ANGLE, SERIES_ANGLE, error_transition, exp_rotation};
-pub use rest::RestDetector;
+pub use rest::{REST_BLOCK_TIME, REST_BLOCKS_MIN, RestDetector};
 
 /// A fusion runs once the gathered samples span this fraction of [`Params::fusion_period`]
 /// (so that a sample period just below the fusion period, as 100 Hz timestamps that jitter,
@@ -641,17 +654,27 @@ impl<T: Float> Mekf<T> {
 
         if acc_ok {
             let bias = self.state.bias;
+            // the white noise in use, measured where the sensors show it (module docs, "Rest")
+            let inv_dt = T::one() / dt;
+            let white = (
+                self.gyr_psd_in_use() * inv_dt,
+                self.state.acc_noise.psd().max(self.coef.acc_psd) * inv_dt,
+            );
             let (p, k, dtc) = (&self.params, &self.coef, &self.state.dtc);
             flags.at_rest = self
                 .state
                 .rest
-                .update(p, k, dtc, &sample.gyr_body, &sample.acc_body, &bias);
+                .update(p, k, dtc, white, &sample.gyr_body, &sample.acc_body, &bias);
             if flags.at_rest {
                 if self.params.gyr_noise_from_rest {
                     let measured = self.state.rest.gyr_var * dt / c::<T>(3.0);
                     self.state.gyr_psd = measured.min(self.state.gyr_psd);
                 }
-                self.fuse_zero_rate(&sample.gyr_body, &mut dx);
+                // the zero-rate noise: the gyro's at rest, its long-run part included, once the
+                // still stretch has measured it; the prior until then (module docs, "Rest")
+                let still_noise = self.state.rest.long_run_psd().unwrap_or(self.coef.gyr_psd);
+                let psd = self.gyr_psd_in_use().max(still_noise);
+                self.fuse_zero_rate(&sample.gyr_body, psd * inv_dt, &mut dx);
             }
         }
         self.apply_correction(&dx, &r_bw);

@@ -9,8 +9,8 @@ use super::*;
 /// mechanism is VQF's, or a gate's false-alarm rate. It then gives what the whole development
 /// set (BROAD's 14 trials, the synthetic sequence and the prototype's vibration hover) shows at
 /// half and twice the default, as `tools/mekf-defaults` measures it, one parameter at a time.
-/// No parameter, so varied or with its gate off, takes BROAD's mean below 1.71° (the defaults:
-/// 1.74°) or its mean inclination below 0.759° (0.765°). The defaults were not fitted to a
+/// No parameter, so varied or with its gate off, takes BROAD's mean below 1.67° (the defaults:
+/// 1.71°) or its mean inclination below 0.761° (0.767°). The defaults were not fitted to a
 /// trial, and a change that gains on BROAD but has no physical argument, or loses elsewhere,
 /// is not taken.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -22,15 +22,15 @@ pub struct Params<T> {
     /// Default 0.005 (0.05 rad/s per sample at 100 Hz; 0.29 °/s/√Hz): the prior for a gyro not
     /// yet seen at rest. The propagation uses the larger of it and the noise measured from
     /// successive samples (module docs, "Vibration"), and, once the body has rested, the value
-    /// measured there instead of it ("Gyro noise learned at rest"); the rest detector's
-    /// thresholds and the zero-rate update's noise use it as given. It lies between a consumer
+    /// measured there instead of it ("Gyro noise learned at rest"); the zero-rate update uses it
+    /// until the still stretch has measured the gyro's long-run noise ("Rest"). It lies between a consumer
     /// MEMS gyro's datasheet density (0.005–0.015 °/s/√Hz, which the filter learns at rest) and
     /// the paper's vibrating prototype (0.50 °/s/√Hz from its 0.25 (°/s)²/Hz, which the
     /// successive samples measure in flight): a gyro of unknown noise is trusted as a vehicle's,
     /// not as a bench part's. It is also the synthetic sequence's noise, whose gyro never rests.
-    /// On the development set (`tools/mekf-defaults`) BROAD moves by at most 0.01° from half to
-    /// twice it (its gyro is measured at rest within seconds); the synthetic sequence goes from
-    /// 0.35° to 0.38° at twice it.
+    /// On the development set (`tools/mekf-defaults`) BROAD does not move from half to twice it
+    /// (its gyro is measured at rest within seconds); the synthetic sequence goes from 0.35° to
+    /// 0.38° at twice it.
     pub gyr_noise_density: T,
     /// Gyro errors that grow with the rate — scale-factor and cross-axis errors, relative
     /// (module docs, "Propagation"). Default 0.001 (0.1 %, what is left of a MEMS gyro's
@@ -42,8 +42,11 @@ pub struct Params<T> {
     /// constant temperature is one to two orders smaller and would make the filter deaf to that
     /// drift. VQF (Laidig & Seel 2023) lets its bias uncertainty grow by 0.1 °/s in 100 s during
     /// motion (`biasSigmaMotion`, `biasForgettingTime`), a random walk of 1.7e-4: the same
-    /// order. On the development set half of it gives a BROAD mean of 1.72° (inclination 0.768°
-    /// against 0.765°), twice it 1.79°.
+    /// order. On the development set half of it gives a BROAD mean of 1.67° (inclination 0.768°
+    /// against 0.767°; 16 0.67° against 0.69°), twice it 1.75°: BROAD's IMU, powered long before
+    /// each trial and in a lab, is warmer and steadier than a vehicle's after take-off, and the
+    /// default stays the vehicle's. (No other parameter at half or twice moves the mean as
+    /// much.)
     pub gyr_bias_random_walk: T,
     /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, docs/vehicle.md: a consumer
     /// MEMS gyro's turn-on bias after its factory trim is of that order; VQF assumes 0.5 °/s). It
@@ -68,7 +71,8 @@ pub struct Params<T> {
     /// 0.01° (`√(σ_g σ_a/g)`), while a few mg of offset tilt it by 0.1–0.3°; the default
     /// gives 0.04°, still confident, less so. It is
     /// also the synthetic sequence's noise. On the development set half of it gives a BROAD mean
-    /// of 1.740° (inclination 0.767°), twice it 1.760° (0.777°) and the synthetic 0.38°.
+    /// of 1.709° (inclination 0.767°, as the default), twice it 1.727° (0.779°) and the synthetic
+    /// 0.38°.
     pub acc_noise_density: T,
     /// Gravity g (m/s²). Default 9.81 (standard gravity 9.80665; the local value differs by at
     /// most 0.3 %, which the norm gate and the direction-only update do not notice).
@@ -82,13 +86,14 @@ pub struct Params<T> {
     /// filter's innovation passes with probability `1 − e^(−8)` (a χ² of 2 degrees of freedom
     /// beyond 16: one sample in 3000), so the gate drops shocks, not data. With the noise
     /// inflation below it rarely acts: on the development set 8 or no gate changes nothing by
-    /// more than 0.001°; 2 takes the vibration hover from 1.44° to 1.76°.
+    /// more than 0.002°; 2 takes the vibration hover from 1.44° to 1.76°.
     pub acc_innovation_gate: T,
     /// Time constant of the innovation-consistency mean that inflates the
     /// accelerometer noise during motion (s). Default 1.0: a hand's or a vehicle's
     /// manoeuvres accelerate it for seconds, and the mean must follow their start within one;
     /// over 1 s at 100 Hz the mean of a consistent filter's `d²/2` (std 1 per sample) has a std
-    /// of 0.07, so λ does not chatter. On the development set 0.5 gives a BROAD mean of 1.754°, 2 gives 1.740°.
+    /// of 0.07, so λ does not chatter. On the development set 0.5 gives a BROAD mean of 1.725°, 2 gives 1.708° (the
+    /// default 1.711°).
     pub acc_adapt_time: T,
     /// Longest time constant of the low-pass filter applied to the specific force in
     /// the (quasi-inertial) estimated world frame before it is fused (s); 0 fuses each raw
@@ -97,8 +102,8 @@ pub struct Params<T> {
     /// (VQF's `tauAcc` is 3 s for the same world-frame low-pass, in a filter that corrects the
     /// tilt at that time constant; here the Kalman gain corrects it and the low-pass need only
     /// span the hand-held or flown accelerations, a second or two, while the gyro's drift within
-    /// τ grows with it). On the development set 0.75 s and 3 s give BROAD means of 1.79° and
-    /// 1.88° (inclination 0.82° and 0.83°): the whole set's optimum lies between them.
+    /// τ grows with it). On the development set 0.75 s and 3 s give BROAD means of 1.75° and
+    /// 1.86° (inclination 0.82° and 0.83°): the whole set's optimum lies between them.
     pub acc_lowpass_time: T,
     /// See [`Params::acc_lowpass_time`]. Default 0.5: half the filter's own tilt time constant,
     /// so that the low-pass's lag stays a fraction of the time over which the filter corrects
@@ -139,7 +144,7 @@ pub struct Params<T> {
     /// Default 0.1745 (10°, as VQF's `magDipTh`): the dip of a clean field changes by a few
     /// degrees across a room (BROAD's lab: 71° on the table, 69° in the motion volume), while a
     /// disturbance that passes the norm gate turns it by more. On the development set 5° gives a
-    /// BROAD mean of 1.76°, 20° changes nothing.
+    /// BROAD mean of 1.73°, 20° 1.71° (the default 1.71°).
     pub mag_dip_gate: T,
     /// After this long with the magnetometer rejected (s), a field consistent with itself for
     /// [`Params::mag_new_time`] becomes the reference even if the body did not turn. Default 60 (as VQF).
@@ -158,7 +163,7 @@ pub struct Params<T> {
     /// A field whose heading innovation exceeds this many standard deviations is not fused
     /// (it passed the norm and dip gates but disagrees with the heading). Default 4: a
     /// Gaussian innovation lies beyond it once in 16 000 readings, so a consistent filter loses
-    /// nothing. On the development set a gate of 2 gives a BROAD mean of 1.71° against 1.74°,
+    /// nothing. On the development set a gate of 2 gives a BROAD mean of 1.70° against 1.71°,
     /// but it would reject one reading in 22 of a consistent filter and leave a heading that
     /// has drifted more than 2σ uncorrected: not taken.
     pub mag_innovation_gate: T,
@@ -185,7 +190,7 @@ pub struct Params<T> {
     /// Rest detector: time constant of the low-pass mean and variance (s). Default 0.5 (VQF's
     /// `restFilterTau`): long enough to average a gyro's white noise to a few hundredths of a
     /// °/s, short enough to see a hand pick the body up. On the development set 0.25 s gives a
-    /// BROAD mean of 1.76°, 1 s 1.73°.
+    /// BROAD mean of 1.72°, 1 s 1.71° (the default 1.71°).
     pub rest_window: T,
     /// Rest detector: the conditions must hold this long before rest is declared (s). Default
     /// 1.5 (VQF's `restMinT`): three of its windows, so that the pause between two strokes of a
@@ -193,8 +198,10 @@ pub struct Params<T> {
     pub rest_min_time: T,
     /// Rest detector: allowed gyro std beyond its white noise (rad/s). Default 0.02 (1.1 °/s;
     /// VQF allows a 2 °/s deviation from its low-pass): a body on a table or on the ground with
-    /// its motors off turns by less; a hand holding it still turns by more. Half and twice it
-    /// change nothing on the development set.
+    /// its motors off turns by less; a hand holding it still turns by more. On the development
+    /// set half of it gives a BROAD mean of 1.70° (inclination 0.763°), twice it 1.74° (0.774°):
+    /// the stricter detector gains a little by declaring rest less often, but a body must still be
+    /// found at rest on a table whose gyro reads 1 °/s of vibration.
     pub rest_gyr_std: T,
     /// Rest detector: allowed accelerometer std beyond its white noise (m/s²). Default 0.2 (VQF:
     /// 0.5 m/s² from its low-pass): a body set down is still within that; a hand's tremor is
@@ -202,14 +209,15 @@ pub struct Params<T> {
     pub rest_acc_std: T,
     /// Rest detector: largest bias-corrected mean rate at rest (rad/s). Default 0.035 (2 °/s,
     /// twice [`Params::gyr_bias_init_std`]: a bias not yet learned must not keep the body from
-    /// rest, a slow turn must). Half and twice it move BROAD's mean by at most 0.002°.
+    /// rest, a slow turn must). Half and twice it change nothing on the development set.
     pub rest_rate_max: T,
     /// Std of the true rate allowed at rest, added to the gyro noise of the
     /// zero-rate pseudo-measurement (rad/s). Default 0.002 (0.11 °/s: a building's or a
     /// table's sway is far less; the margin is for the rate a body turns at below the
-    /// detector's thresholds). The pseudo-measurement's noise is dominated by
-    /// [`Params::gyr_noise_density`]`²/dt` (0.05 rad/s per sample at 100 Hz), so half and twice
-    /// it change nothing on the development set.
+    /// detector's thresholds). For a good gyro at rest it is most of the pseudo-measurement's
+    /// noise (BROAD's white noise is 0.1 °/s per sample at 286 Hz, 0.06 °/s per fused sample).
+    /// On the development set half of it gives a BROAD mean of 1.72°, twice it 1.71° (the
+    /// default 1.71°; 16 0.69° in all three).
     pub rest_rate_std: T,
     /// Shortest interval between two fusions (s): the samples of a faster IMU are down-sampled
     /// to it (module docs, "Fusion rate"); 0 fuses every sample. Default 0.01 (100 Hz, the
@@ -286,12 +294,8 @@ pub(super) struct Coefficients<T> {
     pub(super) cos_dip_gate: T,
     /// rest_gyr_std² ((rad/s)²)
     pub(super) rest_gyr_var: T,
-    /// 6 σ_g² ((rad/s)²/Hz): twice the 3-axis white-noise variance, times dt
-    pub(super) rest_gyr_noise: T,
     /// rest_acc_std² ((m/s²)²)
     pub(super) rest_acc_var: T,
-    /// 6 σ_a² ((m/s²)²/Hz)
-    pub(super) rest_acc_noise: T,
     /// rest_rate_max² ((rad/s)²)
     pub(super) rest_rate_max2: T,
     /// rest_rate_std² ((rad/s)²)
@@ -311,8 +315,6 @@ impl<T: Float> Coefficients<T> {
             mag_psd: p.mag_noise_density * p.mag_noise_density,
             compass_psd: p.compass_noise_density * p.compass_noise_density,
             cos_dip_gate: p.mag_dip_gate.cos(),
-            rest_gyr_noise: c::<T>(6.0) * p.gyr_noise_density * p.gyr_noise_density,
-            rest_acc_noise: c::<T>(6.0) * p.acc_noise_density * p.acc_noise_density,
             rest_gyr_var: p.rest_gyr_std * p.rest_gyr_std,
             rest_acc_var: p.rest_acc_std * p.rest_acc_std,
             rest_rate_max2: p.rest_rate_max * p.rest_rate_max,
@@ -344,14 +346,8 @@ pub(super) struct DtCache<T> {
     pub(super) mag_r: T,
     /// the delay estimate's high-pass smoothing factor `dt/(MAG_DELAY_HIGHPASS_TIME + dt)`
     pub(super) mag_delay_alpha: T,
-    /// the zero-rate pseudo-measurement's noise variance `σ_g²/dt + rest_rate_std²`
-    pub(super) zero_rate_r: T,
     /// the rest detector's smoothing factor `min(1, dt/(rest_window + dt))`
     pub(super) rest_alpha: T,
-    /// the rest detector's gyro variance threshold `rest_gyr_std² + 6 σ_g²/dt`
-    pub(super) rest_gyr_th: T,
-    /// the rest detector's accelerometer variance threshold `rest_acc_std² + 6 σ_a²/dt`
-    pub(super) rest_acc_th: T,
 }
 
 impl<T: Float> DtCache<T> {
@@ -367,10 +363,7 @@ impl<T: Float> DtCache<T> {
             compass_r: T::zero(),
             mag_r: T::zero(),
             mag_delay_alpha: T::zero(),
-            zero_rate_r: T::zero(),
             rest_alpha: T::zero(),
-            rest_gyr_th: T::zero(),
-            rest_acc_th: T::zero(),
         }
     }
 
@@ -389,10 +382,7 @@ impl<T: Float> DtCache<T> {
                 compass_r: k.compass_psd / dt,
                 mag_r: k.mag_psd / dt,
                 mag_delay_alpha: dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt),
-                zero_rate_r: k.gyr_psd / dt + k.rest_rate_var,
                 rest_alpha: (dt / (p.rest_window + dt)).min(T::one()),
-                rest_gyr_th: k.rest_gyr_var + k.rest_gyr_noise / dt,
-                rest_acc_th: k.rest_acc_var + k.rest_acc_noise / dt,
             };
         }
     }
@@ -439,9 +429,7 @@ mod tests {
         close(k.compass_psd, 0.02 * 0.02, "compass density²");
         close(k.cos_dip_gate, 0.15f64.cos(), "cos dip gate");
         close(k.rest_gyr_var, 0.03 * 0.03, "rest_gyr_std²");
-        close(k.rest_gyr_noise, 6.0 * sg * sg, "6 σ_g²");
         close(k.rest_acc_var, 0.3 * 0.3, "rest_acc_std²");
-        close(k.rest_acc_noise, 6.0 * sa * sa, "6 σ_a²");
         close(k.rest_rate_max2, 0.05 * 0.05, "rest_rate_max²");
         close(k.rest_rate_var, 0.004 * 0.004, "rest_rate_std²");
         let mut d = DtCache::new();
@@ -460,18 +448,7 @@ mod tests {
                 dt / (MAG_DELAY_HIGHPASS_TIME + dt),
                 "delay high-pass",
             );
-            close(d.zero_rate_r, sg * sg / dt + 0.004 * 0.004, "σ_g²/dt + rest_rate_std²");
             close(d.rest_alpha, dt / (0.4 + dt), "dt/(rest_window + dt)");
-            close(
-                d.rest_gyr_th,
-                0.03 * 0.03 + 6.0 * sg * sg / dt,
-                "rest_gyr_std² + 6σ_g²/dt",
-            );
-            close(
-                d.rest_acc_th,
-                0.3 * 0.3 + 6.0 * sa * sa / dt,
-                "rest_acc_std² + 6σ_a²/dt",
-            );
         }
     }
 }
