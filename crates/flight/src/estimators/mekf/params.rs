@@ -23,8 +23,8 @@ pub struct Params<T> {
     /// yet seen at rest. The propagation uses the larger of it and the noise measured from
     /// successive samples (module docs, "Vibration"), and, once the body has rested, the value
     /// measured there instead of it ("Gyro noise learned at rest"); the zero-rate update uses it
-    /// until the still stretch has measured the gyro's long-run noise ("Rest"). It lies between a consumer
-    /// MEMS gyro's datasheet density (0.005–0.015 °/s/√Hz, which the filter learns at rest) and
+    /// until the still stretch has measured the gyro's long-run noise ("Rest"). It lies between
+    /// a consumer MEMS gyro's datasheet density (0.005–0.015 °/s/√Hz, which the filter learns at rest) and
     /// the paper's vibrating prototype (0.50 °/s/√Hz from its 0.25 (°/s)²/Hz, which the
     /// successive samples measure in flight): a gyro of unknown noise is trusted as a vehicle's,
     /// not as a bench part's. It is also the synthetic sequence's noise, whose gyro never rests.
@@ -43,10 +43,9 @@ pub struct Params<T> {
     /// drift. VQF (Laidig & Seel 2023) lets its bias uncertainty grow by 0.1 °/s in 100 s during
     /// motion (`biasSigmaMotion`, `biasForgettingTime`), a random walk of 1.7e-4: the same
     /// order. On the development set half of it gives a BROAD mean of 1.67° (inclination 0.768°
-    /// against 0.767°; 16 0.67° against 0.69°), twice it 1.75°: BROAD's IMU, powered long before
-    /// each trial and in a lab, is warmer and steadier than a vehicle's after take-off, and the
-    /// default stays the vehicle's. (No other parameter at half or twice moves the mean as
-    /// much.)
+    /// against 0.767°; 16 0.67° against 0.69°), twice it 1.75°. BROAD's trials last minutes, in a
+    /// lab, with no motors to warm the IMU; the default stays the vehicle's. (No other parameter
+    /// at half or twice moves the mean as much.)
     pub gyr_bias_random_walk: T,
     /// Initial gyro-bias std per axis (rad/s). Default 0.0175 (1 °/s, docs/vehicle.md: a consumer
     /// MEMS gyro's turn-on bias after its factory trim is of that order; VQF assumes 0.5 °/s). It
