@@ -267,6 +267,7 @@ fn recording_of(samples: Vec<ImuSample<f64>>, has_mag: bool) -> Recording {
         has_mag,
         has_pwm: false,
         reference_kind: ReferenceKind::None,
+        reference_std: 0.0,
         notes: Vec::new(),
     }
 }

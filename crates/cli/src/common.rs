@@ -232,6 +232,10 @@ impl FilterArgs {
 /// The largest `--reference-shift-ms` (ms): a second is far beyond any clock offset a dataset leaves.
 pub const MAX_REFERENCE_SHIFT_MS: f64 = 1000.0;
 
+/// The largest `--reference-std-deg` (deg): a reference worse than that is no reference for an
+/// attitude filter's consistency.
+pub const MAX_REFERENCE_STD_DEG: f64 = 10.0;
+
 /// How to read the inputs: `--format`, `--frame`, the MCAP topics and `--reference-shift-ms`, shared
 /// by estimate, evaluate and tune.
 #[derive(clap::Args, Clone, Debug, Default)]
@@ -256,24 +260,42 @@ pub struct ReadArgs {
     /// longer the dataset's own (a note says so). Default 0: the reference as recorded.
     #[arg(long, value_name = "MS", default_value_t = 0.0, allow_negative_numbers = true)]
     pub reference_shift_ms: f64,
+    /// The reference's own error (std of an isotropic rotation error, deg), which the attitude
+    /// NEES and σ coverage then allow for (`P` plus the reference's covariance); the RMSE does not
+    /// change. Default 0: the reference taken as exact.
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_negative_numbers = true)]
+    pub reference_std_deg: f64,
 }
 
 impl ReadArgs {
-    /// Read one recording with these options, and shift its reference by
-    /// `--reference-shift-ms` (with a note).
+    /// Read one recording with these options, shift its reference by `--reference-shift-ms` and
+    /// give it `--reference-std-deg` (each with a note).
     pub fn load(&self, path: &Path) -> Result<Recording> {
         let mut rec = hoverlab_replay::io::load(path, self.options())?;
-        self.shift_reference(&mut rec)?;
+        self.apply_to_reference(&mut rec)?;
         Ok(rec)
     }
 
-    /// Apply `--reference-shift-ms` to a recording read with [`ReadArgs::options`].
-    pub fn shift_reference(&self, rec: &mut Recording) -> Result<()> {
+    /// Apply `--reference-shift-ms` and `--reference-std-deg` to a recording read with
+    /// [`ReadArgs::options`]; a value out of range is an error that names the option, and leaves
+    /// the recording as it was.
+    pub fn apply_to_reference(&self, rec: &mut Recording) -> Result<()> {
         let ms = self.reference_shift_ms;
         anyhow::ensure!(
             ms.is_finite() && ms.abs() <= MAX_REFERENCE_SHIFT_MS,
             "--reference-shift-ms must be a number of ms within ±{MAX_REFERENCE_SHIFT_MS}, got {ms}"
         );
+        let std_deg = self.reference_std_deg;
+        anyhow::ensure!(
+            std_deg.is_finite() && (0.0..=MAX_REFERENCE_STD_DEG).contains(&std_deg),
+            "--reference-std-deg must be a number of degrees from 0 to {MAX_REFERENCE_STD_DEG}, got {std_deg}"
+        );
+        if std_deg != 0.0 && rec.reference_kind != ReferenceKind::None {
+            rec.reference_std = std_deg.to_radians();
+            rec.notes.push(format!(
+                "the NEES and σ coverage allow for a reference error of {std_deg}° (std of an isotropic rotation; --reference-std-deg): the filter's covariance plus the reference's"
+            ));
+        }
         if ms != 0.0 && rec.reference_kind != ReferenceKind::None {
             let before = rec.len() - rec.reference_nan();
             rec.reference = reference_at(rec, ms * 1e-3);

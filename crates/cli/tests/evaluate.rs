@@ -177,3 +177,38 @@ fn the_reference_clock_offset_is_measured_and_can_be_taken_out() {
         assert!(r.stderr.contains("--reference-shift-ms"), "{bad}: {}", r.stderr);
     }
 }
+
+/// `--reference-std-deg` reaches the consistency figures (the reference's error added to the
+/// filter's covariance, so the NEES falls; the JSON says how much was allowed for, a note says
+/// so) and leaves the RMSE as it was; a negative, too large or non-numeric value is refused naming
+/// the option.
+#[test]
+fn the_reference_error_the_user_states_enters_the_nees_and_not_the_rmse() {
+    let path = data(BROAD_EXCERPT);
+    let path = path.to_str().unwrap();
+    let run = |extra: &[&str]| {
+        let r = hoverlab(&[&["evaluate", path, "--filter", "mekf", "--json"], extra].concat());
+        assert!(r.ok(), "{}", r.stderr);
+        r.json()["recordings"][0].clone()
+    };
+    let (exact, noisy) = (run(&[]), run(&["--reference-std-deg", "0.5"]));
+    let (fe, fn_) = (&exact["filters"][0], &noisy["filters"][0]);
+    assert_eq!(fe["rmse_deg"], fn_["rmse_deg"]);
+    let nees = |f: &serde_json::Value| f["consistency"]["mean_nees"].as_f64().unwrap();
+    assert!(nees(fn_) < nees(fe), "{} vs {}", nees(fn_), nees(fe));
+    assert_eq!(fe["consistency"]["reference_std_deg"].as_f64(), Some(0.0));
+    assert_eq!(fn_["consistency"]["reference_std_deg"].as_f64(), Some(0.5));
+    let noted = |rec: &serde_json::Value| {
+        rec["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("--reference-std-deg"))
+    };
+    assert!(noted(&noisy) && !noted(&exact));
+    for bad in ["-0.1", "11", "nan"] {
+        let r = hoverlab(&["evaluate", path, "--filter", "mekf", "--reference-std-deg", bad]);
+        assert!(!r.ok(), "{bad}");
+        assert!(r.stderr.contains("--reference-std-deg"), "{bad}: {}", r.stderr);
+    }
+}

@@ -154,14 +154,7 @@ fn the_readme_clock_offset_figures_are_what_evaluate_measures_on_the_14_trials()
         let (lo, rest) = rest.split_once('–').unwrap();
         (lo.parse::<f64>().unwrap(), after(rest, ""))
     };
-    let broad = shared_data().join("broad");
-    let run = |extra: &[&str]| {
-        let mut args = vec!["evaluate", broad.to_str().unwrap(), "--filter", "mekf", "--json"];
-        args.extend_from_slice(extra);
-        let r = hoverlab(&args);
-        assert!(r.ok(), "{}", r.stderr);
-        r.json()
-    };
+    let run = evaluate_broad_mekf;
     let j = run(&[]);
     let recs = j["recordings"].as_array().unwrap();
     assert_eq!(recs.len(), 14);
@@ -250,4 +243,102 @@ fn the_readme_tune_example_on_the_14_trials() {
     let beta = j["params"]["beta"].as_f64().unwrap();
     assert!((after(&md, "(β ") - beta).abs() <= 0.001_001, "β {beta}");
     assert_eq!(after(&md, "(β 0.107, ") as u64, j["evaluations"].as_u64().unwrap());
+}
+
+/// `hoverlab evaluate` of `mekf` on BROAD's 14 trials with `extra` options, its JSON.
+fn evaluate_broad_mekf(extra: &[&str]) -> Value {
+    let broad = shared_data().join("broad");
+    let mut args = vec!["evaluate", broad.to_str().unwrap(), "--filter", "mekf", "--json"];
+    args.extend_from_slice(extra);
+    let r = hoverlab(&args);
+    assert!(r.ok(), "{}", r.stderr);
+    r.json()
+}
+
+/// The first `k` numbers of the README after `key` (decimals; anything else between them skipped).
+fn numbers_after(md: &str, key: &str, k: usize) -> Vec<f64> {
+    let rest = &md[md.find(key).unwrap_or_else(|| panic!("README has no {key:?}")) + key.len()..];
+    let mut out = Vec::new();
+    let mut cur = String::new();
+    for ch in rest.chars() {
+        if ch.is_ascii_digit() || (ch == '.' && !cur.is_empty()) {
+            cur.push(ch);
+        } else if !cur.is_empty() {
+            out.push(cur.trim_end_matches('.').parse().unwrap());
+            cur.clear();
+            if out.len() == k {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The README's consistency figures on BROAD's 14 trials: `mekf`'s mean NEES over the trials, its
+/// smallest and largest trial and the mean fraction within 1σ, against the reference as recorded,
+/// allowing it 0.5° of error (`--reference-std-deg 0.5`), and with the 2.5 ms clock taken out too;
+/// and the trials whose NEES exceeds 6.75 at 0.5°, which the README names by heading error.
+#[test]
+#[ignore = "needs ../shared/data (run by .ci/real-data)"]
+fn the_readme_broad_consistency_figures_are_what_evaluate_gives() {
+    let md = readme().split_whitespace().collect::<Vec<_>>().join(" ");
+    let run = |extra: &[&str]| {
+        let recs = evaluate_broad_mekf(extra)["recordings"].as_array().unwrap().clone();
+        assert_eq!(recs.len(), 14);
+        recs
+    };
+    let cases: [(&str, &[&str]); 3] = [
+        ("scored against it as recorded, `mekf`'s mean attitude NEES is ", &[]),
+        (
+            "(`--reference-std-deg 0.5`, issue 11's figure for BROAD's optical reference), the mean NEES is ",
+            &["--reference-std-deg", "0.5"],
+        ),
+        (
+            "with the 2.5 ms clock taken out as well, ",
+            &["--reference-std-deg", "0.5", "--reference-shift-ms", "-2.5"],
+        ),
+    ];
+    for (key, extra) in cases {
+        let recs = run(extra);
+        let c: Vec<&Value> = recs.iter().map(|r| &r["filters"][0]["consistency"]).collect();
+        let nees: Vec<f64> = c.iter().map(|c| c["mean_nees"].as_f64().unwrap()).collect();
+        let mean = nees.iter().sum::<f64>() / 14.0;
+        let lo = nees.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = nees.iter().copied().fold(0.0, f64::max);
+        let within = c.iter().map(|c| c["within_1sigma"].as_f64().unwrap()).sum::<f64>() / 14.0 * 100.0;
+        let shown = numbers_after(&md, key, 4);
+        // one decimal: within a unit of it; the percentage to the unit
+        for (k, (what, got)) in [("mean", mean), ("smallest", lo), ("largest", hi)]
+            .into_iter()
+            .enumerate()
+        {
+            assert!(
+                (shown[k] - got).abs() <= 0.1001,
+                "{key}: {what} NEES README {}, measured {got:.3}",
+                shown[k]
+            );
+        }
+        assert!(
+            (shown[3] - within).abs() <= 1.0001,
+            "{key}: within 1σ README {} %, measured {within:.2} %",
+            shown[3]
+        );
+        if extra.len() == 2 {
+            let over: Vec<String> = recs
+                .iter()
+                .zip(&nees)
+                .filter(|(_, n)| **n > 6.75)
+                .map(|(r, _)| {
+                    let name = r["input"].as_str().unwrap();
+                    name.rsplit('/').next().unwrap()[..2].to_string()
+                })
+                .collect();
+            assert_eq!(
+                over.join(", "),
+                "03, 08, 10, 15, 26, 28, 30",
+                "trials over NEES 6.75 at 0.5°"
+            );
+            assert!(md.contains("(03, 08, 10, 15, 26, 28, 30: NEES 7.2–12.4)"));
+        }
+    }
 }

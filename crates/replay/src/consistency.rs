@@ -17,6 +17,17 @@
 //! error is inside the kσ-equivalent ellipsoid of `P`, and a consistent filter has about 68.3 %,
 //! 95.4 %, 99.7 % of its samples within 1σ, 2σ, 3σ. (One test on the whole 3-D error, not per axis.)
 //!
+//! **A reference with an error of its own.** A reference attitude is a measurement too: motion
+//! capture's markers, a calibration between its body and the IMU's. With its error an isotropic
+//! body-frame rotation `ε ~ N(0, σ_r² I)` independent of the estimate's (`q_ref = q_true ⊗
+//! Exp(ε)`), the error seen against it is, to first order, the estimate's own plus `ε` in the body
+//! rotation parametrization, and plus `T(Φ_ref) ε` in the Euler one (`T` the Euler kinematics of
+//! paper eq. (6), [`euler_kinematics`], at the reference's roll and pitch). So the NEES against it
+//! takes `P + σ_r² I` or `P + σ_r² T Tᵀ` ([`reference_covariance`]); `σ_r` is
+//! [`Recording::reference_std`](crate::Recording::reference_std), 0 (exact) unless the user states it
+//! (`--reference-std-deg`). Without it a consistent filter scored against a reference as good as
+//! itself shows a NEES of twice its due.
+//!
 //! **Unusable covariance.** A sample whose `P` has a non-finite entry or is not positive definite
 //! (Cholesky fails: singular or indefinite) has no NEES: it is left out of the mean and of the
 //! coverage and counted in [`Consistency::unusable_covariance_samples`]. When no scored sample has
@@ -36,7 +47,7 @@
 //! ```
 
 use hoverlab_flight::AttitudeCovariance;
-use hoverlab_flight::attitude::{euler_from_quaternion, wrap_pi};
+use hoverlab_flight::attitude::{euler_from_quaternion, euler_kinematics, wrap_pi};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
@@ -89,9 +100,48 @@ pub fn nees_of(p: &Matrix3<f64>, delta: &Vector3<f64>) -> Option<f64> {
     e.is_finite().then_some(e)
 }
 
-/// The NEES of one sample (module documentation); `None` when `P` is unusable.
+/// The NEES of one sample against an exact reference (module documentation); `None` when `P` is
+/// unusable.
 pub fn nees(cov: &AttitudeCovariance<f64>, q_est: &UnitQuaternion<f64>, q_ref: &UnitQuaternion<f64>) -> Option<f64> {
     nees_of(cov.matrix(), &true_error(cov, q_est, q_ref))
+}
+
+/// The covariance of the reference's own error `ε ~ N(0, σ_r² I)` (body rotation, `σ_r =
+/// reference_std` rad) in the parametrization of `cov` (module documentation, "A reference with an
+/// error of its own"): `σ_r² I`, or `σ_r² T Tᵀ` with `T` the Euler kinematics at `q_ref`'s roll and
+/// pitch (its `cos θ` clamped near ±90° as [`euler_kinematics`] does).
+pub fn reference_covariance(
+    cov: &AttitudeCovariance<f64>,
+    q_ref: &UnitQuaternion<f64>,
+    reference_std: f64,
+) -> Matrix3<f64> {
+    let var = reference_std * reference_std;
+    match cov {
+        AttitudeCovariance::BodyRotation(_) => Matrix3::identity() * var,
+        AttitudeCovariance::EulerZyx(_) => {
+            let e = euler_from_quaternion(q_ref);
+            let (t, _) = euler_kinematics(e.roll, e.pitch);
+            t * t.transpose() * var
+        }
+    }
+}
+
+/// The NEES of one sample against a reference with an error of std `reference_std` (rad) of its
+/// own: `δᵀ (P + C_ref)⁻¹ δ` with `C_ref` = [`reference_covariance`] (the plain [`nees`] at 0);
+/// `None` when `P` is unusable.
+pub fn nees_against(
+    cov: &AttitudeCovariance<f64>,
+    q_est: &UnitQuaternion<f64>,
+    q_ref: &UnitQuaternion<f64>,
+    reference_std: f64,
+) -> Option<f64> {
+    if reference_std == 0.0 {
+        return nees(cov, q_est, q_ref);
+    }
+    let p = cov.matrix() + reference_covariance(cov, q_ref, reference_std);
+    // a `P` that is unusable alone stays unusable: the reference's error must not mend it
+    nees_of(cov.matrix(), &Vector3::zeros())?;
+    nees_of(&p, &true_error(cov, q_est, q_ref))
 }
 
 /// The consistency of one run over its scored samples.
@@ -111,6 +161,8 @@ pub struct Consistency {
     pub samples: usize,
     /// scored samples left out: covariance non-finite or not positive definite
     pub unusable_covariance_samples: usize,
+    /// the reference's own error (std, deg) the NEES allows for; 0: the reference taken as exact
+    pub reference_std_deg: f64,
 }
 
 /// The name of a covariance's parametrization.
@@ -122,13 +174,15 @@ pub fn parametrization(cov: &AttitudeCovariance<f64>) -> &'static str {
 }
 
 /// The consistency over the samples where `window` is true and the reference exists (and the
-/// estimate is finite) — the samples [`crate::metrics::score`] scores. `None` when no such sample
+/// estimate is finite) — the samples [`crate::metrics::score`] scores — against a reference whose
+/// own error has std `reference_std` (rad; 0: exact; [`nees_against`]). `None` when no such sample
 /// has a usable covariance.
 pub fn consistency(
     estimates: &[UnitQuaternion<f64>],
     covariance: &[AttitudeCovariance<f64>],
     reference: &[Option<UnitQuaternion<f64>>],
     window: &[bool],
+    reference_std: f64,
 ) -> Option<Consistency> {
     let mut sum = 0.0;
     let mut n = 0usize;
@@ -141,7 +195,7 @@ pub fn consistency(
             continue;
         }
         name.get_or_insert(parametrization(p));
-        match nees(p, q, r) {
+        match nees_against(p, q, r, reference_std) {
             Some(e) => {
                 sum += e;
                 n += 1;
@@ -166,6 +220,7 @@ pub fn consistency(
         within_3sigma: f(2),
         samples: n,
         unusable_covariance_samples: unusable,
+        reference_std_deg: reference_std.to_degrees(),
     })
 }
 
@@ -190,6 +245,11 @@ mod tests {
         // −q_ref is the same attitude.
         let neg = UnitQuaternion::new_unchecked(-q_ref.into_inner());
         assert_relative_eq!(nees(&p, &q_est, &neg).unwrap(), hand, epsilon = 1e-9);
+        // a reference with an error of its own (std r): each axis's variance grows by r²
+        let r = 0.015f64;
+        let with_ref: f64 = (0..3).map(|i| delta[i] * delta[i] / (s[i] * s[i] + r * r)).sum();
+        assert_relative_eq!(nees_against(&p, &q_est, &q_ref, r).unwrap(), with_ref, epsilon = 1e-9);
+        assert_eq!(nees_against(&p, &q_est, &q_ref, 0.0), nees(&p, &q_est, &q_ref));
     }
 
     #[test]
@@ -222,7 +282,8 @@ mod tests {
         let q = vec![UnitQuaternion::identity(); 2];
         let r = vec![Some(UnitQuaternion::identity()); 2];
         let p = vec![AttitudeCovariance::BodyRotation(Matrix3::zeros()); 2];
-        assert_eq!(consistency(&q, &p, &r, &[true, true]), None);
+        assert_eq!(consistency(&q, &p, &r, &[true, true], 0.0), None);
+        assert_eq!(consistency(&q, &p, &r, &[true, true], 0.01), None);
     }
 
     #[test]
@@ -241,12 +302,77 @@ mod tests {
             refs.push(Some(q * UnitQuaternion::from_scaled_axis(l * z)));
         }
         let covs = vec![AttitudeCovariance::BodyRotation(p); n];
-        let c = consistency(&qs, &covs, &refs, &vec![true; n]).unwrap();
+        let c = consistency(&qs, &covs, &refs, &vec![true; n], 0.0).unwrap();
         assert_eq!((c.samples, c.parametrization), (n, "body-rotation"));
         assert!((c.mean_nees - 3.0).abs() < 0.1, "{c:?}");
         assert!((c.within_1sigma - 0.6827).abs() < 0.015, "{c:?}");
         assert!((c.within_2sigma - 0.9545).abs() < 0.008, "{c:?}");
         assert!((c.within_3sigma - 0.9973).abs() < 0.003, "{c:?}");
+    }
+
+    #[test]
+    fn in_euler_angles_the_reference_error_goes_through_the_euler_kinematics() {
+        // At roll 0 and pitch θ, T = [[1, 0, tan θ], [0, 1, 0], [0, 0, 1/cos θ]] (paper eq. (6)):
+        // T Tᵀ by hand.
+        let th = 1.0f64;
+        let q_ref = UnitQuaternion::from_euler_angles(0.0, th, 0.4);
+        let p = AttitudeCovariance::EulerZyx(Matrix3::identity());
+        let (t, c) = (th.tan(), th.cos());
+        let hand = Matrix3::new(1.0 + t * t, 0.0, t / c, 0.0, 1.0, 0.0, t / c, 0.0, 1.0 / (c * c)) * 4e-4;
+        assert_relative_eq!(reference_covariance(&p, &q_ref, 0.02), hand, epsilon = 1e-12);
+        // level: the identity, as for the body rotation
+        let level = UnitQuaternion::from_euler_angles(0.0, 0.0, -2.0);
+        assert_relative_eq!(
+            reference_covariance(&p, &level, 0.02),
+            Matrix3::identity() * 4e-4,
+            epsilon = 1e-12
+        );
+    }
+
+    /// Errors drawn for the estimate from `P` and for the reference from `σ_r² I` (a body rotation of
+    /// the true attitude), at a pitch of 50° where the Euler kinematics is far from the identity:
+    /// against that reference the NEES is χ²₃ (mean 3) with the reference's covariance added, and
+    /// inflated without it.
+    #[test]
+    fn errors_drawn_for_estimate_and_reference_give_nees_3_only_with_the_reference_covariance() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let p = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.4, 0.5, -0.4, 2.0) * 1e-5;
+        let l = p.cholesky().unwrap().l();
+        let sr = 0.006;
+        let n = 10_000;
+        for euler in [false, true] {
+            let (mut qs, mut refs) = (Vec::new(), Vec::new());
+            for k in 0..n {
+                let z = Vector3::from_fn(|_, _| StandardNormal.sample(&mut rng));
+                let w = Vector3::from_fn(|_, _| StandardNormal.sample(&mut rng));
+                let truth = UnitQuaternion::from_euler_angles(0.35, 50f64.to_radians(), 0.001 * k as f64);
+                let q_ref = truth * UnitQuaternion::from_scaled_axis(w * sr);
+                let q_est = if euler {
+                    // the Euler error is ref − est: the estimate is the truth's angles less L z
+                    let (r, pi, y) = truth.euler_angles();
+                    let d = l * z;
+                    UnitQuaternion::from_euler_angles(r - d.x, pi - d.y, y - d.z)
+                } else {
+                    truth * UnitQuaternion::from_scaled_axis(-(l * z))
+                };
+                qs.push(q_est);
+                refs.push(Some(q_ref));
+            }
+            let covs = vec![
+                if euler {
+                    AttitudeCovariance::EulerZyx(p)
+                } else {
+                    AttitudeCovariance::BodyRotation(p)
+                };
+                n
+            ];
+            let with = consistency(&qs, &covs, &refs, &vec![true; n], sr).unwrap();
+            let without = consistency(&qs, &covs, &refs, &vec![true; n], 0.0).unwrap();
+            assert!((with.mean_nees - 3.0).abs() < 0.1, "euler {euler}: {with:?}");
+            assert!((with.within_1sigma - 0.6827).abs() < 0.015, "euler {euler}: {with:?}");
+            assert_relative_eq!(with.reference_std_deg, sr.to_degrees(), epsilon = 1e-12);
+            assert!(without.mean_nees > 4.5, "euler {euler}: {without:?}");
+        }
     }
 
     #[test]

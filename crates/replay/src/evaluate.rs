@@ -420,7 +420,7 @@ pub fn report_run(rec: &Recording, run: &FilterRun, window: &[bool]) -> FilterRe
             .trace
             .covariance
             .as_ref()
-            .and_then(|c| consistency::consistency(&run.estimates, c, &rec.reference, window)),
+            .and_then(|c| consistency::consistency(&run.estimates, c, &rec.reference, window, rec.reference_std)),
     }
 }
 

@@ -201,6 +201,7 @@ mod tests {
             has_mag: false,
             has_pwm: false,
             reference_kind: crate::io::ReferenceKind::None,
+            reference_std: 0.0,
             notes: Vec::new(),
         }
     }

@@ -66,6 +66,11 @@ pub struct Recording {
     pub has_pwm: bool,
     /// what the reference is
     pub reference_kind: ReferenceKind,
+    /// the reference's own error, as its user states it (`--reference-std-deg`): the std (rad) of
+    /// an isotropic body-frame rotation error of each reference attitude, independent of the
+    /// estimate's. [`crate::consistency`] adds its covariance to the filter's; 0 (every reader's
+    /// default) takes the reference as exact. It does not change the RMSE.
+    pub reference_std: f64,
     /// what the reader did to the data beyond unit-free relabelling (alignments, holds, …)
     pub notes: Vec<String>,
 }

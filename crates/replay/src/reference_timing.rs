@@ -322,6 +322,7 @@ mod tests {
             has_mag: false,
             has_pwm: false,
             reference_kind: ReferenceKind::GroundTruth,
+            reference_std: 0.0,
             notes: Vec::new(),
         }
     }

@@ -13,7 +13,8 @@ use std::path::PathBuf;
 
 /// The estimates of one run as CSV (body FRD to NED; errors against the reference, NaN without
 /// one), with what the filter did at each sample: `acc_rejected`, `mag_rejected`, `at_rest` (0/1),
-/// the attitude `nees` ([`hoverlab_replay::consistency`]; NaN for filters without a covariance,
+/// the attitude `nees` ([`hoverlab_replay::consistency`], allowing for the reference's own error
+/// when `--reference-std-deg` states it; NaN for filters without a covariance,
 /// without a reference, or with an unusable covariance) and `mag_hard_iron` (0/1: a hard-iron
 /// offset was taken off the magnetometer reading, `mekf`).
 pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
@@ -25,7 +26,7 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
         let f = |x: Option<f64>| x.map_or("nan".to_string(), |v| format!("{:.6}", v.to_degrees()));
         let flags = run.trace.flags.get(k).copied().unwrap_or_default();
         let nees = match (r, run.trace.covariance.as_ref().and_then(|c| c.get(k))) {
-            (Some(r), Some(p)) => consistency::nees(p, q, r),
+            (Some(r), Some(p)) => consistency::nees_against(p, q, r, rec.reference_std),
             _ => None,
         };
         let _ = writeln!(

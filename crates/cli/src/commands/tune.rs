@@ -78,7 +78,7 @@ pub fn run(args: Args) -> Result<()> {
     let paths = io::expand_inputs(&args.input.paths("tune FILES_OR_DIRS... --filter NAME [OPTIONS]")?)?.files;
     let mut recs = load_all(&paths, &args.read.options())?;
     for rec in &mut recs {
-        args.read.shift_reference(rec)?;
+        args.read.apply_to_reference(rec)?;
     }
     for rec in &recs {
         warn_unused_read_options(rec, args.skip_s, &args.read);

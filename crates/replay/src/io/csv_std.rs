@@ -217,6 +217,7 @@ pub fn parse_bytes(bytes: &[u8], frame: Frame, path: &Path) -> Result<Recording>
         has_mag: mag.is_some(),
         has_pwm: pwm.is_some(),
         reference_kind,
+        reference_std: 0.0,
         notes,
     })
 }

@@ -279,6 +279,7 @@ pub fn read_bytes(bytes: &[u8], name: &Path) -> Result<Recording> {
         has_mag,
         has_pwm: false,
         reference_kind,
+        reference_std: 0.0,
         notes,
     })
 }

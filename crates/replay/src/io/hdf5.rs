@@ -131,6 +131,7 @@ pub fn read_bytes(bytes: Vec<u8>, path: &Path, frame: Frame) -> Result<Recording
         has_mag: true,
         has_pwm: false,
         reference_kind: ReferenceKind::GroundTruth,
+        reference_std: 0.0,
         notes: note.into_iter().collect(),
     })
 }

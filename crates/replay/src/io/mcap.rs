@@ -540,6 +540,7 @@ pub fn read_bytes(bytes: &[u8], name: &Path, topics: &Topics) -> Result<Recordin
         has_mag,
         has_pwm: false,
         reference_kind: kind,
+        reference_std: 0.0,
         notes,
     })
 }

@@ -114,6 +114,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Recording> {
         has_mag: true,
         has_pwm: false,
         reference_kind: ReferenceKind::GroundTruth,
+        reference_std: 0.0,
         notes,
     })
 }

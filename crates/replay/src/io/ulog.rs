@@ -339,6 +339,7 @@ pub fn read(path: &Path) -> Result<Recording> {
             "vehicle_attitude is PX4's own on-board estimate, not ground truth: the RMSE measures agreement with PX4"
                 .into(),
         ),
+        reference_std: 0.0,
         notes,
     })
 }
