@@ -26,7 +26,8 @@
 //!     .with_mag(MagReading::Compass2 { x: 1.0, y: 0.0 });
 //! let e = est.update(&sample);
 //! // every 20 ms: x = [W, P, Q, R, Z, φ, θ, ψ] against hover at 1 m
-//! let x = SVector::<f32, 8>::from([0.0, 0.0, 0.0, 0.0, -1.0, e.euler.roll, e.euler.pitch, e.euler.yaw]);
+//! let eu = e.euler(); // the angles, from the quaternion for a quaternion filter
+//! let x = SVector::<f32, 8>::from([0.0, 0.0, 0.0, 0.0, -1.0, eu.roll, eu.pitch, eu.yaw]);
 //! let x_ref = SVector::<f32, 8>::from([0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
 //! let pwm_us: [u16; 4] = law.command_from_error(&error8(&x, &x_ref)).to_u16();
 //! assert_eq!(pwm_us, [1254, 1250, 1266, 1323]); // PWM₀ rounded to integer µs

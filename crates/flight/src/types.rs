@@ -128,8 +128,11 @@ impl Health {
 pub struct AttitudeEstimate<T: Float> {
     /// Attitude, body-to-world (NED ← FRD).
     pub q_body_to_world: UnitQuaternion<T>,
-    /// The same attitude as ZYX Euler angles (rad).
-    pub euler: Euler<T>,
+    /// The ZYX Euler angles (rad) of the filters that carry them (`ekf`, `ekf-bias`,
+    /// `linear-kf`: their states; `dcm`: read off its matrix), exactly as the filter holds them;
+    /// `None` for the quaternion filters, whose angles [`AttitudeEstimate::euler`] computes from the
+    /// quaternion when asked, so that an update does not pay for angles nobody reads.
+    pub euler_states: Option<Euler<T>>,
     /// Estimated gyro bias (rad/s, body), for filters that estimate it.
     pub gyro_bias: Option<Vector3<T>>,
     /// 1-σ of the attitude error (rad) from the filter's covariance, for Kalman
@@ -142,6 +145,16 @@ pub struct AttitudeEstimate<T: Float> {
     pub heading_observable: bool,
     /// What happened in this update.
     pub flags: EstimateFlags,
+}
+
+impl<T: Float> AttitudeEstimate<T> {
+    /// The attitude as ZYX Euler angles (rad, the paper's eq. (6) convention): the filter's own
+    /// ([`AttitudeEstimate::euler_states`]) when it carries them, else from the quaternion
+    /// ([`crate::attitude::euler_zyx`], within an ulp of the exact angles).
+    pub fn euler(&self) -> Euler<T> {
+        self.euler_states
+            .unwrap_or_else(|| crate::attitude::euler_zyx(&self.q_body_to_world))
+    }
 }
 
 /// The covariance of an estimator's attitude error (rad²), in the parametrization of the error
@@ -174,4 +187,43 @@ pub fn usable_gyro_step<T: Float>(sample: &ImuSample<T>) -> bool {
 /// A reading is usable when every component is finite and it is not (near) zero.
 pub fn usable_vector<T: Float>(v: &Vector3<T>) -> bool {
     v.iter().all(|x| x.is_finite()) && v.norm_squared() > c::<T>(1e-20)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::euler_from_quaternion;
+
+    fn estimate(q: UnitQuaternion<f64>, euler_states: Option<Euler<f64>>) -> AttitudeEstimate<f64> {
+        AttitudeEstimate {
+            q_body_to_world: q,
+            euler_states,
+            gyro_bias: None,
+            attitude_std: None,
+            rates_body: None,
+            heading_observable: true,
+            flags: EstimateFlags::default(),
+        }
+    }
+
+    /// A quaternion filter's angles come from its quaternion (nalgebra's exact conversion as the
+    /// witness, at attitudes across the range, both signs of pitch near ±90°); an Euler filter's
+    /// are its own, unchanged, even where they differ from the quaternion's (a yaw beyond π).
+    #[test]
+    fn euler_is_the_quaternion_s_or_the_filter_s_own() {
+        for (r, p, y) in [(0.1, -0.2, 3.0), (-2.9, 1.5, -0.7), (3.1, -1.55, 1.0), (0.0, 0.0, 0.0)] {
+            let q = UnitQuaternion::from_euler_angles(r, p, y);
+            let (want, got) = (euler_from_quaternion(&q), estimate(q, None).euler());
+            for (a, b) in [(got.roll, want.roll), (got.pitch, want.pitch), (got.yaw, want.yaw)] {
+                assert!((a - b).abs() < 1e-12, "({r}, {p}, {y}): {got:?} vs {want:?}");
+            }
+        }
+        let own = Euler {
+            roll: 0.1,
+            pitch: 0.2,
+            yaw: 4.0,
+        };
+        let q = UnitQuaternion::from_euler_angles(own.roll, own.pitch, own.yaw);
+        assert_eq!(estimate(q, Some(own)).euler(), own);
+    }
 }

@@ -5,10 +5,10 @@
 //! O(H²·f''') ≈ 1e-12 and its rounding error O(ε/H) ≈ 1e-10, so agreement to
 //! 1e-7 is a tight test of the derivation, not of the arithmetic.
 
-use hoverlab_flight::attitude::{euler_from_quaternion, quaternion_from_euler};
+use hoverlab_flight::attitude::{euler_from_quaternion, euler_zyx, quaternion_from_euler};
 use hoverlab_flight::estimators::mekf::{
-    acc_jacobian, acc_model, atan2_near_zero, compass_angle, compass_jacobian, error_transition, euler_zyx,
-    exp_rotation, mag_heading, mag_heading_jacobian, specific_force_direction, tangent_basis,
+    acc_jacobian, acc_model, atan2_near_zero, compass_angle, compass_jacobian, error_transition, exp_rotation,
+    mag_heading, mag_heading_jacobian, specific_force_direction, tangent_basis,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;

@@ -43,7 +43,9 @@ fn all_filters_and_mekf() -> Vec<Box<dyn AttitudeEstimator<f64>>> {
 fn finite(e: &AttitudeEstimate<f64>) -> bool {
     let q = e.q_body_to_world.coords;
     q.iter().all(|v| v.is_finite())
-        && [e.euler.roll, e.euler.pitch, e.euler.yaw].iter().all(|v| v.is_finite())
+        && [e.euler().roll, e.euler().pitch, e.euler().yaw]
+            .iter()
+            .all(|v| v.is_finite())
         && e.attitude_std.is_none_or(|s| s.iter().all(|v| v.is_finite()))
         && e.gyro_bias.is_none_or(|b| b.iter().all(|v| v.is_finite()))
 }
@@ -199,9 +201,9 @@ fn ekf_through_pitch_90_deg_clamps_flags_and_stays_finite() {
                 let e = f.update(s);
                 assert!(finite(&e), "{name}, {label}: non-finite estimate at step {k}: {e:?}");
                 assert!(
-                    e.euler.pitch.abs() <= std::f64::consts::FRAC_PI_2 + 1e-12,
+                    e.euler().pitch.abs() <= std::f64::consts::FRAC_PI_2 + 1e-12,
                     "{name}: θ {}",
-                    e.euler.pitch
+                    e.euler().pitch
                 );
                 if e.flags.gimbal_clamped {
                     flagged += 1;
@@ -314,8 +316,8 @@ fn linear_kf_heading_saturates_near_57_deg_while_the_ekf_follows() {
     let mut ekf = Ekf::<f64>::paper();
     let (mut max_kf, mut max_truth, mut last_ekf) = (f64::MIN, f64::MIN, 0.0);
     for (s, psi) in heading_ramp() {
-        max_kf = max_kf.max(kf.update(&s).euler.yaw.to_degrees());
-        last_ekf = ekf.update(&s).euler.yaw.to_degrees();
+        max_kf = max_kf.max(kf.update(&s).euler().yaw.to_degrees());
+        last_ekf = ekf.update(&s).euler().yaw.to_degrees();
         max_truth = max_truth.max(psi.to_degrees());
     }
     println!("truth reaches {max_truth:.1}°, linear KF at most {max_kf:.2}°, EKF ends at {last_ekf:.2}°");

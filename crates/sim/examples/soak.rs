@@ -98,12 +98,8 @@ fn soak(hours: f64) -> Result<(), String> {
         if i % n_control == 0 {
             let e = mekf.estimate();
             let rates = gyr - e.gyro_bias.unwrap_or(bias0);
-            let x8 = state8_of(
-                w,
-                [rates.x, rates.y, rates.z],
-                -height,
-                [e.euler.roll, e.euler.pitch, e.euler.yaw],
-            );
+            let eu = e.euler();
+            let x8 = state8_of(w, [rates.x, rates.y, rates.z], -height, [eu.roll, eu.pitch, eu.yaw]);
             pwm = designed.dlqr8_command(&x8, &x_ref, &mut mem);
         }
         plant.step(&pwm, dt);

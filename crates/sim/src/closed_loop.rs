@@ -566,11 +566,12 @@ impl<'a> Loop<'a> {
             .last_reading
             .as_ref()
             .map_or(Vector3::zeros(), |s| s.gyr_body - bias);
+        let eu = est.euler();
         state8_of(
             self.est_w,
             [rates.x, rates.y, rates.z],
             -self.est_height,
-            [est.euler.roll, est.euler.pitch, est.euler.yaw],
+            [eu.roll, eu.pitch, eu.yaw],
         )
     }
 
@@ -657,7 +658,8 @@ impl<'a> Loop<'a> {
         let mut out = Vec::with_capacity(self.filters.len());
         for (f, tr) in self.filters.iter_mut().zip(self.traces.iter_mut()) {
             let e = f.update(&sample);
-            let est = [e.euler.roll, e.euler.pitch, e.euler.yaw];
+            let eu = e.euler();
+            let est = [eu.roll, eu.pitch, eu.yaw];
             for k in 0..3 {
                 tr.error[k].push(wrap_pi(est[k] - tru[k]));
                 tr.estimate[k].push(est[k]);

@@ -228,7 +228,8 @@ pub fn held_still(
     for _ in 0..n {
         let s = sample_held(&mut sensors, &plant);
         let e = f.update(&ImuSample::new(dt, s.gyr_body, s.acc_body).with_mag(s.mag));
-        let est = [e.euler.roll, e.euler.pitch, e.euler.yaw];
+        let eu = e.euler();
+        let est = [eu.roll, eu.pitch, eu.yaw];
         for k in 0..3 {
             err[k].push(wrap_pi(est[k] - truth[k]));
         }

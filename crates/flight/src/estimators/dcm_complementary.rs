@@ -49,7 +49,7 @@
 //! let s = ImuSample::new(0.01, Vector3::zeros(), Vector3::new(0.0, 0.0, -9.81))
 //!     .with_mag(MagReading::Compass2 { x: 0.0, y: -1.0 });
 //! for _ in 0..1000 { f.update(&s); }
-//! assert!((f.estimate().euler.yaw.to_degrees() - 90.0).abs() < 0.01);
+//! assert!((f.estimate().euler().yaw.to_degrees() - 90.0).abs() < 0.01);
 //! ```
 
 use crate::attitude::{quaternion_from_euler, wrap_pi};
@@ -246,7 +246,7 @@ impl<T: Float> AttitudeEstimator<T> for DcmComplementary<T> {
         let euler = self.output_euler();
         AttitudeEstimate {
             q_body_to_world: quaternion_from_euler(&euler),
-            euler,
+            euler_states: Some(euler),
             gyro_bias: None,
             attitude_std: None,
             rates_body: None,

@@ -76,7 +76,7 @@
 //!     .with_mag(MagReading::Compass2 { x: 1.0, y: 0.0 });
 //! for _ in 0..100 { ekf.update(&s); }
 //! let e = ekf.estimate();
-//! assert!(e.euler.roll.abs() < 1e-9 && e.euler.pitch.abs() < 1e-9 && e.euler.yaw.abs() < 1e-9);
+//! assert!(e.euler().roll.abs() < 1e-9 && e.euler().pitch.abs() < 1e-9 && e.euler().yaw.abs() < 1e-9);
 //! assert!(e.heading_observable);
 //! ```
 
@@ -516,7 +516,7 @@ impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for EkfFilter<T, BIAS> {
         let std = Vector3::new(p[(0, 0)], p[(1, 1)], p[(2, 2)]).map(|v| v.max(T::zero()).sqrt());
         AttitudeEstimate {
             q_body_to_world: quaternion_from_euler(&euler),
-            euler,
+            euler_states: Some(euler),
             gyro_bias: if BIAS {
                 Some(x.fixed_rows::<3>(idx::BIAS_X).into_owned())
             } else {

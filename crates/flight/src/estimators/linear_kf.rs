@@ -412,7 +412,7 @@ impl<T: Float> AttitudeEstimator<T> for LinearKf<T> {
         let std = Vector3::new(p[(3, 3)], p[(4, 4)], p[(5, 5)]).map(|v| v.max(T::zero()).sqrt());
         AttitudeEstimate {
             q_body_to_world: quaternion_from_euler(&euler),
-            euler,
+            euler_states: Some(euler),
             gyro_bias: None,
             attitude_std: Some(std),
             rates_body: Some(Vector3::new(x[idx::P], x[idx::Q], x[idx::R])),

@@ -45,7 +45,6 @@
 
 use super::AttitudeEstimator;
 use super::common::{Screened, screen};
-use crate::attitude::euler_zyx;
 use crate::calibration::{attitude_from_acc_mag, compass_north_body};
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c};
 use nalgebra::{Matrix3x4, Quaternion, UnitQuaternion, Vector3, Vector4};
@@ -112,7 +111,7 @@ impl<T: Float> Madgwick<T> {
         let st = &self.state;
         AttitudeEstimate {
             q_body_to_world: st.q,
-            euler: euler_zyx(&st.q),
+            euler_states: None,
             gyro_bias: None,
             attitude_std: None,
             rates_body: None,

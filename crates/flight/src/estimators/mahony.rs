@@ -41,7 +41,6 @@
 use super::AttitudeEstimator;
 pub use super::common::mag_valid;
 use super::common::{Screened, screen};
-use crate::attitude::euler_zyx;
 use crate::calibration::attitude_from_acc_mag;
 pub use crate::calibration::compass_north_body;
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, MagReading, c};
@@ -125,7 +124,7 @@ impl<T: Float> Mahony<T> {
         let st = &self.state;
         AttitudeEstimate {
             q_body_to_world: st.q,
-            euler: euler_zyx(&st.q),
+            euler_states: None,
             gyro_bias: Some(st.bias),
             attitude_std: None,
             rates_body: None,

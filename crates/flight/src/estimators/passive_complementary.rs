@@ -57,7 +57,6 @@
 //! assert!(f.estimate().q_body_to_world.angle() < 1e-9);
 //! ```
 
-use crate::attitude::euler_from_quaternion;
 use crate::calibration::{MagUnusable, down_from_acc, horizontal_north_body};
 use crate::estimators::{AttitudeEstimator, FilterKind};
 use crate::types::{AttitudeEstimate, EstimateFlags, Float, Health, ImuSample, c, usable_gyro_step};
@@ -214,7 +213,7 @@ impl<T: Float, const BIAS: bool> AttitudeEstimator<T> for PassiveComplementaryFi
         let st = &self.state;
         AttitudeEstimate {
             q_body_to_world: st.q_body_to_world,
-            euler: euler_from_quaternion(&st.q_body_to_world),
+            euler_states: None,
             gyro_bias: if BIAS { Some(st.gyro_bias) } else { None },
             attitude_std: None,
             rates_body: None,

@@ -297,7 +297,6 @@ pub use magnetometer::{
     ATAN_SERIES_MAX, COMPASS_HORIZONTAL_MIN, MAG_CURRENT_TIME, MAG_HORIZONTAL_MIN, MAG_LEARN_NIS_MAX, MAG_NEW_MIN_RATE,
     atan2_near_zero, compass_angle, compass_jacobian, mag_heading, mag_heading_jacobian,
 };
-pub use output::euler_zyx;
 use output::inv_norm_near_one;
 pub use params::Params;
 use params::{Coefficients, DtCache};
@@ -517,7 +516,7 @@ impl<T: Float> Mekf<T> {
             && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
         AttitudeEstimate {
             q_body_to_world: q,
-            euler: euler_zyx(&q),
+            euler_states: None,
             gyro_bias: Some(st.bias),
             attitude_std: Some(Vector3::new(
                 p[(ATT, ATT)].sqrt(),

@@ -1,10 +1,8 @@
-//! The filter's output: ZYX Euler angles from the quaternion (the paper's eq. (6) convention)
-//! and the quaternion's renormalization.
+//! The filter's output: the quaternion's renormalization. Its ZYX Euler angles (the paper's
+//! eq. (6) convention) are not computed by the update; [`AttitudeEstimate::euler`] computes them
+//! from the quaternion when asked ([`crate::attitude::euler_zyx`]).
 
 use super::*;
-
-/// ZYX Euler angles from the quaternion: the one implementation, in [`crate::attitude`].
-pub use crate::attitude::euler_zyx;
 
 /// `1/√n` for the squared norm `n` of a quaternion that is unit but for rounding (a
 /// product of unit quaternions: `n = 1 + ε`, `|ε|` a few ulps). There it is one Newton
