@@ -338,7 +338,13 @@ fn the_readme_broad_consistency_figures_are_what_evaluate_gives() {
                 "03, 08, 10, 15, 26, 28, 30",
                 "trials over NEES 6.75 at 0.5°"
             );
-            assert!(md.contains("(03, 08, 10, 15, 26, 28, 30: NEES 7.2–12.4)"));
+            let over_nees: Vec<f64> = nees.iter().copied().filter(|n| *n > 6.75).collect();
+            let (lo, hi) = (
+                over_nees.iter().copied().fold(f64::INFINITY, f64::min),
+                over_nees.iter().copied().fold(0.0, f64::max),
+            );
+            let text = format!("(03, 08, 10, 15, 26, 28, 30: NEES {lo:.1}–{hi:.1})");
+            assert!(md.contains(&text), "the README should say {text}");
         }
     }
 }

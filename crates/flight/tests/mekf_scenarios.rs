@@ -817,3 +817,93 @@ fn a_body_without_a_magnet_gets_no_hard_iron_correction() {
     assert_eq!(corrected_s, 0.0, "an offset {b:?} was corrected");
     assert!(b.norm() < 0.03, "estimate {b:?} of a zero offset");
 }
+
+/// Rest `seconds` while the field turns about the vertical from `from_deg` to `to_deg` (degrees
+/// east, linearly over `ramp_s`, then held; norm and dip unchanged); returns the worst error (deg).
+fn rest_in_turning_field(
+    f: &mut Mekf<f64>,
+    sim: &mut Sim,
+    from_deg: f64,
+    to_deg: f64,
+    ramp_s: f64,
+    seconds: f64,
+) -> f64 {
+    let earth = Vector3::new(0.5, 0.0, 0.866);
+    let steps = (seconds / sim.dt).round() as usize;
+    let mut worst: f64 = 0.0;
+    for k in 0..steps {
+        let x = (k as f64 * sim.dt / ramp_s).min(1.0);
+        let turn = from_deg + (to_deg - from_deg) * x;
+        sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, turn * DEG) * earth;
+        let est = f.update(&sim.step(Vector3::zeros()));
+        worst = worst.max(error_deg(&est.q_body_to_world, &sim.q));
+    }
+    worst
+}
+
+#[test]
+fn a_field_that_turns_slowly_about_the_vertical_is_held_off_by_the_mean_innovation_gate() {
+    // GIVEN a settled filter, with the mean-innovation gate (default) and without it (its
+    // low-pass so slow that the mean never moves)
+    for (mean_time, gated) in [(Params::<f64>::default().mag_innovation_mean_time, true), (1e9, false)] {
+        let (f0, mut sim) = settled_with_dip_60(31);
+        let mut f = Mekf::new(Params {
+            mag_innovation_mean_time: mean_time,
+            ..Params::default()
+        });
+        f.initialize(f0.estimate().q_body_to_world, f0.estimate().gyro_bias.unwrap());
+        let _ = rest_in_turning_field(&mut f, &mut sim, 0.0, 0.0, 1.0, 10.0);
+        // WHEN a disturbance turns the field 30° east over 3 s (10 °/s; norm and dip unchanged, so
+        // the norm and dip gates cannot see it; one reading's innovation σ is 8° at this dip, so
+        // the reading gate passes every step of it) and holds it 20 s, then it goes back
+        let worst = rest_in_turning_field(&mut f, &mut sim, 0.0, 30.0, 3.0, 23.0);
+        let worst_after = rest_in_turning_field(&mut f, &mut sim, 30.0, 0.0, 3.0, 10.0);
+        println!("mean time {mean_time} s: worst error {worst:.2}° in the turned field, {worst_after:.2}° after");
+        if gated {
+            // THEN the heading holds: the gyro saw no turn, and over a second the field's turn
+            // stands out from its noise (the mean's σ is about 1°)
+            assert!(
+                worst < 3.0 && worst_after < 3.0,
+                "worst error {worst:.2}° / {worst_after:.2}°"
+            );
+        } else {
+            // (without it the heading follows the field: the scenario tests the gate)
+            assert!(worst > 10.0, "without the mean gate the heading held ({worst:.2}°)");
+        }
+    }
+}
+
+#[test]
+fn back_in_the_home_field_the_heading_returns_to_its_north() {
+    // GIVEN a settled filter in the home field (norm 1, dip 60°)
+    let (mut f, mut sim) = settled_with_dip_60(31);
+    let home = sim.field_ned;
+    let turn = Vector3::new(0.0, 0.0, 30.0 * DEG);
+    // WHEN the body moves to a place whose field is 1.5× stronger and 60° east and turns there at
+    // 30 °/s, with a gyro bias of 0.5 °/s about the vertical the filter has not learned, until
+    // the new field is adopted: the heading drifted with the gyro while the field was refused,
+    // and the new reference keeps that error (its heading is taken from the estimate)
+    sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, 60.0 * DEG) * home * 1.5;
+    sim.bias = Vector3::new(0.0, 0.0, 0.5 * DEG);
+    let new_time = f.params().mag_new_time;
+    drive(&mut f, &mut sim, new_time + 5.0, 0.0, |_| turn);
+    assert!(f.health().mag_readoptions >= 1, "the new field was not adopted");
+    sim.bias = Vector3::zeros();
+    let (_, locked) = drive(&mut f, &mut sim, 10.0, 1.0, |_| turn);
+    // AND it comes back to the home field, still turning
+    sim.field_ned = home;
+    let wait = f.params().mag_max_rejection_time + 15.0;
+    let (est, back) = drive(&mut f, &mut sim, wait, 1.0, |_| turn);
+    println!(
+        "error in the new field {locked:.2}°, back home {back:.2}° ({} re-adoptions)",
+        f.health().mag_readoptions
+    );
+    // THEN the home field is re-adopted with the north it defined, and the heading error the new
+    // reference had locked in is corrected (within the mean gate's time limit: the filter's own
+    // variance does not explain the error, so it waits as for any disturbance)
+    assert!(
+        locked > 5.0,
+        "the scenario should lock a heading error in ({locked:.2}°)"
+    );
+    assert!(!est.flags.mag_rejected && back < 1.5, "back home: error {back:.2}°");
+}

@@ -72,6 +72,49 @@ pub(super) struct MagReference<T: Float> {
     /// the reference heading is learned too (after a re-adoption, or when the filter started
     /// without a magnetic reading); otherwise it is [`Params::mag_declination`]
     pub(super) learn_heading: bool,
+    /// the reference is the home field (the one before the first re-adoption away from it)
+    pub(super) at_home: bool,
+    /// the home field, kept from the re-adoption that left it (meaningful once `at_home` is false)
+    pub(super) home: HomeField<T>,
+    /// time the field has agreed with the home field (and not with the reference) without a break (s)
+    pub(super) home_time: T,
+    /// the heading innovation low-passed over [`Params::mag_innovation_mean_time`] (rad)
+    pub(super) inn_mean: T,
+    /// time the mean innovation has been beyond its gate without a break (s)
+    pub(super) mean_rejected_time: T,
+    /// away from home: the variance the heading would have without the foreign reference's
+    /// fields, relative to the home field (rad²): its variance when it left, plus the gyro's
+    /// process noise since
+    pub(super) home_var: T,
+    /// the home field was brought back since the last fused reading: the heading's variance is
+    /// raised to `home_var` before the next update
+    pub(super) home_restored: bool,
+}
+
+/// The home field (module docs, "3-axis magnetometer"): the reference as it was when a
+/// re-adoption replaced it, its heading included.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct HomeField<T: Float> {
+    pub(super) norm: T,
+    pub(super) dip: T,
+    pub(super) sin_dip: T,
+    pub(super) cos_dip: T,
+    pub(super) heading_cos: T,
+    pub(super) heading_sin: T,
+}
+
+impl<T: Float> HomeField<T> {
+    /// The reference's norm, dip and heading now.
+    fn of(r: &MagReference<T>) -> Self {
+        Self {
+            norm: r.norm,
+            dip: r.dip,
+            sin_dip: r.sin_dip,
+            cos_dip: r.cos_dip,
+            heading_cos: r.heading_cos,
+            heading_sin: r.heading_sin,
+        }
+    }
 }
 
 impl<T: Float> MagReference<T> {
@@ -102,7 +145,33 @@ impl<T: Float> MagReference<T> {
             since_fused: T::zero(),
             ever_fused: false,
             learn_heading: false,
+            at_home: true,
+            home: HomeField {
+                norm: T::zero(),
+                dip: T::zero(),
+                sin_dip: T::zero(),
+                cos_dip: T::one(),
+                heading_cos,
+                heading_sin,
+            },
+            home_time: T::zero(),
+            inn_mean: T::zero(),
+            mean_rejected_time: T::zero(),
+            home_var: T::zero(),
+            home_restored: false,
         }
+    }
+
+    /// Start fusing against the field that is now the reference (a re-adoption): the gates'
+    /// timers restart, the field counts as undisturbed.
+    fn readopted(&mut self, p: &Params<T>) {
+        self.undisturbed_time = p.mag_min_undisturbed_time;
+        self.rejected_time = T::zero();
+        self.cand_time = T::zero();
+        self.cand_still_time = T::zero();
+        self.home_time = T::zero();
+        self.inn_mean = T::zero();
+        self.mean_rejected_time = T::zero();
     }
 
     pub(super) fn learning(&self, p: &Params<T>) -> bool {
@@ -150,6 +219,11 @@ pub fn atan2_near_zero<T: Float>(y: T, x: T) -> T {
     } else {
         y.atan2(x)
     }
+}
+
+/// The variance of the attitude about world down, `uᵀ P_θθ u` (`u` = world down in the body frame).
+pub(super) fn heading_variance<T: Float>(p: &Matrix6<T>, u: &Vector3<T>) -> T {
+    (p.fixed_view::<3, 3>(ATT, ATT) * u).dot(u)
 }
 
 /// The horizontal angle (rad) of the body-frame field `m_body` seen in the world
@@ -232,8 +306,20 @@ impl<T: Float> Mekf<T> {
                 return false;
             }
             self.state.mag.learn(&w, dt);
-        } else if !self.gate_mag(&w, w2, dt) {
+        } else if !self.gate_mag(&w, w2, dt, r_bw) {
             return false;
+        }
+        if self.state.mag.home_restored {
+            // back home (module docs): relative to the home field the heading is known only as
+            // well as it would be without the foreign reference's fields
+            self.state.mag.home_restored = false;
+            let u = r_bw.row(2).transpose();
+            let now = heading_variance(&self.state.p, &u);
+            let more = self.state.mag.home_var - now;
+            if more > T::zero() {
+                let mut ptt = self.state.p.fixed_view_mut::<3, 3>(ATT, ATT);
+                ptt += u * u.transpose() * more;
+            }
         }
         let st = &mut self.state;
         let horizontal_enough = n > c::<T>(MAG_HORIZONTAL_MIN) * w2;
@@ -253,18 +339,36 @@ impl<T: Float> Mekf<T> {
             let g = r_bw.transpose() * Vector3::new(-w.y, w.x, T::zero()) * inv_n;
             r += (st.hard_iron.cov * g).dot(&g);
         }
-        // innovation gate: a field that passes the norm and dip tests but disagrees with the
-        // heading by more than the gate is a disturbance that mimics the earth's field — unless
-        // the disagreement lasts (then the heading is wrong, not the field)
+        // innovation gates: a field that passes the norm and dip tests but disagrees with the
+        // heading is a disturbance that mimics the earth's field — unless the disagreement lasts
+        // (then the heading is wrong, not the field). One reading is judged against its own
+        // innovation variance; the innovation's mean over [`Params::mag_innovation_mean_time`] against the
+        // mean's (module docs)
         let pt = st.p.fixed_view::<3, 3>(ATT, ATT);
-        let s_inn = (pt * h).dot(&h) + r;
-        let g = self.params.mag_innovation_gate;
-        if y * y > g * g * s_inn && st.mag.inn_rejected_time < self.params.mag_innovation_gate_time {
+        let hph = (pt * h).dot(&h);
+        let s_inn = hph + r;
+        let g2 = self.params.mag_innovation_gate * self.params.mag_innovation_gate;
+        let a = dt / (self.params.mag_innovation_mean_time + dt);
+        st.mag.inn_mean += (y - st.mag.inn_mean) * a;
+        // the mean of white noise of variance r over the low-pass: r a/2 (its equivalent bandwidth)
+        let gm = self.params.mag_innovation_mean_gate;
+        let mean_off = st.mag.inn_mean * st.mag.inn_mean > gm * gm * (hph + r * a * c::<T>(0.5));
+        if mean_off {
+            st.mag.mean_rejected_time += dt;
+        } else {
+            st.mag.mean_rejected_time = T::zero();
+        }
+        let reading_off = y * y > g2 * s_inn;
+        if reading_off && st.mag.inn_rejected_time < self.params.mag_innovation_gate_time {
             st.mag.inn_rejected_time += dt;
             st.health.gated_mag += 1;
             return false;
         }
         st.mag.inn_rejected_time = T::zero();
+        if mean_off && st.mag.mean_rejected_time < self.params.mag_max_rejection_time {
+            st.health.gated_mag += 1;
+            return false;
+        }
         mag.push(h, y, r);
         // s = ∂α/∂δ̂ with d = R̂ (ω × m) (module docs)
         let d = mul3v(r_bw, &wxm);
@@ -278,7 +382,7 @@ impl<T: Float> Mekf<T> {
 
     /// The magnetic disturbance test (module docs): whether the field `w` (world frame by the
     /// estimate, `w2 = |w|²`) may be fused; updates the reference, the candidate and the timers.
-    pub(super) fn gate_mag(&mut self, w: &Vector3<T>, w2: T, dt: T) -> bool {
+    pub(super) fn gate_mag(&mut self, w: &Vector3<T>, w2: T, dt: T, r_bw: &Matrix3<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
         let nrm = w2.sqrt();
@@ -289,10 +393,18 @@ impl<T: Float> Mekf<T> {
         mr.dip_lp += (dip - mr.dip_lp) * a;
         // the norm gate is relative to the horizontal field (`|m| cos dip`): a disturbance of norm δ
         // turns the horizontal field by up to δ/(|m| cos dip), the heading error it can cause
+        let (norm_lp, dip_lp) = (mr.norm_lp, mr.dip_lp);
         let consistent = |n: T, d: T, cos_d: T| {
-            (mr.norm_lp - n).abs() <= p.mag_norm_gate * n * cos_d && (mr.dip_lp - d).abs() <= p.mag_dip_gate
+            (norm_lp - n).abs() <= p.mag_norm_gate * n * cos_d && (dip_lp - d).abs() <= p.mag_dip_gate
         };
         let undisturbed_now = consistent(mr.norm, mr.dip, mr.cos_dip);
+        // away from home, a field that agrees with the home field (and not with the reference)
+        // for mag_min_undisturbed_time brings the home field back, heading included (module docs)
+        if !mr.at_home && !undisturbed_now && consistent(mr.home.norm, mr.home.dip, mr.home.cos_dip) {
+            mr.home_time += dt;
+        } else {
+            mr.home_time = T::zero();
+        }
         // a candidate for a new reference: the field consistent with itself while the body turns
         if consistent(mr.cand_norm, mr.cand_dip, mr.cand_cos_dip) {
             let rate = st.rest.gyr_mean - st.bias;
@@ -323,16 +435,32 @@ impl<T: Float> Mekf<T> {
             // body turned, or for as long after mag_max_rejection_time of rejection, gives the
             // reference its norm and dip; the reference heading stays (module docs)
             let long_rejected = mr.rejected_time >= p.mag_max_rejection_time && mr.cand_still_time >= p.mag_new_time;
-            if mr.cand_time >= p.mag_new_time || long_rejected {
+            if mr.home_time >= p.mag_min_undisturbed_time {
+                // back home: the home field's norm, dip and heading (north as it was defined)
+                let h = mr.home;
+                mr.norm = h.norm;
+                mr.dip = h.dip;
+                mr.sin_dip = h.sin_dip;
+                mr.cos_dip = h.cos_dip;
+                mr.heading_cos = h.heading_cos;
+                mr.heading_sin = h.heading_sin;
+                mr.at_home = true;
+                mr.home_restored = true;
+                mr.readopted(p);
+                st.health.mag_readoptions += 1;
+            } else if mr.cand_time >= p.mag_new_time || long_rejected {
+                if mr.at_home {
+                    mr.home = HomeField::of(mr);
+                    mr.at_home = false;
+                    // the heading's variance now, about world down
+                    mr.home_var = heading_variance(&st.p, &r_bw.row(2).transpose());
+                }
                 mr.norm = mr.cand_norm;
                 mr.dip = mr.cand_dip;
                 let (sd, cd) = mr.dip.sin_cos();
                 mr.sin_dip = sd;
                 mr.cos_dip = cd;
-                mr.undisturbed_time = p.mag_min_undisturbed_time;
-                mr.rejected_time = T::zero();
-                mr.cand_time = T::zero();
-                mr.cand_still_time = T::zero();
+                mr.readopted(p);
                 // a new field that points further from the reference heading than a gated
                 // disturbance can turn it is a new place's field: its heading is taken from the
                 // estimate (no jump); closer, north stays where it was
@@ -561,7 +689,7 @@ mod tests {
     }
 
     fn gate(f: &mut Mekf<f64>, w: &Vector3<f64>) -> bool {
-        f.gate_mag(w, w.norm_squared(), DT)
+        f.gate_mag(w, w.norm_squared(), DT, &nalgebra::Matrix3::identity())
     }
 
     /// An undisturbed field is fused and the reference follows it (module docs): the current
@@ -757,8 +885,10 @@ mod tests {
             );
         }
         // 40° off the reference heading against a tight P: refused and counted until 2 s of it
+        // (the reading gate alone: the mean-innovation gate, tested below, is off)
         let m40 = r_bw.transpose() * field(50.0, 60.0, REF_HEADING + 40.0);
         let mut f = ready(1.0);
+        f.params.mag_innovation_mean_gate = 1e5;
         for i in 0..3 {
             f.state.p[(ATT + i, ATT + i)] = 1e-6;
         }
@@ -792,6 +922,7 @@ mod tests {
                 "heading {heading}"
             );
         }
+
         // learning: refused (and counted) without a consistent tilt, learned and fused with one
         let mut f = Mekf::new(Params::<f64>::default());
         f.state.dtc.refresh(&f.params, &f.coef, DT);
@@ -800,6 +931,73 @@ mod tests {
         f.state.tilt_consistent = true;
         assert!(f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()));
         assert_eq!((f.state.health.gated_mag, f.state.mag.count), (1, 1.0));
+    }
+
+    /// The mean-innovation gate (module docs): the mean is the low-pass `ȳ ← ȳ + a (y − ȳ)`,
+    /// `a = dt/(τ + dt)`; a reading that passes the reading gate is refused while
+    /// `ȳ² > g_m² (H P Hᵀ + r a/2)`, for at most `mag_max_rejection_time`. Checked on either side
+    /// of the bound (±0.1 %) from the closed forms, and at the time limit.
+    #[test]
+    fn the_mean_innovation_gate_judges_the_low_passed_innovation_against_its_own_sigma() {
+        let q = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        let r_bw = q.to_rotation_matrix().into_inner();
+        let zero = Vector3::zeros();
+        // a field 15° east of the reference heading (the reading gate passes it on S = 2r)
+        let m = r_bw.transpose() * field(50.0, 60.0, REF_HEADING + 15.0);
+        let w = r_bw * m;
+        let p = Params::<f64>::default();
+        let r = p.mag_noise_density * p.mag_noise_density / DT * w.norm_squared() / (w.x * w.x + w.y * w.y);
+        let h = mag_heading_jacobian(&q, &m);
+        let p_att = r / h.norm_squared();
+        let y = crate::attitude::wrap_pi(REF_HEADING.to_radians() - w.y.atan2(w.x));
+        let a = DT / (p.mag_innovation_mean_time + DT);
+        let bound = p.mag_innovation_mean_gate * (p_att * h.norm_squared() + r * a / 2.0).sqrt();
+        // the filter with `ȳ` set so that after this reading it is `after`
+        let ready = |after: f64, rejected_for: f64| {
+            let mut f = with_reference();
+            f.state.mag.undisturbed_time = 1.0;
+            f.state.mag_delay.delay = 0.0;
+            f.state.dtc.refresh(&f.params, &f.coef, DT);
+            for i in 0..3 {
+                f.state.p[(ATT + i, ATT + i)] = p_att;
+            }
+            f.state.mag.inn_mean = (after - a * y) / (1.0 - a);
+            f.state.mag.mean_rejected_time = rejected_for;
+            f
+        };
+        // from 0, one reading moves the mean by a y
+        let mut f = ready(a * y, 0.0);
+        f.state.mag.inn_mean = 0.0;
+        assert!(
+            f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()),
+            "a first reading is fused"
+        );
+        assert!(
+            (f.state.mag.inn_mean - a * y).abs() < 1e-15,
+            "ȳ {} vs a y {}",
+            f.state.mag.inn_mean,
+            a * y
+        );
+        for (after, fused) in [(bound * 0.999, true), (bound * 1.001, false), (-bound * 1.001, false)] {
+            let mut f = ready(after, 0.0);
+            let got = f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new());
+            assert!((f.state.mag.inn_mean - after).abs() < 1e-12 * bound);
+            assert_eq!(got, fused, "ȳ = {:.4} of the bound", after / bound);
+            assert_eq!(f.state.mag.mean_rejected_time, if fused { 0.0 } else { DT });
+        }
+        // beyond the bound for the whole time limit: taken as right
+        let limit = p.mag_max_rejection_time;
+        let mut f = ready(bound * 1.05, limit - 1.5 * DT);
+        assert!(
+            !f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()),
+            "just before the limit"
+        );
+        let next = f.state.mag.inn_mean + a * (y - f.state.mag.inn_mean);
+        assert!(
+            next.abs() > bound,
+            "the next reading's mean must still be beyond the bound"
+        );
+        assert!(f.fuse_mag3(&m, &zero, &r_bw, DT, &mut Rows::new()), "at the limit");
     }
 
     /// One `fuse_compass` (eq. (10), module docs "2-axis compass"): the innovation is the angle

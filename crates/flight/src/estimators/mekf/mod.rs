@@ -150,7 +150,23 @@
 //!   that passes these tests but whose heading innovation exceeds [`Params::mag_innovation_gate`]
 //!   standard deviations is not fused — a magnet attached to the body gives such fields at some
 //!   attitudes — unless such fields add up to [`Params::mag_innovation_gate_time`] (then the
-//!   heading, not the field, is wrong). Meanwhile the heading is the gyro's, with its bias.
+//!   heading, not the field, is wrong). One reading's noise `r` is large (8–11° at a dip of
+//!   60–69°), so a disturbance that turns the field slowly about the vertical, its norm and dip
+//!   kept, passes that gate reading by reading and the heading follows it. The *mean-innovation
+//!   gate* sees it: the innovation low-passed over [`Params::mag_innovation_mean_time`] (`ȳ`, gain
+//!   `a = dt/(τ + dt)`) has, for a consistent filter, the variance `H P Hᵀ + r a/2` — the heading's
+//!   own, and what the low-pass leaves of the white-equivalent reading noise (about 1° over a
+//!   second). Beyond [`Params::mag_innovation_mean_gate`] standard deviations of it the field is
+//!   refused: the gyro saw no such turn. It is refused for at most
+//!   [`Params::mag_max_rejection_time`], VQF's time limit, and then taken as right.
+//!   *The home field*: the reference a re-adoption replaces first (the field the filter started
+//!   in, its heading the world's north) is kept. Away from it, a field that agrees with the home
+//!   field's norm and dip (and not with the reference) for [`Params::mag_min_undisturbed_time`]
+//!   brings it back, heading included — the body has left the disturbance or the other place — so
+//!   a heading error that a foreign reference had locked in (its heading taken from a drifting
+//!   estimate) is corrected instead of kept. The heading's variance is then raised to what it
+//!   would be without the foreign fields: its variance when it left home plus the gyro's process
+//!   noise since. Meanwhile the heading is the gyro's, with its bias.
 //! * **Magnetometer delay** — a magnetometer is often a separate chip, sampled and
 //!   filtered apart from the gyro, so its reading lags: on BROAD's IMU by 13 ms, which at
 //!   600 °/s is a 8° heading error. The filter estimates the delay `δ` online and reads the

@@ -9,8 +9,8 @@ use super::*;
 /// mechanism is VQF's, or a gate's false-alarm rate. It then gives what the whole development
 /// set (BROAD's 14 trials, the synthetic sequence and the prototype's vibration hover) shows at
 /// half and twice the default, as `tools/mekf-defaults` measures it, one parameter at a time.
-/// No parameter, so varied or with its gate off, takes BROAD's mean below 1.67° (the defaults:
-/// 1.71°) or its mean inclination below 0.761° (0.767°). The defaults were not fitted to a
+/// No parameter, so varied or with its gate off, takes BROAD's mean below 1.66° (the defaults:
+/// 1.70°) or its mean inclination below 0.761° (0.766°). The defaults were not fitted to a
 /// trial, and a change that gains on BROAD but has no physical argument, or loses elsewhere,
 /// is not taken.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,8 +42,8 @@ pub struct Params<T> {
     /// constant temperature is one to two orders smaller and would make the filter deaf to that
     /// drift. VQF (Laidig & Seel 2023) lets its bias uncertainty grow by 0.1 °/s in 100 s during
     /// motion (`biasSigmaMotion`, `biasForgettingTime`), a random walk of 1.7e-4: the same
-    /// order. On the development set half of it gives a BROAD mean of 1.67° (inclination 0.768°
-    /// against 0.767°; 16 0.67° against 0.69°), twice it 1.75°. BROAD's trials last minutes, in a
+    /// order. On the development set half of it gives a BROAD mean of 1.66° (inclination 0.768°
+    /// against 0.766°; 16 0.67° against 0.69°), twice it 1.74°. BROAD's trials last minutes, in a
     /// lab, with no motors to warm the IMU; the default stays the vehicle's. (No other parameter
     /// at half or twice moves the mean as much.)
     pub gyr_bias_random_walk: T,
@@ -70,8 +70,8 @@ pub struct Params<T> {
     /// 0.01° (`√(σ_g σ_a/g)`), while a few mg of offset tilt it by 0.1–0.3°; the default
     /// gives 0.04°, still confident, less so. It is
     /// also the synthetic sequence's noise. On the development set half of it gives a BROAD mean
-    /// of 1.709° (inclination 0.767°, as the default), twice it 1.727° (0.779°) and the synthetic
-    /// 0.38°.
+    /// of 1.701° (inclination 0.767°, the default 0.766°), twice it 1.718° (0.779°) and the
+    /// synthetic 0.38°.
     pub acc_noise_density: T,
     /// Gravity g (m/s²). Default 9.81 (standard gravity 9.80665; the local value differs by at
     /// most 0.3 %, which the norm gate and the direction-only update do not notice).
@@ -91,8 +91,8 @@ pub struct Params<T> {
     /// accelerometer noise during motion (s). Default 1.0: a hand's or a vehicle's
     /// manoeuvres accelerate it for seconds, and the mean must follow their start within one;
     /// over 1 s at 100 Hz the mean of a consistent filter's `d²/2` (std 1 per sample) has a std
-    /// of 0.07, so λ does not chatter. On the development set 0.5 gives a BROAD mean of 1.725°, 2 gives 1.708° (the
-    /// default 1.711°).
+    /// of 0.07, so λ does not chatter. On the development set 0.5 gives a BROAD mean of 1.715°, 2 gives 1.701° (the
+    /// default 1.703°).
     pub acc_adapt_time: T,
     /// Longest time constant of the low-pass filter applied to the specific force in
     /// the (quasi-inertial) estimated world frame before it is fused (s); 0 fuses each raw
@@ -101,8 +101,8 @@ pub struct Params<T> {
     /// (VQF's `tauAcc` is 3 s for the same world-frame low-pass, in a filter that corrects the
     /// tilt at that time constant; here the Kalman gain corrects it and the low-pass need only
     /// span the hand-held or flown accelerations, a second or two, while the gyro's drift within
-    /// τ grows with it). On the development set 0.75 s and 3 s give BROAD means of 1.75° and
-    /// 1.86° (inclination 0.82° and 0.83°): the whole set's optimum lies between them.
+    /// τ grows with it). On the development set 0.75 s and 3 s give BROAD means of 1.76° and
+    /// 1.85° (inclination 0.82° and 0.83°): the whole set's optimum lies between them.
     pub acc_lowpass_time: T,
     /// See [`Params::acc_lowpass_time`]. Default 0.5: half the filter's own tilt time constant,
     /// so that the low-pass's lag stays a fraction of the time over which the filter corrects
@@ -143,7 +143,7 @@ pub struct Params<T> {
     /// Default 0.1745 (10°, as VQF's `magDipTh`): the dip of a clean field changes by a few
     /// degrees across a room (BROAD's lab: 71° on the table, 69° in the motion volume), while a
     /// disturbance that passes the norm gate turns it by more. On the development set 5° gives a
-    /// BROAD mean of 1.73°, 20° 1.71° (the default 1.71°).
+    /// BROAD mean of 1.72°, 20° 1.70° (the default 1.70°).
     pub mag_dip_gate: T,
     /// After this long with the magnetometer rejected (s), a field consistent with itself for
     /// [`Params::mag_new_time`] becomes the reference even if the body did not turn. Default 60 (as VQF).
@@ -162,7 +162,7 @@ pub struct Params<T> {
     /// A field whose heading innovation exceeds this many standard deviations is not fused
     /// (it passed the norm and dip gates but disagrees with the heading). Default 4: a
     /// Gaussian innovation lies beyond it once in 16 000 readings, so a consistent filter loses
-    /// nothing. On the development set a gate of 2 gives a BROAD mean of 1.70° against 1.71°,
+    /// nothing. On the development set a gate of 2 gives a BROAD mean of 1.699° against 1.703°,
     /// but it would reject one reading in 22 of a consistent filter and leave a heading that
     /// has drifted more than 2σ uncorrected: not taken.
     pub mag_innovation_gate: T,
@@ -172,6 +172,28 @@ pub struct Params<T> {
     /// every attitude.
     /// Half and twice it change nothing on the development set.
     pub mag_innovation_gate_time: T,
+    /// Time constant (s) of the heading innovation's low-pass that the mean-innovation gate
+    /// judges (module docs, "3-axis magnetometer"). One reading's noise `r` (8–11° at BROAD's
+    /// dip) hides a field that turns slowly; over `τ` the low-pass leaves `r dt/(2τ)` of it (`r`
+    /// is a white-equivalent density, so its mean averages), about 1° over a second, and a turn
+    /// of the field the gyro did not see stands out. Default 1.0: the gyro's heading drift over a
+    /// second is a small fraction of a degree, and the magnetometer's correlated errors (about a
+    /// quarter of a second, see [`Params::mag_noise_density`]) are averaged by it. On the
+    /// development set half and twice it give a BROAD mean of 1.698° and 1.691° (the default 1.703°).
+    pub mag_innovation_mean_time: T,
+    /// The mean heading innovation (low-passed over [`Params::mag_innovation_mean_time`]) is
+    /// refused beyond this many standard deviations of itself, `√(H P Hᵀ + r dt/(2τ))`, for at
+    /// most [`Params::mag_max_rejection_time`]; then the field is taken as right. Default 5, not the
+    /// reading gate's 4: the noise model has white reading errors only, while a room's field
+    /// turns by a few degrees from place to place (BROAD's lab: heading errors of 1–3° on its
+    /// translation trials); 5σ, about 5°, lies above that. On the development set 2.5σ gives
+    /// a BROAD mean of 1.91° (worst trial 3.11°), 3σ 1.73°, 4σ 1.695°, 10σ 1.708°, off 1.711°
+    /// (the default 1.703°). Under 49 magnetic disturbances added to seven BROAD trials
+    /// (`tools/mekf-disturbances`: a uniform field of 11–28 µT for 20–50 % of the trial, 3-s
+    /// ramps) the mean total RMSE is 3.07° at 4σ, 3.18° at 5σ (worst 14.7°) and 3.45° at 6σ,
+    /// against 6.15° (worst 20.4°) before this gate and the home field (commit b922558) and
+    /// VQF's 22.6° (worst 92°).
+    pub mag_innovation_mean_gate: T,
     /// Magnetic declination: the heading of the horizontal field in the world frame (rad,
     /// from world x towards world y; east of north in NED). The world frame's x is
     /// `mag_declination` west of the field's horizontal direction, from the start and after
@@ -189,7 +211,7 @@ pub struct Params<T> {
     /// Rest detector: time constant of the low-pass mean and variance (s). Default 0.5 (VQF's
     /// `restFilterTau`): long enough to average a gyro's white noise to a few hundredths of a
     /// °/s, short enough to see a hand pick the body up. On the development set 0.25 s gives a
-    /// BROAD mean of 1.72°, 1 s 1.71° (the default 1.71°).
+    /// BROAD mean of 1.71°, 1 s 1.71° (the default 1.70°).
     pub rest_window: T,
     /// Rest detector: the conditions must hold this long before rest is declared (s). Default
     /// 1.5 (VQF's `restMinT`): three of its windows, so that the pause between two strokes of a
@@ -198,7 +220,7 @@ pub struct Params<T> {
     /// Rest detector: allowed gyro std beyond its white noise (rad/s). Default 0.02 (1.1 °/s;
     /// VQF allows a 2 °/s deviation from its low-pass): a body on a table or on the ground with
     /// its motors off turns by less; a hand holding it still turns by more. On the development
-    /// set half of it gives a BROAD mean of 1.70° (inclination 0.763°), twice it 1.74° (0.774°):
+    /// set half of it gives a BROAD mean of 1.69° (inclination 0.763°), twice it 1.73° (0.774°):
     /// the stricter detector gains a little by declaring rest less often, but a body must still be
     /// found at rest on a table whose gyro reads 1 °/s of vibration.
     pub rest_gyr_std: T,
@@ -215,8 +237,8 @@ pub struct Params<T> {
     /// table's sway is far less; the margin is for the rate a body turns at below the
     /// detector's thresholds). For a good gyro at rest it is most of the pseudo-measurement's
     /// noise (BROAD's white noise is 0.1 °/s per sample at 286 Hz, 0.06 °/s per fused sample).
-    /// On the development set half of it gives a BROAD mean of 1.72°, twice it 1.71° (the
-    /// default 1.71°; 16 0.69° in all three).
+    /// On the development set half of it gives a BROAD mean of 1.71°, twice it 1.70° (the
+    /// default 1.70°; 16 0.69° in all three).
     pub rest_rate_std: T,
     /// Shortest interval between two fusions (s): the samples of a faster IMU are down-sampled
     /// to it (module docs, "Fusion rate"); 0 fuses every sample. Default 0.01 (100 Hz, the
@@ -254,6 +276,8 @@ impl<T: Float> Default for Params<T> {
             mag_ref_time: c(20.0),
             mag_innovation_gate: c(4.0),
             mag_innovation_gate_time: c(2.0),
+            mag_innovation_mean_time: c(1.0),
+            mag_innovation_mean_gate: c(5.0),
             mag_declination: T::zero(),
             mag_hard_iron: true,
             compass_noise_density: c::<T>(0.125).sqrt() * c::<T>(1f64.to_radians()),

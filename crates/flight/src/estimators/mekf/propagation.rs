@@ -87,6 +87,10 @@ impl<T: Float> Mekf<T> {
         let dtc = &self.state.dtc;
         let q_tt = (gyr_psd + self.coef.gyr_scale_psd * omega.norm_squared()) * dt + dtc.q_tt_bias;
         let (q_tb, q_bb) = (dtc.q_tb, dtc.q_bb);
+        if !self.state.mag.at_home {
+            // the heading relative to the home field grows uncertain as the gyro drifts
+            self.state.mag.home_var += q_tt;
+        }
         for i in 0..3 {
             ptt_new[(i, i)] += q_tt;
             ptb_new[(i, i)] += q_tb;
