@@ -86,9 +86,6 @@ pub(super) struct MagReference<T: Float> {
     /// fields, relative to the home field (rad²): its variance when it left, plus the gyro's
     /// process noise since
     pub(super) home_var: T,
-    /// the home field was brought back since the last fused reading: the heading's variance is
-    /// raised to `home_var` before the next update
-    pub(super) home_restored: bool,
 }
 
 /// The home field (module docs, "3-axis magnetometer"): the reference as it was when a
@@ -114,6 +111,16 @@ impl<T: Float> HomeField<T> {
             heading_cos: r.heading_cos,
             heading_sin: r.heading_sin,
         }
+    }
+
+    /// Make it the reference again: its norm, dip and heading (north as it defined it).
+    fn restore_into(&self, r: &mut MagReference<T>) {
+        r.norm = self.norm;
+        r.dip = self.dip;
+        r.sin_dip = self.sin_dip;
+        r.cos_dip = self.cos_dip;
+        r.heading_cos = self.heading_cos;
+        r.heading_sin = self.heading_sin;
     }
 }
 
@@ -158,7 +165,6 @@ impl<T: Float> MagReference<T> {
             inn_mean: T::zero(),
             mean_rejected_time: T::zero(),
             home_var: T::zero(),
-            home_restored: false,
         }
     }
 
@@ -309,18 +315,6 @@ impl<T: Float> Mekf<T> {
         } else if !self.gate_mag(&w, w2, dt, r_bw) {
             return false;
         }
-        if self.state.mag.home_restored {
-            // back home (module docs): relative to the home field the heading is known only as
-            // well as it would be without the foreign reference's fields
-            self.state.mag.home_restored = false;
-            let u = r_bw.row(2).transpose();
-            let now = heading_variance(&self.state.p, &u);
-            let more = self.state.mag.home_var - now;
-            if more > T::zero() {
-                let mut ptt = self.state.p.fixed_view_mut::<3, 3>(ATT, ATT);
-                ptt += u * u.transpose() * more;
-            }
-        }
         let st = &mut self.state;
         let horizontal_enough = n > c::<T>(MAG_HORIZONTAL_MIN) * w2;
         if !horizontal_enough {
@@ -381,7 +375,8 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The magnetic disturbance test (module docs): whether the field `w` (world frame by the
-    /// estimate, `w2 = |w|²`) may be fused; updates the reference, the candidate and the timers.
+    /// estimate, `w2 = |w|²`) may be fused; updates the reference, the candidate and the timers,
+    /// and, leaving or regaining the home field, the heading variance (`r_bw` = `R(q)`).
     pub(super) fn gate_mag(&mut self, w: &Vector3<T>, w2: T, dt: T, r_bw: &Matrix3<T>) -> bool {
         let p = &self.params;
         let st = &mut self.state;
@@ -437,16 +432,18 @@ impl<T: Float> Mekf<T> {
             let long_rejected = mr.rejected_time >= p.mag_max_rejection_time && mr.cand_still_time >= p.mag_new_time;
             if mr.home_time >= p.mag_min_undisturbed_time {
                 // back home: the home field's norm, dip and heading (north as it was defined)
-                let h = mr.home;
-                mr.norm = h.norm;
-                mr.dip = h.dip;
-                mr.sin_dip = h.sin_dip;
-                mr.cos_dip = h.cos_dip;
-                mr.heading_cos = h.heading_cos;
-                mr.heading_sin = h.heading_sin;
+                let home = mr.home;
+                home.restore_into(mr);
                 mr.at_home = true;
-                mr.home_restored = true;
                 mr.readopted(p);
+                // relative to the home field the heading is known only as well as it would be
+                // without the foreign reference's fields (module docs)
+                let u = r_bw.row(2).transpose();
+                let more = mr.home_var - heading_variance(&st.p, &u);
+                if more > T::zero() {
+                    let mut ptt = st.p.fixed_view_mut::<3, 3>(ATT, ATT);
+                    ptt += u * u.transpose() * more;
+                }
                 st.health.mag_readoptions += 1;
             } else if mr.cand_time >= p.mag_new_time || long_rejected {
                 if mr.at_home {
