@@ -92,7 +92,7 @@ impl<T: Float> Downsample<T> {
                 };
                 ImuSample {
                     dt: t,
-                    gyr_body: self.dq.scaled_axis() * (T::one() / t) + bias,
+                    gyr_body: log_rotation(&self.dq) * (T::one() / t) + bias,
                     acc_body: acc,
                     mag,
                     // `Mekf` does not use the PWM commands

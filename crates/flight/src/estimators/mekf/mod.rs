@@ -316,7 +316,9 @@ pub use magnetometer::{
 use output::inv_norm_near_one;
 pub use params::Params;
 use params::{Coefficients, DtCache};
-pub use propagation::{EXP_SERIES_HALF_ANGLE, SERIES_ANGLE, error_transition, exp_rotation};
+pub use propagation::{
+    EXP_SERIES_HALF_ANGLE, LOG_SERIES_TAN_HALF, SERIES_ANGLE, error_transition, exp_rotation, log_rotation,
+};
 pub use rest::{REST_BLOCK_TIME, REST_BLOCKS_MIN, RestDetector};
 
 /// A fusion runs once the gathered samples span this fraction of [`Params::fusion_period`]

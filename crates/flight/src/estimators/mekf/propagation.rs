@@ -3,8 +3,42 @@
 
 use super::*;
 
-/// Below this `|φ|` (rad) `J_r(φ)` is evaluated by its Taylor series (truncation below θ⁷/40320 < 3e-12 there).
-pub const SERIES_ANGLE: f64 = 0.1;
+/// Below this `|φ|` (rad) `J_r(φ)` is evaluated by its Taylor series: the first dropped
+/// terms, `θ¹⁴/16!` in `c₁` and `θ¹⁴/17!` in `c₂`, are below 3e-18 there (f64 rounding of
+/// `c₁ ≈ 1/2` is 5.6e-17). A fusion step at 100 Hz stays inside it below 50 rad/s.
+pub const SERIES_ANGLE: f64 = 0.5;
+
+/// `Σₖ coef[k] x2ᵏ` by Horner's rule: a Taylor series in `x²`, highest term last.
+#[inline]
+fn series<T: Float, const N: usize>(x2: T, coef: &[f64; N]) -> T {
+    let mut acc = T::zero();
+    for &a in coef.iter().rev() {
+        acc = acc * x2 + c::<T>(a);
+    }
+    acc
+}
+
+/// `(1 − cos θ)/θ² = Σₖ (−1)ᵏ θ²ᵏ/(2k+2)!`, k = 0…6.
+const C1_SERIES: [f64; 7] = [
+    1.0 / 2.0,
+    -1.0 / 24.0,
+    1.0 / 720.0,
+    -1.0 / 40_320.0,
+    1.0 / 3_628_800.0,
+    -1.0 / 479_001_600.0,
+    1.0 / 87_178_291_200.0,
+];
+
+/// `(θ − sin θ)/θ³ = Σₖ (−1)ᵏ θ²ᵏ/(2k+3)!`, k = 0…6.
+const C2_SERIES: [f64; 7] = [
+    1.0 / 6.0,
+    -1.0 / 120.0,
+    1.0 / 5_040.0,
+    -1.0 / 362_880.0,
+    1.0 / 39_916_800.0,
+    -1.0 / 6_227_020_800.0,
+    1.0 / 1_307_674_368_000.0,
+];
 
 /// The error-state transition of one gyro step with the bias-corrected rate `omega` (rad/s):
 /// `(A, B, Exp(ω dt))` with `A = R(φ)ᵀ`, `B = −J_r(φ) dt`, `φ = ω dt` (module docs).
@@ -14,13 +48,9 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
     let dq = exp_rotation(&phi);
     let a = dq.to_rotation_matrix().into_inner().transpose();
     // J_r(φ) = I − c1 [φ]× + c2 [φ]×²
-    let series: T = c(SERIES_ANGLE);
-    let (c1, c2) = if angle2 < series * series {
-        let a4 = angle2 * angle2;
-        (
-            c::<T>(0.5) - angle2 * c::<T>(1.0 / 24.0) + a4 * c::<T>(1.0 / 720.0),
-            c::<T>(1.0 / 6.0) - angle2 * c::<T>(1.0 / 120.0) + a4 * c::<T>(1.0 / 5040.0),
-        )
+    let lim: T = c(SERIES_ANGLE);
+    let (c1, c2) = if angle2 < lim * lim {
+        (series(angle2, &C1_SERIES), series(angle2, &C2_SERIES))
     } else {
         let angle = angle2.sqrt();
         let (s, co) = angle.sin_cos();
@@ -32,26 +62,79 @@ pub fn error_transition<T: Float>(omega: &Vector3<T>, dt: T) -> (Matrix3<T>, Mat
     (a, -jr * dt, dq)
 }
 
-/// Below this half angle (rad) [`exp_rotation`] uses its Taylor series: the first
-/// dropped terms, `x⁷/5040` and `x⁸/40320`, are below 3e-16 there (f64 rounding).
-pub const EXP_SERIES_HALF_ANGLE: f64 = 0.02;
+/// Below this half angle (rad) [`exp_rotation`] uses its Taylor series: the first dropped
+/// terms, `x¹⁴/14!` and `x¹⁴/15!`, are below 5e-20 there (f64 rounding). A gyro step or a
+/// fusion step at 100 Hz stays inside it below 50 rad/s.
+pub const EXP_SERIES_HALF_ANGLE: f64 = 0.25;
+
+/// `cos x = Σₖ (−1)ᵏ x²ᵏ/(2k)!`, k = 0…6.
+const COS_SERIES: [f64; 7] = [
+    1.0,
+    -1.0 / 2.0,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+];
+
+/// `sin(x)/x = Σₖ (−1)ᵏ x²ᵏ/(2k+1)!`, k = 0…6.
+const SINC_SERIES: [f64; 7] = [
+    1.0,
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5_040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+];
 
 /// `Exp(φ)`: the unit quaternion of the rotation vector `φ` (rad),
-/// `(cos(|φ|/2), sin(|φ|/2) φ/|φ|)`; by its Taylor series for small angles (every
-/// gyro step and correction of a filter at ≥ 100 Hz below 4 rad/s), which avoids
-/// `sin`/`cos` with no loss of accuracy.
+/// `(cos(|φ|/2), sin(|φ|/2) φ/|φ|)`; by its Taylor series for small angles (every gyro step
+/// and correction of a filter at ≥ 100 Hz below 50 rad/s), which avoids `sin`/`cos` with no
+/// loss of accuracy.
 pub fn exp_rotation<T: Float>(phi: &Vector3<T>) -> UnitQuaternion<T> {
     let half: T = c(0.5);
     let x2 = phi.norm_squared() * half * half;
     let lim: T = c(EXP_SERIES_HALF_ANGLE);
     if x2 < lim * lim {
-        // cos x = 1 − x²/2 + x⁴/24 − x⁶/720;  sin(x)/x = 1 − x²/6 + x⁴/120 − x⁶/5040
-        let cos = T::one() - x2 * (c::<T>(0.5) - x2 * (c::<T>(1.0 / 24.0) - x2 * c::<T>(1.0 / 720.0)));
-        let sinc = T::one() - x2 * (c::<T>(1.0 / 6.0) - x2 * (c::<T>(1.0 / 120.0) - x2 * c::<T>(1.0 / 5040.0)));
-        let v = phi * (half * sinc);
-        UnitQuaternion::new_unchecked(Quaternion::new(cos, v.x, v.y, v.z))
+        let v = phi * (half * series(x2, &SINC_SERIES));
+        UnitQuaternion::new_unchecked(Quaternion::new(series(x2, &COS_SERIES), v.x, v.y, v.z))
     } else {
         UnitQuaternion::from_scaled_axis(*phi)
+    }
+}
+
+/// Below this `tan(θ/2)` [`log_rotation`] uses its series: the first dropped term, `x¹⁶/17`,
+/// is below 6e-18 there (f64 rounding). A fusion interval of 10 ms stays inside it below 19 rad/s.
+pub const LOG_SERIES_TAN_HALF: f64 = 0.1;
+
+/// `atan(x)/x = Σₖ (−1)ᵏ x²ᵏ/(2k+1)`, k = 0…7.
+const ATAN_SERIES: [f64; 8] = [
+    1.0,
+    -1.0 / 3.0,
+    1.0 / 5.0,
+    -1.0 / 7.0,
+    1.0 / 9.0,
+    -1.0 / 11.0,
+    1.0 / 13.0,
+    -1.0 / 15.0,
+];
+
+/// `Log(q)`: the rotation vector (rad) of the unit quaternion `q = ±(cos(θ/2), sin(θ/2) u)`,
+/// `θ u` with `θ ∈ [0, π]`, the inverse of [`exp_rotation`]. For small angles
+/// `θ u = v · 2 atan(x)/(x w)` with `x = |v|/w = tan(θ/2)`, by its series (no `atan2`, no root).
+pub fn log_rotation<T: Float>(q: &UnitQuaternion<T>) -> Vector3<T> {
+    let (w, v) = (q.scalar(), q.imag());
+    // q and −q are the same rotation: the one with w ≥ 0 has θ ≤ π
+    let (w, v) = if w < T::zero() { (-w, -v) } else { (w, v) };
+    let n2 = v.norm_squared();
+    let lim: T = c(LOG_SERIES_TAN_HALF);
+    if n2 < lim * lim * w * w {
+        let inv_w = T::one() / w;
+        v * (c::<T>(2.0) * inv_w * series(n2 * inv_w * inv_w, &ATAN_SERIES))
+    } else {
+        q.scaled_axis()
     }
 }
 
@@ -120,12 +203,12 @@ mod tests {
 
     /// `error_transition` is `A = R(φ)ᵀ` (nalgebra's rotation of the scaled axis), `B = −J_r(φ) dt`
     /// with the textbook `J_r`, and `Exp(φ)`: on both sides of the series' bound (θ from 0.03 to
-    /// 2 rad; below 0.03 the textbook form's cancellation exceeds the check), to 1e-13 plus the
-    /// series' truncation.
+    /// 2 rad; below 0.03 the textbook form's cancellation exceeds the check), to 1e-13 (the
+    /// series' truncation is below 3e-18).
     #[test]
     fn the_error_transition_is_the_rotation_and_the_right_jacobian() {
         let dt = 0.01;
-        for (i, t) in [0.03, 0.06, 0.0999, 0.1001, 0.5, 2.0].into_iter().enumerate() {
+        for (i, t) in [0.03, 0.06, 0.1, 0.3, 0.4999, 0.5001, 2.0].into_iter().enumerate() {
             let axis = Vector3::new(0.3, -0.8 + 0.1 * i as f64, 0.5).normalize();
             let omega = axis * (t / dt);
             let (a, b, dq) = error_transition(&omega, dt);
@@ -133,12 +216,7 @@ mod tests {
             let r = UnitQuaternion::from_scaled_axis(phi).to_rotation_matrix().into_inner();
             assert!((a - r.transpose()).norm() < 1e-14, "A at θ = {t}");
             let jr = right_jacobian(&phi);
-            // the series drops θ⁶/40320 from c₁ (times |[φ]×| ≈ √2 θ) and less from c₂
-            let tol = if t < SERIES_ANGLE {
-                2.0 * t.powi(7) / 40320.0 + 1e-13
-            } else {
-                1e-13
-            };
+            let tol = 1e-13;
             assert!(
                 (b + jr * dt).norm() < tol * dt,
                 "B at θ = {t}: {}",
@@ -151,18 +229,37 @@ mod tests {
         }
     }
 
-    /// `exp_rotation` by its series is `Exp` component by component to 4e-16 below the
-    /// series' bound (half angle 0.02), where its truncated terms would show.
+    /// `exp_rotation` by its series is `Exp` component by component to 4e-16, below the
+    /// series' bound (half angle 0.25) and above it (the library's own Exp there).
     #[test]
     fn the_exp_series_is_the_quaternion_of_the_rotation_vector() {
-        // and above the bound (the library's own Exp: a series there would be off by 2.5e-13)
-        for half in [0.001, 0.008, 0.015, 0.0199, 0.05, 0.1] {
+        for half in [0.001, 0.008, 0.02, 0.1, 0.2, 0.2499, 0.2501, 0.5, 1.4] {
             let phi = Vector3::new(0.6, 0.48, -0.64) * (2.0 * half);
             let got = exp_rotation(&phi).into_inner();
             let want = UnitQuaternion::from_scaled_axis(phi).into_inner();
             let d = (got.coords - want.coords).abs().max();
             assert!(d < 4e-16, "half angle {half}: {d:e}");
         }
+    }
+
+    /// `log_rotation` is nalgebra's `scaled_axis` (the library's `atan2`), below the series'
+    /// bound (`tan(θ/2)` = 0.1) and above it, for `q` and `−q` (the same rotation), to 4e-16
+    /// relative; and it inverts `exp_rotation`. The zero rotation gives the zero vector exactly.
+    #[test]
+    fn the_log_series_is_the_rotation_vector_of_the_quaternion() {
+        for half in [1e-9, 0.001, 0.02, 0.05, 0.0996, 0.0998, 0.15, 0.19, 0.3, 1.5] {
+            let phi = Vector3::new(-0.36, 0.48, 0.8) * (2.0 * half);
+            let q = UnitQuaternion::from_scaled_axis(phi);
+            let want = q.scaled_axis();
+            for q in [q, UnitQuaternion::new_unchecked(-q.into_inner())] {
+                let got = log_rotation(&q);
+                let d = (got - want).abs().max() / want.norm();
+                assert!(d < 4e-16, "half angle {half}: {d:e}");
+            }
+            let back = log_rotation(&exp_rotation(&phi));
+            assert!((back - phi).abs().max() <= 4e-16 * phi.norm(), "half angle {half}");
+        }
+        assert_eq!(log_rotation(&UnitQuaternion::<f64>::identity()), Vector3::zeros());
     }
 
     /// One `propagate` is the dense `P ← Φ P Φᵀ + Q dt`, `Φ = [[A, B], [0, I]]` (error-state
