@@ -335,7 +335,7 @@ fn the_readme_broad_consistency_figures_are_what_evaluate_gives() {
                 .collect();
             assert_eq!(
                 over.join(", "),
-                "03, 08, 10, 15, 26, 28, 30",
+                "08, 10, 15, 26, 28, 30",
                 "trials over NEES 6.75 at 0.5°"
             );
             let over_nees: Vec<f64> = nees.iter().copied().filter(|n| *n > 6.75).collect();
@@ -343,7 +343,7 @@ fn the_readme_broad_consistency_figures_are_what_evaluate_gives() {
                 over_nees.iter().copied().fold(f64::INFINITY, f64::min),
                 over_nees.iter().copied().fold(0.0, f64::max),
             );
-            let text = format!("(03, 08, 10, 15, 26, 28, 30: NEES {lo:.1}–{hi:.1})");
+            let text = format!("(08, 10, 15, 26, 28, 30: NEES {lo:.1}–{hi:.1})");
             assert!(md.contains(&text), "the README should say {text}");
         }
     }

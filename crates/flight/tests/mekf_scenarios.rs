@@ -907,3 +907,65 @@ fn back_in_the_home_field_the_heading_returns_to_its_north() {
     );
     assert!(!est.flags.mag_rejected && back < 1.5, "back home: error {back:.2}°");
 }
+
+/// Mean 3-dof NEES of the body-rotation error `Log(q̂⁻¹ q)` against the covariance `cov`.
+fn nees(q_est: &UnitQuaternion<f64>, q_true: &UnitQuaternion<f64>, cov: &nalgebra::Matrix3<f64>) -> f64 {
+    let e = (q_est.inverse() * q_true).scaled_axis();
+    cov.cholesky().map_or(f64::INFINITY, |c| e.dot(&c.solve(&e)))
+}
+
+#[test]
+fn a_field_whose_direction_wanders_widens_the_reported_heading_sigma() {
+    // GIVEN a settled filter whose field turns about the vertical as a room's does along a path:
+    // ±4° (2.8° RMS) over a 20-s cycle, norm and dip unchanged, slow enough to pass every gate
+    let (mut f, mut sim) = settled_with_dip_60(41);
+    let earth = sim.field_ned;
+    let (mut reported, mut from_p, mut n) = (0.0, 0.0, 0usize);
+    let mut widest = 0.0f64;
+    // WHEN the body turns slowly (so that the heading is not frozen by rest) for 200 s
+    for k in 0..20_000 {
+        let t = k as f64 * sim.dt;
+        let wander = 4.0 * DEG * (2.0 * std::f64::consts::PI * t / 20.0).sin();
+        sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, wander) * earth;
+        let est = f.update(&sim.step(Vector3::new(0.0, 0.0, 0.1 * (0.3 * t).sin())));
+        if t >= 100.0 {
+            let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
+                panic!("mekf reports a body-rotation covariance");
+            };
+            let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            reported += nees(&est.q_body_to_world, &sim.q, &cov);
+            from_p += nees(&est.q_body_to_world, &sim.q, &p);
+            n += 1;
+            widest = widest.max(est.attitude_std.unwrap_or_default().z / DEG);
+        }
+    }
+    let (reported, from_p) = (reported / n as f64, from_p / n as f64);
+    println!("wandering field: mean NEES {reported:.2} reported, {from_p:.2} from P alone; widest yaw σ {widest:.2}°");
+    // THEN P alone is overconfident (a consistent filter's mean NEES is 3), the reported
+    // covariance, which adds the innovations' excess about world down, is within a factor of two
+    assert!(from_p > 6.0, "P alone: mean NEES {from_p:.2}");
+    assert!((1.5..=6.0).contains(&reported), "reported: mean NEES {reported:.2}");
+}
+
+#[test]
+fn a_uniform_field_adds_nothing_to_the_reported_covariance() {
+    for seed in 43..63 {
+        // GIVEN a settled filter in a uniform field, WHEN the body turns slowly for 100 s
+        let (mut f, mut sim) = settled_with_dip_60(seed);
+        let mut largest = 0.0f64;
+        for k in 0..10_000 {
+            let t = k as f64 * sim.dt;
+            f.update(&sim.step(Vector3::new(0.0, 0.0, 0.1 * (0.3 * t).sin())));
+            let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
+                panic!("mekf reports a body-rotation covariance");
+            };
+            let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            largest = largest.max((cov - p).abs().max());
+        }
+        // THEN the innovations are what the model expects: the reported covariance is P
+        assert_eq!(
+            largest, 0.0,
+            "seed {seed}: the reported covariance differs from P by {largest:e}"
+        );
+    }
+}

@@ -20,6 +20,18 @@ pub const MAG_CURRENT_TIME: f64 = 0.05;
 /// as VQF): a new field seen from one attitude only may be a disturbance that moves with the body.
 pub const MAG_NEW_MIN_RATE: f64 = 0.349;
 
+/// Time constant (s) of the heading innovation's excess variance (module docs, "Consistency"):
+/// thirty of the one-second means the gate judges, so that the variance is known to about ±25 %
+/// (√(2/30)), while a room's field, seen along a path, changes over a few seconds to a minute.
+pub const HEADING_EXCESS_TIME: f64 = 30.0;
+
+/// The heading innovation's mean square counts as beyond the model's only above this many times
+/// what the model expects of it: over [`HEADING_EXCESS_TIME`] it is the mean of about 30
+/// independent one-second means, whose mean square has a relative std of √(2/30) = 0.26; 2 is
+/// four of those above 1, so that white noise alone does not read as an error `P` does not hold
+/// (1.5 did, on one of eight simulated minutes in a uniform field).
+pub const HEADING_EXCESS_MARGIN: f64 = 2.0;
+
 /// A magnetometer is rejected when the horizontal fraction of the field, `n/|w|²`,
 /// is below this (field within ~6° of vertical: no heading).
 pub const MAG_HORIZONTAL_MIN: f64 = 0.01;
@@ -86,6 +98,10 @@ pub(super) struct MagReference<T: Float> {
     /// fields, relative to the home field (rad²): its variance when it left, plus the gyro's
     /// process noise since
     pub(super) home_var: T,
+    /// the heading innovation's mean squared beyond what the model expects of it,
+    /// `ȳ² − (H P Hᵀ + r a/2)`, low-passed over [`HEADING_EXCESS_TIME`] (rad²; at most 0 where the
+    /// model explains the innovations): the heading error the filter's `P` does not hold
+    pub(super) heading_excess_var: T,
 }
 
 /// The home field (module docs, "3-axis magnetometer"): the reference as it was when a
@@ -165,6 +181,7 @@ impl<T: Float> MagReference<T> {
             inn_mean: T::zero(),
             mean_rejected_time: T::zero(),
             home_var: T::zero(),
+            heading_excess_var: T::zero(),
         }
     }
 
@@ -346,7 +363,11 @@ impl<T: Float> Mekf<T> {
         st.mag.inn_mean += (y - st.mag.inn_mean) * a;
         // the mean of white noise of variance r over the low-pass: r a/2 (its equivalent bandwidth)
         let gm = self.params.mag_innovation_mean_gate;
-        let mean_off = st.mag.inn_mean * st.mag.inn_mean > gm * gm * (hph + r * a * c::<T>(0.5));
+        let mean_var = hph + r * a * c::<T>(0.5);
+        let mean2 = st.mag.inn_mean * st.mag.inn_mean;
+        let excess = mean2 - c::<T>(HEADING_EXCESS_MARGIN) * mean_var;
+        st.mag.heading_excess_var += (excess - st.mag.heading_excess_var) * (dt / (c::<T>(HEADING_EXCESS_TIME) + dt));
+        let mean_off = mean2 > gm * gm * mean_var;
         if mean_off {
             st.mag.mean_rejected_time += dt;
         } else {

@@ -234,6 +234,21 @@
 //!   white noise alone, the paper's Table VII hover, whose gyro noise is band-limited to 1 Hz,
 //!   went from 0.15 / 0.15 / 0.09° to 0.20 / 0.17 / 0.30°.)
 //!
+//! # Consistency
+//! The attitude covariance the filter reports ([`AttitudeEstimator::attitude_covariance`],
+//! `attitude_std`) is `P_θθ + v u uᵀ`: its own `P`, plus the heading error the innovations show
+//! and the model does not. `u` is world down in the body frame, `v` the heading innovation's
+//! one-second mean `ȳ` (the mean-innovation gate's, [`Params::mag_innovation_mean_time`]) squared,
+//! less [`HEADING_EXCESS_MARGIN`] times what the model expects of it (`H P Hᵀ + r a/2`, as the gate
+//! has it), low-passed over [`HEADING_EXCESS_TIME`] and floored at 0. Where the field's direction
+//! changes along the body's path (a room's field, a few degrees from place to place) or the gyro
+//! turns the heading faster than its noise model allows, the heading is off by more than `P`
+//! says, and `ȳ` shows it; a field the model describes leaves `v` at 0 and the covariance `P`,
+//! exactly. `v` is not fed back into `P`: an error of the reference is not one the updates can
+//! correct, and a larger `P` would only make the heading follow the field's wander (the
+//! "consider" covariance of Schmidt's filter, for a bias that is not estimated). A field the
+//! filter follows closely stays invisible to it.
+//!
 //! # Fusion rate
 //! An IMU faster than [`Params::fusion_period`] (default 10 ms, 100 Hz) is down-sampled before
 //! the Kalman steps, as PX4 EKF2 and ArduPilot's EKF3 do: the bias-corrected gyro steps of an
@@ -310,8 +325,9 @@ use mag_delay::MagDelay;
 pub use mag_delay::{MAG_DELAY_HIGHPASS_TIME, MAG_DELAY_MAX, MAG_DELAY_TRUST_TIME, MAG_DELAY_VAR_MIN};
 use magnetometer::MagReference;
 pub use magnetometer::{
-    ATAN_SERIES_MAX, COMPASS_HORIZONTAL_MIN, MAG_CURRENT_TIME, MAG_HORIZONTAL_MIN, MAG_LEARN_NIS_MAX, MAG_NEW_MIN_RATE,
-    atan2_near_zero, compass_angle, compass_jacobian, mag_heading, mag_heading_jacobian,
+    ATAN_SERIES_MAX, COMPASS_HORIZONTAL_MIN, HEADING_EXCESS_MARGIN, HEADING_EXCESS_TIME, MAG_CURRENT_TIME,
+    MAG_HORIZONTAL_MIN, MAG_LEARN_NIS_MAX, MAG_NEW_MIN_RATE, atan2_near_zero, compass_angle, compass_jacobian,
+    mag_heading, mag_heading_jacobian,
 };
 use output::inv_norm_near_one;
 pub use params::Params;
@@ -376,6 +392,9 @@ struct State<T: Float> {
     /// the quantities that depend on `dt` only, for the last `dt`
     dtc: DtCache<T>,
     mag: MagReference<T>,
+    /// world down in the body frame at the last fusion (before its correction): the axis of the
+    /// heading error `P` does not hold ([`Mekf::heading_excess`])
+    down_body: Vector3<T>,
     rest: RestDetector<T>,
     /// the samples gathered since the last fusion
     down: Downsample<T>,
@@ -480,6 +499,7 @@ impl<T: Float> Mekf<T> {
             gyr_noise: NoiseMeter::new(),
             dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
+            down_body: q.inverse_transform_vector(&Vector3::z()),
             rest: RestDetector::new(),
             down: Downsample::new(),
             flags: EstimateFlags::default(),
@@ -524,12 +544,23 @@ impl<T: Float> Mekf<T> {
         true
     }
 
+    /// The heading error that `P` does not hold (module docs, "Consistency"): world down in the
+    /// body frame at the last fusion, `u`, and the variance about it, `v` (rad²; 0 where the
+    /// model explains the heading innovations). The reported attitude covariance is
+    /// `P_θθ + v u uᵀ`; the filter's own `P`, and so its gains, do not include it.
+    #[inline]
+    fn heading_excess(&self) -> (Vector3<T>, T) {
+        let st = &self.state;
+        (st.down_body, st.mag.heading_excess_var.max(T::zero()))
+    }
+
     /// The output, from the state.
     fn output(&self) -> AttitudeEstimate<T> {
         let st = &self.state;
         let p = &st.p;
         // between fusions, the attitude turned by the gyro since the last one
         let q = if st.down.n == 0 { st.q } else { st.q * st.down.dq };
+        let (u, v) = self.heading_excess();
         let heading_observable = st.mag.ever_fused
             && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
         AttitudeEstimate {
@@ -537,9 +568,9 @@ impl<T: Float> Mekf<T> {
             euler_states: None,
             gyro_bias: Some(st.bias),
             attitude_std: Some(Vector3::new(
-                p[(ATT, ATT)].sqrt(),
-                p[(ATT + 1, ATT + 1)].sqrt(),
-                p[(ATT + 2, ATT + 2)].sqrt(),
+                (p[(ATT, ATT)] + u.x * u.x * v).sqrt(),
+                (p[(ATT + 1, ATT + 1)] + u.y * u.y * v).sqrt(),
+                (p[(ATT + 2, ATT + 2)] + u.z * u.z * v).sqrt(),
             )),
             rates_body: None,
             heading_observable,
@@ -610,8 +641,9 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
     }
 
     fn attitude_covariance(&self) -> Option<AttitudeCovariance<T>> {
+        let (u, v) = self.heading_excess();
         Some(AttitudeCovariance::BodyRotation(
-            self.state.p.fixed_view::<3, 3>(ATT, ATT).into_owned(),
+            self.state.p.fixed_view::<3, 3>(ATT, ATT).into_owned() + u * u.transpose() * v,
         ))
     }
     fn health(&self) -> Health {
@@ -637,6 +669,7 @@ impl<T: Float> Mekf<T> {
         let mut dx = Vector6::zeros();
         let mut rows = Rows::new();
         let r_bw = self.state.q.to_rotation_matrix().into_inner();
+        self.state.down_body = r_bw.row(2).transpose();
         let acc_fused = acc_ok && self.fuse_acc(&sample.acc_body, &r_bw, dt, &mut rows);
         flags.acc_rejected = !acc_fused;
 
