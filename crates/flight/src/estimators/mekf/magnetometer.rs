@@ -29,7 +29,7 @@ pub const HEADING_EXCESS_TIME: f64 = 30.0;
 /// what the model expects of it: over [`HEADING_EXCESS_TIME`] it is the mean of about 30
 /// independent one-second means, whose mean square has a relative std of √(2/30) = 0.26; 2 is
 /// four of those above 1, so that white noise alone does not read as an error `P` does not hold
-/// (1.5 did, on one of eight simulated minutes in a uniform field).
+/// (1.5 did, on one of eight simulated 100-s runs in a uniform field).
 pub const HEADING_EXCESS_MARGIN: f64 = 2.0;
 
 /// A magnetometer is rejected when the horizontal fraction of the field, `n/|w|²`,
