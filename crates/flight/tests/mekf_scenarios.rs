@@ -933,16 +933,26 @@ fn a_field_whose_direction_wanders_widens_the_reported_heading_sigma() {
                 panic!("mekf reports a body-rotation covariance");
             };
             let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            let std = est.attitude_std.unwrap_or_default();
+            for i in 0..3 {
+                assert!(
+                    (std[i] * std[i] - cov[(i, i)]).abs() <= 1e-12 * cov[(i, i)],
+                    "attitude_std² {} against the covariance's diagonal {}",
+                    std[i] * std[i],
+                    cov[(i, i)]
+                );
+            }
             reported += nees(&est.q_body_to_world, &sim.q, &cov);
             from_p += nees(&est.q_body_to_world, &sim.q, &p);
             n += 1;
-            widest = widest.max(est.attitude_std.unwrap_or_default().z / DEG);
+            widest = widest.max(std.z / DEG);
         }
     }
     let (reported, from_p) = (reported / n as f64, from_p / n as f64);
     println!("wandering field: mean NEES {reported:.2} reported, {from_p:.2} from P alone; widest yaw σ {widest:.2}°");
     // THEN P alone is overconfident (a consistent filter's mean NEES is 3), the reported
     // covariance, which adds the innovations' excess about world down, is within a factor of two
+    // (and `attitude_std` is the root of its diagonal, checked above at every sample)
     assert!(from_p > 6.0, "P alone: mean NEES {from_p:.2}");
     assert!((1.5..=6.0).contains(&reported), "reported: mean NEES {reported:.2}");
 }
