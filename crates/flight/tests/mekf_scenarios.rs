@@ -807,6 +807,32 @@ fn a_magnet_taken_off_stops_being_corrected() {
 }
 
 #[test]
+fn a_magnet_taken_off_slowly_at_rest_stops_being_corrected() {
+    // GIVEN the tumbling body of the previous tests, its magnet's field corrected after 60 s,
+    // then at rest for 2 s
+    let offset = Vector3::new(0.1, -0.12, 0.25);
+    let (mut f, mut sim, _) = tumble_with_hard_iron(offset, Params::default(), 60.0);
+    drive(&mut f, &mut sim, 2.0, 0.0, |_| Vector3::zeros());
+    assert!(f.hard_iron().1, "corrected before the magnet is taken off");
+    // WHEN the magnet is taken off over 3 s with the body still (no window of the gyro's test
+    // holds a turn: each sees only the offset's own change, 1/12 of it), then 5 s at rest
+    let steps = (3.0 / sim.dt).round() as usize;
+    for k in 1..=steps {
+        sim.hard_iron = offset * (1.0 - k as f64 / steps as f64);
+        let s = sim.step_continuous(|_| Vector3::zeros(), Vector3::zeros());
+        f.update(&s);
+    }
+    let (last, _) = drive(&mut f, &mut sim, 5.0, 0.0, |_| Vector3::zeros());
+    let (b, active, _, _) = f.hard_iron();
+    println!("after the magnet is taken off at rest: estimate {b:?}, corrected {active}");
+    // THEN the raw reading has the field's norm and the corrected one has not: the correction
+    // ends, and the field is fused again
+    assert!(!active, "a stale offset {b:?} is still taken off");
+    assert!(!last.flags.mag_rejected, "the earth's field is refused");
+    assert!(heading_error_deg(&last.q_body_to_world, &sim.q) < 1.0);
+}
+
+#[test]
 fn a_body_without_a_magnet_gets_no_hard_iron_correction() {
     // GIVEN the tumbling body of the previous tests without a magnet
     // WHEN the filter runs 60 s

@@ -71,6 +71,8 @@ pub(super) struct HardIron<T: Float> {
     pub(super) corrected_time: T,
     /// the residuals' std per axis, `s` (the magnetometer's unit)
     pub(super) residual_std: T,
+    /// time the raw reading has fit the reference's norm while the corrected one has not (s)
+    gone_time: T,
 }
 
 /// Whether the symmetric `m − x I` is positive definite (Sylvester: its leading minors),
@@ -99,12 +101,33 @@ impl<T: Float> HardIron<T> {
             cov: Matrix3::zeros(),
             corrected_time: T::zero(),
             residual_std: T::zero(),
+            gone_time: T::zero(),
         }
     }
 
     /// The offset to take off the reading: the estimate when it is corrected, else zero.
     pub(super) fn offset(&self) -> Vector3<T> {
         if self.active { self.estimate } else { Vector3::zeros() }
+    }
+
+    /// Whether the raw reading (`raw_fits`) and the corrected one (`corrected_fits`) have the
+    /// reference field's norm (called while the offset is corrected; a window that leaves it
+    /// uncorrected clears the time). While the offset is corrected, a raw reading that fits when the
+    /// corrected one does not, for `min_time`, is a magnet taken off: the correction ends and the
+    /// estimate starts over. The window test of [`HardIron::observe`] sees that only while the
+    /// body turns; this one sees it at rest and in translation too (module docs).
+    pub(super) fn watch_removal(&mut self, raw_fits: bool, corrected_fits: bool, dt: T, min_time: T) {
+        if self.active && raw_fits && !corrected_fits {
+            self.gone_time += dt;
+        } else {
+            self.gone_time = T::zero();
+        }
+        if self.gone_time >= min_time {
+            *self = Self {
+                corrected_time: self.corrected_time,
+                ..Self::new()
+            };
+        }
     }
 
     /// The gyro turned the body by `dq` (body after → body before) over `dt`.
@@ -156,6 +179,9 @@ impl<T: Float> HardIron<T> {
         // shared readings' correlation and so overstates the error (module docs)
         self.restart(m);
         self.solve(floor, resolution);
+        if !self.active {
+            self.gone_time = T::zero();
+        }
     }
 
     /// The residuals' variance per axis, `s² = (Σ|y|² − rhsᵀ b̂) / (3 n − 3)` (the sum of squared
@@ -348,6 +374,48 @@ mod tests {
         body.run(20.0, tumbling, Vector3::zeros());
         assert!(!body.est.active);
         assert!(body.est.estimate.norm() < 0.01, "new estimate {:?}", body.est.estimate);
+    }
+
+    /// A magnet taken off slowly (over 3 s) while the body is still. A window of a still body
+    /// sees only the offset's own change (`A = I`: `y = m₁ − m₂`), here `|b|/12` per window, below
+    /// the χ² test against the residuals' noise: the window test alone keeps the old offset for
+    /// good. The norm test ends the correction once the raw reading has had the field's norm and
+    /// the corrected one has not for `min_time`, and not while the corrected one has it.
+    #[test]
+    fn a_magnet_taken_off_slowly_at_rest_ends_the_correction_by_the_norm() {
+        let e = Vector3::new(0.3f64, 0.0, 0.5);
+        let (floor, min_time, ramp) = (0.05, 0.5, 3.0);
+        let b = Vector3::new(0.1, -0.1, 0.2);
+        let still = |_: f64| Vector3::zeros();
+        let fits = |v: &Vector3<f64>| (v.norm() - e.norm()).abs() <= floor;
+        for (taken_off, watched) in [(true, true), (true, false), (false, true)] {
+            let mut body = Body::new(11, 0.005, floor);
+            body.run(20.0, tumbling, b);
+            // still for a second first, so that no open window holds a turn
+            body.run(1.0, still, b);
+            assert!(body.est.active);
+            let mut ended_at = None;
+            for k in 1..=800 {
+                let t = k as f64 * DT;
+                let offset = if taken_off { b * (1.0 - t / ramp).max(0.0) } else { b };
+                body.run(DT, still, offset);
+                let m = body.q.inverse_transform_vector(&e) + offset;
+                if watched {
+                    body.est
+                        .watch_removal(fits(&m), fits(&(m - body.est.offset())), DT, min_time);
+                }
+                if !body.est.active && ended_at.is_none() {
+                    ended_at = Some(t);
+                }
+            }
+            if taken_off && watched {
+                let t = ended_at.expect("the correction ends");
+                assert!(t >= min_time && t <= ramp + min_time + DT, "ended after {t} s");
+                assert_eq!(body.est.offset(), Vector3::zeros());
+            } else {
+                assert_eq!(ended_at, None, "taken off {taken_off}, watched {watched}");
+            }
+        }
     }
 
     /// `eigenvalues_above` against nalgebra's symmetric eigen-decomposition, on random symmetric

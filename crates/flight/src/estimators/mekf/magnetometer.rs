@@ -312,9 +312,16 @@ impl<T: Float> Mekf<T> {
             } else {
                 self.params.mag_norm_gate * mr.norm * mr.cos_dip
             };
+            let ref_norm = mr.norm;
             let hi = &mut self.state.hard_iron;
             let m_now = m - omega.cross(&(m - hi.offset())) * delay;
             hi.observe(&m_now, floor);
+            if hi.active {
+                // the norm gate's test on the raw and the corrected reading (floor: its tolerance)
+                let fits = |v: &Vector3<T>| (v.norm() - ref_norm).abs() <= floor;
+                let (raw_fits, corrected_fits) = (fits(m), fits(&(m - hi.offset())));
+                hi.watch_removal(raw_fits, corrected_fits, dt, self.params.mag_min_undisturbed_time);
+            }
         }
         let m = &(m - self.state.hard_iron.offset());
         // the field now, from the delayed reading: m(t) ≈ m(t − δ) − δ ω × m (module docs)

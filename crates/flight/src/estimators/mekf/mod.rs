@@ -205,7 +205,13 @@
 //!   BROAD, ≈ 1 µT of 44, would then be most of it). The heading noise `r` adds the offset's
 //!   error, `g C_b gᵀ` with `g = ∂α/∂b = −(−w_y, w_x, 0) R̂ / n`. A window whose residual
 //!   disagrees with the corrected offset by more than [`HARD_IRON_CHI2`] (the magnet was taken off
-//!   or moved) ends the correction and restarts the estimate. [`Mekf::hard_iron`] reports it.
+//!   or moved) ends the correction and restarts the estimate. A window sees that only while the
+//!   body turns, or when the offset jumps within it: a still body's window (`A = I`) sees only
+//!   the offset's own change over the window, and a magnet taken off over seconds stays below
+//!   the test. So the norm gate's test is also applied to the raw reading: a raw reading that has
+//!   the reference's norm while the corrected one has not, for `mag_min_undisturbed_time`, also
+//!   ends the correction (the earth's field is back; a correct offset leaves the corrected
+//!   reading with that norm). [`Mekf::hard_iron`] reports it.
 //! * **2-axis compass** (paper eq. 10: a body-fixed sensor reading the body
 //!   x, y components of a horizontal north `N^I = e_N`). Predicted reading
 //!   `n̂ = R̂ᵀ e_N` ([`compass_angle`]), measured `z = atan2(y, x)`,
