@@ -418,6 +418,29 @@ mod tests {
         }
     }
 
+    /// The norm test counts one unbroken stretch: 0.3 s of "raw fits, corrected does not", one
+    /// reading that breaks it, 0.3 s more keep the correction; 0.55 s unbroken end it.
+    #[test]
+    fn the_norm_test_needs_an_unbroken_stretch() {
+        let mut body = Body::new(12, 0.005, 0.05);
+        body.run(20.0, tumbling, Vector3::new(0.1, -0.1, 0.2));
+        assert!(body.est.active);
+        let est = &mut body.est;
+        let steps = |s: f64| (s / DT).round() as usize;
+        for _ in 0..steps(0.3) {
+            est.watch_removal(true, false, DT, 0.5);
+        }
+        est.watch_removal(true, true, DT, 0.5);
+        for _ in 0..steps(0.3) {
+            est.watch_removal(true, false, DT, 0.5);
+        }
+        assert!(est.active, "ended by 0.6 s that were not one stretch");
+        for _ in 0..steps(0.25) {
+            est.watch_removal(true, false, DT, 0.5);
+        }
+        assert!(!est.active, "not ended by 0.55 s unbroken");
+    }
+
     /// `eigenvalues_above` against nalgebra's symmetric eigen-decomposition, on random symmetric
     /// matrices just above and below their smallest eigenvalue and between the others, on one
     /// with two negative eigenvalues, and on a singular case exactly at its smallest
