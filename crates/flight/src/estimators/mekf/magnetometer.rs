@@ -353,9 +353,13 @@ impl<T: Float> Mekf<T> {
         let ts = self.params.mag_timing_std;
         let mut r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
         if st.hard_iron.active {
-            // the offset's own error turns the heading: ∂α/∂b = −(−w_y, w_x, 0) R̂ / n (module docs)
+            // the offset's own error turns the heading: ∂α/∂b = −(−w_y, w_x, 0) R̂ / n (module docs).
+            // That error is a bias, the same in every reading until the body has turned by about
+            // a radian (g turns with the body): white noise of the same effect on the heading has
+            // the variance times 2τ/dt, τ = 1/|ω|, at most the estimate's memory
             let g = r_bw.transpose() * Vector3::new(-w.y, w.x, T::zero()) * inv_n;
-            r += (st.hard_iron.cov * g).dot(&g);
+            let tau = (T::one() / omega.norm().max(T::default_epsilon())).min(c(HARD_IRON_MEMORY));
+            r += (st.hard_iron.cov * g).dot(&g) * (c::<T>(2.0) * tau / dt);
         }
         // innovation gates: a field that passes the norm and dip tests but disagrees with the
         // heading is a disturbance that mimics the earth's field — unless the disagreement lasts
@@ -846,6 +850,59 @@ mod tests {
             );
             assert!(gate(&mut f, &w(0)), "the new field is fused");
             assert_eq!(f.state.health.mag_readoptions, 1);
+        }
+    }
+
+    /// With the hard-iron offset corrected, the heading noise adds the offset's error as a
+    /// bias correlated over `τ = 1/|ω|` (at most `HARD_IRON_MEMORY`): `g C_b gᵀ · 2τ/dt`, with
+    /// `g = ∂α/∂b` taken here by central differences of the heading of `R̂ (m − b)` in `b` (the
+    /// reading taken off the offset, no delay), for a turning and a still body.
+    #[test]
+    fn the_hard_iron_offsets_error_enters_the_heading_noise_as_a_correlated_bias() {
+        let q = UnitQuaternion::from_euler_angles(0.2, -0.3, 0.4);
+        let r_bw = q.to_rotation_matrix().into_inner();
+        let b = Vector3::new(4.0, -3.0, 2.0);
+        let cov = Matrix3::new(0.5, 0.1, 0.0, 0.1, 0.3, -0.05, 0.0, -0.05, 0.4);
+        let earth = r_bw.transpose() * field(50.0, 60.0, REF_HEADING + 5.0);
+        let heading = |bb: &Vector3<f64>| {
+            let w = r_bw * (earth + b - bb);
+            w.y.atan2(w.x)
+        };
+        let step = 1e-5;
+        let g = Vector3::from_fn(|i, _| {
+            let e = Vector3::ith(i, step);
+            (heading(&(b + e)) - heading(&(b - e))) / (2.0 * step)
+        });
+        for (omega, tau) in [
+            (Vector3::new(0.2, -0.3, 0.5), 1.0 / 0.38f64.sqrt()),
+            (Vector3::zeros(), HARD_IRON_MEMORY),
+        ] {
+            let noise = |hard_iron: bool| {
+                let mut f = with_reference();
+                f.state.mag_delay.delay = 0.0;
+                f.state.dtc.refresh(&f.params, &f.coef, DT);
+                // a P so large that the innovation gates pass the 5° reading
+                for i in 0..3 {
+                    f.state.p[(ATT + i, ATT + i)] = 1.0;
+                }
+                if hard_iron {
+                    let hi = &mut f.state.hard_iron;
+                    (hi.active, hi.estimate, hi.cov) = (true, b, cov);
+                }
+                // the same corrected field in both: the offset's reading with the correction,
+                // the earth's alone without it
+                let reading = if hard_iron { earth + b } else { earth };
+                let mut rows = Rows::new();
+                assert!(f.fuse_mag3(&reading, &omega, &r_bw, DT, &mut rows), "fused");
+                rows.r[0]
+            };
+            let want = (cov * g).dot(&g) * 2.0 * tau / DT;
+            let got = noise(true) - noise(false);
+            assert!(
+                (got / want - 1.0).abs() < 1e-6,
+                "|ω| {}: {got:e} vs {want:e}",
+                omega.norm()
+            );
         }
     }
 

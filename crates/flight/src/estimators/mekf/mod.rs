@@ -203,7 +203,12 @@
 //!   ([`HARD_IRON_CHI2`]), and larger than the norm gate's tolerance `mag_norm_gate · |m| cos dip`
 //!   (a smaller offset never takes the field out of the gates, and the estimate's own error on
 //!   BROAD, ≈ 1 µT of 44, would then be most of it). The heading noise `r` adds the offset's
-//!   error, `g C_b gᵀ` with `g = ∂α/∂b = −(−w_y, w_x, 0) R̂ / n`. A window whose residual
+//!   error, `g C_b gᵀ · 2τ/dt` with `g = ∂α/∂b = −(−w_y, w_x, 0) R̂ / n`: the offset's error is
+//!   the same in every reading, and the heading error it makes changes only as `g` turns with
+//!   the body, over about `τ = 1/|ω|` (at most [`HARD_IRON_MEMORY`]); a first-order Gauss–Markov
+//!   error of correlation time `τ` has the effect of white noise of density `σ² 2τ`. Taken as
+//!   white per reading (`g C_b gᵀ` alone), 100 readings a second of one bias pulled the heading
+//!   to it: on BROAD 33 (27 µT at 2 cm) 1.43°, now 1.27°. A window whose residual
 //!   disagrees with the corrected offset by more than [`HARD_IRON_CHI2`] (the magnet was taken off
 //!   or moved) ends the correction and restarts the estimate. A window sees that only while the
 //!   body turns, or when the offset jumps within it: a still body's window (`A = I`) sees only
