@@ -693,7 +693,7 @@ impl<T: Float> Mekf<T> {
         // accelerometer and magnetometer rows in one Joseph update
         fuse_rows::<T, ATT>(&mut self.state.p, &mut dx, &rows);
         if mag_rows.n == 1 {
-            let down_body = r_bw.row(2).transpose();
+            let down_body = self.state.down_body;
             fuse_heading(
                 &mut self.state.p,
                 &mut dx,
