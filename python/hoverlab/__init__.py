@@ -124,8 +124,8 @@ def estimate(
         yaw of ``quat``; ``bias`` (N, 3) gyro-bias estimate (rad/s) or None for filters without
         one; ``sigma_deg`` (N, 3) the filter's reported 1σ (in its own parametrization, NED/FRD)
         or None; ``flags``: dict of bool arrays ``acc_rejected``, ``mag_rejected``,
-        ``gyr_rejected``, ``at_rest``, ``gimbal_clamped``, ``mag_hard_iron``; ``ns_per_sample``: wall time of the
-        Rust loop.
+        ``gyr_rejected``, ``at_rest``, ``gimbal_clamped``, ``mag_hard_iron``, ``gyr_clipped``;
+        ``ns_per_sample``: wall time of the Rust loop.
     """
     g = _rows(gyr, "gyr", 3)
     n = g.shape[0]

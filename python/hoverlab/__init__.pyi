@@ -18,6 +18,7 @@ class Flags(TypedDict):
     at_rest: npt.NDArray[np.bool_]
     gimbal_clamped: npt.NDArray[np.bool_]
     mag_hard_iron: npt.NDArray[np.bool_]
+    gyr_clipped: npt.NDArray[np.bool_]
 
 class EstimateResult(TypedDict):
     quat: npt.NDArray[np.float64]

@@ -238,6 +238,7 @@ fn outputs_dict<'py>(py: Python<'py>, o: Outputs) -> PyResult<Bound<'py, PyDict>
     flags.set_item("gyr_rejected", col(|f| f.gyr_rejected).into_pyarray(py))?;
     flags.set_item("at_rest", col(|f| f.at_rest).into_pyarray(py))?;
     flags.set_item("mag_hard_iron", col(|f| f.mag_hard_iron).into_pyarray(py))?;
+    flags.set_item("gyr_clipped", col(|f| f.gyr_clipped).into_pyarray(py))?;
     flags.set_item("gimbal_clamped", col(|f| f.gimbal_clamped).into_pyarray(py))?;
     d.set_item("flags", flags)?;
     d.set_item("ns_per_sample", o.ns_per_sample)?;

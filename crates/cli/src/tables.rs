@@ -88,6 +88,15 @@ pub fn table(report: &RecordingReport) -> String {
         );
     }
     for f in &report.filters {
+        let clipped = f.diagnostics.gyr_clipped_fraction;
+        if clipped > 0.0 {
+            let _ = writeln!(
+                s,
+                "  {}: gyro at the end of its range (clipped) in the fusion interval of {:.1} % of the samples; the attitude's variance holds the rate it did not read",
+                f.name,
+                100.0 * clipped
+            );
+        }
         if let Some(d) = f.mag_delay {
             let _ = writeln!(
                 s,

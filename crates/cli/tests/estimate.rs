@@ -129,7 +129,7 @@ fn out_dir_gets_one_csv_per_filter_and_the_report() {
     }
     // The per-sample flags and NEES, and their summary in the report.
     assert!(
-        lines[0].ends_with(",acc_rejected,mag_rejected,at_rest,nees,mag_hard_iron"),
+        lines[0].ends_with(",acc_rejected,mag_rejected,at_rest,nees,mag_hard_iron,gyr_clipped"),
         "{}",
         lines[0]
     );

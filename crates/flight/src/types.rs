@@ -95,6 +95,10 @@ pub struct EstimateFlags {
     /// A hard-iron offset was taken off the magnetometer reading (`mekf`'s online estimate, once
     /// established).
     pub mag_hard_iron: bool,
+    /// A gyro axis read at the end of its range since the last update that fused (`mekf`:
+    /// the sensor's full scale, given or learned from a flat top): the attitude the gyro
+    /// integrates falls behind the true one, and the reported covariance holds that.
+    pub gyr_clipped: bool,
 }
 
 /// Counts of what the estimator had to skip since its last reset.

@@ -373,6 +373,8 @@ pub struct Diagnostics {
     pub at_rest_fraction: f64,
     /// times the magnetic reference was given up and learned again
     pub mag_readoptions: u32,
+    /// fraction of samples whose gyro was read at its range (clipped; `mekf`, 0 for the others)
+    pub gyr_clipped_fraction: f64,
     /// the final gyro-bias estimate (°/s, body x, y, z); null for filters without one
     pub final_gyro_bias_dps: Option<[f64; 3]>,
 }
@@ -398,6 +400,7 @@ pub fn diagnostics(samples: &[ImuSample<f64>], trace: &Trace, health: &Health) -
         at_rest_s,
         at_rest_fraction: count(|f| f.at_rest),
         mag_readoptions: health.mag_readoptions,
+        gyr_clipped_fraction: count(|f| f.gyr_clipped),
         final_gyro_bias_dps: bias.map(|b| [b.x.to_degrees(), b.y.to_degrees(), b.z.to_degrees()]),
     }
 }

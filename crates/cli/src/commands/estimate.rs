@@ -15,11 +15,12 @@ use std::path::PathBuf;
 /// one), with what the filter did at each sample: `acc_rejected`, `mag_rejected`, `at_rest` (0/1),
 /// the attitude `nees` ([`hoverlab_replay::consistency`], allowing for the reference's own error
 /// when `--reference-std-deg` states it; NaN for filters without a covariance,
-/// without a reference, or with an unusable covariance) and `mag_hard_iron` (0/1: a hard-iron
-/// offset was taken off the magnetometer reading, `mekf`).
+/// without a reference, or with an unusable covariance), `mag_hard_iron` (0/1: a hard-iron
+/// offset was taken off the magnetometer reading, `mekf`) and `gyr_clipped` (0/1: a gyro axis
+/// was read at its range in the fusion interval, `mekf`).
 pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
     let mut s = String::with_capacity(rec.len() * 140);
-    s.push_str("t_s,quat_w,quat_x,quat_y,quat_z,roll_deg,pitch_deg,yaw_deg,err_total_deg,err_inclination_deg,err_heading_deg,acc_rejected,mag_rejected,at_rest,nees,mag_hard_iron\n");
+    s.push_str("t_s,quat_w,quat_x,quat_y,quat_z,roll_deg,pitch_deg,yaw_deg,err_total_deg,err_inclination_deg,err_heading_deg,acc_rejected,mag_rejected,at_rest,nees,mag_hard_iron,gyr_clipped\n");
     for (k, ((t, q), r)) in rec.t_s.iter().zip(&run.estimates).zip(&rec.reference).enumerate() {
         let (roll, pitch, yaw) = q.euler_angles();
         let e = r.map(|r| metrics::attitude_error(q, &r));
@@ -31,7 +32,7 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
         };
         let _ = writeln!(
             s,
-            "{t},{:.9},{:.9},{:.9},{:.9},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{}",
+            "{t},{:.9},{:.9},{:.9},{:.9},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{},{}",
             q.w,
             q.i,
             q.j,
@@ -46,7 +47,8 @@ pub fn estimates_csv(rec: &Recording, run: &FilterRun) -> String {
             u8::from(flags.mag_rejected),
             u8::from(flags.at_rest),
             nees.map_or("nan".to_string(), |v| format!("{v:.6}")),
-            u8::from(flags.mag_hard_iron)
+            u8::from(flags.mag_hard_iron),
+            u8::from(flags.gyr_clipped)
         );
     }
     s

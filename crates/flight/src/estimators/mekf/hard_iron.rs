@@ -141,6 +141,12 @@ impl<T: Float> HardIron<T> {
         }
     }
 
+    /// The gyro's rotation of the open window is not known (a clipped gyro): the window is
+    /// dropped, and the next reading opens a new one.
+    pub(super) fn interrupt(&mut self) {
+        self.open = false;
+    }
+
     /// A reading `m`; `floor` is the smallest offset that is corrected (the norm gate's
     /// tolerance, [`HARD_IRON_CHI2`]; zero before the reference is learned: no correction).
     pub(super) fn observe(&mut self, m: &Vector3<T>, floor: T) {
@@ -280,6 +286,35 @@ mod tests {
             1.2 * (0.5 * t + 1.0).sin(),
             2.0 * (0.3 * t + 2.0).sin(),
         )
+    }
+
+    /// A window whose gyro rotation is not known (a clipped gyro: the estimate sees half the
+    /// turn) is dropped by `interrupt`, and the noiseless offset stays exact; seen as a turn,
+    /// the wrong rotation enters the equation and the offset is off.
+    #[test]
+    fn an_interrupted_window_leaves_the_offset_exact() {
+        let b = Vector3::new(0.05, -0.08, 0.12);
+        let e = Vector3::new(0.3, 0.0, 0.5);
+        let mut errors = [0.0; 2];
+        for (k, interrupt) in [true, false].into_iter().enumerate() {
+            let (mut est, mut q) = (HardIron::new(), UnitQuaternion::identity());
+            for step in 0..2000 {
+                let t = step as f64 * DT;
+                let dq = UnitQuaternion::from_scaled_axis(tumbling(t) * DT);
+                q *= dq;
+                // from 5 s to 6 s, and 12 s to 12.5 s, the gyro reads half the rate
+                let clipped = (5.0..6.0).contains(&t) || (12.0..12.5).contains(&t);
+                match (clipped, interrupt) {
+                    (true, true) => est.interrupt(),
+                    (true, false) => est.turn(&UnitQuaternion::from_scaled_axis(tumbling(t) * DT * 0.5), DT),
+                    (false, _) => est.turn(&dq, DT),
+                }
+                est.observe(&(q.inverse_transform_vector(&e) + b), 0.1);
+            }
+            errors[k] = (est.estimate - b).norm();
+        }
+        assert!(errors[0] < 1e-9, "interrupted: {}", errors[0]);
+        assert!(errors[1] > 1e-3, "not interrupted: {}", errors[1]);
     }
 
     /// Without noise, the least-squares offset is the true one (the windows' equation

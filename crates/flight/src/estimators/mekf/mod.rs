@@ -276,6 +276,29 @@
 //! An interval of one sample (a 100 Hz IMU) fuses that sample unchanged, to the bit. The
 //! per-sample cost falls with the rate: on BROAD's 286 Hz, three samples make a fusion.
 //!
+//! # Gyro clipping
+//! A rate beyond the gyro's full scale reads as the full scale (RepoIMU's T-stick gyro clips at
+//! 7.36 rad/s on four of its tests), so the attitude the gyro integrates falls behind by the
+//! excess, in one direction, for as long as the motion lasts. The range is
+//! [`Params::gyr_range`], or learned as a flat top: the largest magnitude read, kept to the bit
+//! for [`GYR_CLIP_REPEATS`] samples in a row (a smooth rate holds its peak for a sample or two)
+//! and at least [`GYR_RANGE_MIN`] (a slower steady turn is one), and forgotten when a larger
+//! reading comes. While an axis reads at the range (within
+//! [`GYR_CLIP_TOL`]) for a stretch of length `t`, the true rate's excess is taken as a bias of
+//! std `σ = GYR_CLIP_EXCESS · range`, so that the angle error about that body axis has std
+//! `σ t`: each clipped sample adds `σ² ((t + dt)² − t²)` to that axis' diagonal of `P_θθ`
+//! (bounded by [`ATT_VAR_MAX`]), and the samples of the flat top before it was recognized
+//! count from its start. The accelerometer and the magnetometer then take the attitude back at
+//! the gain that error needs, and their innovation gates, which judge against `P`, let them.
+//! The hard-iron window open across a clipped interval is dropped, and the delay is not learned
+//! from it: both take the gyro's rotation as exact. With no clipped reading nothing changes (to
+//! the bit). On five fast BROAD trials with their gyro clipped at the rate 1 % or 5 % of the
+//! samples exceed (`tools/mekf-clipping`, 10 cases) the mean total error is 13.8° (worst 46°)
+//! against 37° (worst 111°) without this, and VQF's 20° (worst 66°). The mean NEES there is 172
+//! (606 without), not 3: after a clipped stretch the first accelerometer and magnetometer
+//! updates take `P` down at once while the linearized update leaves part of a large error, so
+//! the reported σ is still too small then.
+//!
 //! # Start-up
 //! On the first sample with a usable accelerometer the attitude is set by TRIAD
 //! (accelerometer + magnetometer/compass, [`crate::calibration::attitude_from_acc_mag`])
@@ -310,6 +333,7 @@ use crate::types::{
 use nalgebra::{Matrix3, Matrix6, Quaternion, UnitQuaternion, Vector2, Vector3, Vector6};
 
 mod accelerometer;
+mod clipping;
 mod downsample;
 mod fusion;
 mod hard_iron;
@@ -327,6 +351,8 @@ pub use accelerometer::{
     ACC_MOTION_RATIO, ACC_MOTION_TIME, ACC_NIS_NOMINAL, ACC_NIS_SAMPLE_MAX, NOISE_METER_TIME, acc_jacobian, acc_model,
     specific_force_direction, tangent_basis,
 };
+use clipping::GyroRange;
+pub use clipping::{GYR_CLIP_EXCESS, GYR_CLIP_REPEATS, GYR_CLIP_TOL, GYR_RANGE_MIN};
 use downsample::Downsample;
 pub use fusion::{ATT_VAR_MAX, ATT_VAR_MIN, BIAS_VAR_MAX, BIAS_VAR_MIN};
 use fusion::{Rows, condition_covariance, fuse_batch, fuse_heading, fuse_rows, mul3, mul3_bt, mul3v};
@@ -409,6 +435,10 @@ struct State<T: Float> {
     rest: RestDetector<T>,
     /// the samples gathered since the last fusion
     down: Downsample<T>,
+    /// the gyro's range and the variance its clipped readings add
+    gyr_range: GyroRange<T>,
+    /// a gyro reading of this fusion's interval was clipped: the rate it gives is wrong
+    gyr_clipped: bool,
     flags: EstimateFlags,
     health: Health,
 }
@@ -513,6 +543,8 @@ impl<T: Float> Mekf<T> {
             down_body: q.inverse_transform_vector(&Vector3::z()),
             rest: RestDetector::new(),
             down: Downsample::new(),
+            gyr_range: GyroRange::new(p.gyr_range),
+            gyr_clipped: false,
             flags: EstimateFlags::default(),
             health: Health::default(),
         }
@@ -622,7 +654,8 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
             self.state.flags = flags;
             return self.output();
         }
-        // the white-noise meters see every sample
+        // the gyro's range (module docs, "Gyro clipping"), and the white-noise meters, see every sample
+        self.state.gyr_range.observe(&sample.gyr_body, sample.dt);
         self.state.gyr_noise.push(&sample.gyr_body, sample.dt);
         if acc_ok {
             self.state.acc_noise.push(&sample.acc_body, sample.dt);
@@ -642,9 +675,12 @@ impl<T: Float> AttitudeEstimator<T> for Mekf<T> {
     }
 
     fn initialize(&mut self, q_body_to_world: UnitQuaternion<T>, gyro_bias: Vector3<T>) {
-        let health = self.state.health;
+        let (health, range) = (self.state.health, self.state.gyr_range);
         self.state = Self::initial_state(&self.params, q_body_to_world, gyro_bias, true);
+        // what was seen of the sensor stays: its health and its range
         self.state.health = health;
+        self.state.gyr_range = range;
+        let _ = self.state.gyr_range.take();
     }
 
     fn reset(&mut self) {
@@ -673,7 +709,17 @@ impl<T: Float> Mekf<T> {
         self.state.dtc.refresh(&self.params, &self.coef, dt);
         let omega = sample.gyr_body - self.state.bias;
         let dq = self.propagate(&omega, dt);
-        if self.params.mag_hard_iron {
+        // a clipped gyro: the attitude's variance grows with the rate it did not read, and the
+        // estimates that take the gyro's rotation as exact (hard iron, delay) skip the interval
+        let clip_var = self.state.gyr_range.take();
+        self.state.gyr_clipped = clip_var.is_some();
+        flags.gyr_clipped = clip_var.is_some();
+        if let Some(v) = clip_var {
+            for i in 0..3 {
+                self.state.p[(ATT + i, ATT + i)] += v[i];
+            }
+            self.state.hard_iron.interrupt();
+        } else if self.params.mag_hard_iron {
             self.state.hard_iron.turn(&dq, dt);
         }
 

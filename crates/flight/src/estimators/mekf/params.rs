@@ -246,6 +246,13 @@ pub struct Params<T> {
     /// and more, so fusing a 10 ms average instead of each sample loses nothing the filter could
     /// use, while a 1 kHz IMU costs a tenth of the updates.
     pub fusion_period: T,
+    /// The gyro's full-scale range (rad/s, per axis): a reading at it is clipped, the true rate
+    /// beyond it unknown (module docs, "Gyro clipping"). Default 0: learned from the data, as the
+    /// largest magnitude read that the gyro keeps for [`GYR_CLIP_REPEATS`](super::GYR_CLIP_REPEATS)
+    /// samples in a row (a flat top) and at least 125 °/s, and forgotten when a larger one comes.
+    /// Give the sensor's range when it is known (a calibrated gyro's clipped axis is not flat); a
+    /// range above any rate (1e6) for none.
+    pub gyr_range: T,
 }
 
 impl<T: Float> Default for Params<T> {
@@ -288,6 +295,7 @@ impl<T: Float> Default for Params<T> {
             rest_rate_max: c(2f64.to_radians()),
             rest_rate_std: c(0.002),
             fusion_period: c(0.01),
+            gyr_range: T::zero(),
         }
     }
 }
