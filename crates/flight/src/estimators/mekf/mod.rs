@@ -432,6 +432,9 @@ struct State<T: Float> {
     /// world down in the body frame at the last fusion (before its correction): the axis of the
     /// heading error `P` does not hold ([`Mekf::heading_excess`])
     down_body: Vector3<T>,
+    /// the reported attitude std ([`Mekf::reported_std`]) of the last fusion: `P` and the heading
+    /// excess change only there, so the samples between fusions reuse it
+    std: Vector3<T>,
     rest: RestDetector<T>,
     /// the samples gathered since the last fusion
     down: Downsample<T>,
@@ -541,6 +544,8 @@ impl<T: Float> Mekf<T> {
             dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
             down_body: q.inverse_transform_vector(&Vector3::z()),
+            // P's diagonal as set above; no heading excess yet
+            std: Vector3::repeat(att_var.sqrt()),
             rest: RestDetector::new(),
             down: Downsample::new(),
             gyr_range: GyroRange::new(p.gyr_range),
@@ -597,24 +602,29 @@ impl<T: Float> Mekf<T> {
         (st.down_body, st.mag.heading_excess_var.max(T::zero()))
     }
 
+    /// The reported attitude std per body axis (rad): the diagonal of `P_θθ + v u uᵀ`.
+    fn reported_std(&self) -> Vector3<T> {
+        let p = &self.state.p;
+        let (u, v) = self.heading_excess();
+        Vector3::new(
+            (p[(ATT, ATT)] + u.x * u.x * v).sqrt(),
+            (p[(ATT + 1, ATT + 1)] + u.y * u.y * v).sqrt(),
+            (p[(ATT + 2, ATT + 2)] + u.z * u.z * v).sqrt(),
+        )
+    }
+
     /// The output, from the state.
     fn output(&self) -> AttitudeEstimate<T> {
         let st = &self.state;
-        let p = &st.p;
         // between fusions, the attitude turned by the gyro since the last one
         let q = if st.down.n == 0 { st.q } else { st.q * st.down.dq };
-        let (u, v) = self.heading_excess();
         let heading_observable = st.mag.ever_fused
             && st.mag.since_fused <= self.params.mag_max_rejection_time + self.params.mag_ref_learn_time;
         AttitudeEstimate {
             q_body_to_world: q,
             euler_states: None,
             gyro_bias: Some(st.bias),
-            attitude_std: Some(Vector3::new(
-                (p[(ATT, ATT)] + u.x * u.x * v).sqrt(),
-                (p[(ATT + 1, ATT + 1)] + u.y * u.y * v).sqrt(),
-                (p[(ATT + 2, ATT + 2)] + u.z * u.z * v).sqrt(),
-            )),
+            attitude_std: Some(st.std),
             rates_body: None,
             heading_observable,
             flags: st.flags,
@@ -786,6 +796,7 @@ impl<T: Float> Mekf<T> {
         }
         self.apply_correction(&dx, &r_bw);
         self.state.flags = flags;
+        self.state.std = self.reported_std();
         self.output()
     }
 }
