@@ -46,7 +46,7 @@ pub(super) struct GyroRange<T: Float> {
     /// the attitude variance the clipped samples since the last fusion add, per body axis (rad²)
     pending: Vector3<T>,
     /// a sample since the last fusion was clipped
-    pub(super) clipped: bool,
+    clipped: bool,
 }
 
 impl<T: Float> GyroRange<T> {

@@ -249,15 +249,6 @@ pub(super) fn heading_variance<T: Float>(p: &Matrix6<T>, u: &Vector3<T>) -> T {
     (p.fixed_view::<3, 3>(ATT, ATT) * u).dot(u)
 }
 
-/// `P_θθ ← P_θθ + more · u uᵀ` for `more > 0`: the heading (the rotation about world down `u`,
-/// body frame) is less known by `more` (rad²); nothing else changes.
-pub(super) fn raise_heading_variance<T: Float>(p: &mut Matrix6<T>, u: &Vector3<T>, more: T) {
-    if more > T::zero() {
-        let mut ptt = p.fixed_view_mut::<3, 3>(ATT, ATT);
-        ptt += u * u.transpose() * more;
-    }
-}
-
 /// The horizontal angle (rad) of the body-frame field `m_body` seen in the world
 /// frame through `q`: `α = atan2(w_y, w_x)`, `w = R(q) m`.
 pub fn mag_heading<T: Float>(q: &UnitQuaternion<T>, m_body: &Vector3<T>) -> T {
@@ -481,7 +472,10 @@ impl<T: Float> Mekf<T> {
                 // without the foreign reference's fields (module docs)
                 let u = r_bw.row(2).transpose();
                 let more = mr.home_var - heading_variance(&st.p, &u);
-                raise_heading_variance(&mut st.p, &u, more);
+                if more > T::zero() {
+                    let mut ptt = st.p.fixed_view_mut::<3, 3>(ATT, ATT);
+                    ptt += u * u.transpose() * more;
+                }
                 st.health.mag_readoptions += 1;
             } else if mr.cand_time >= p.mag_new_time || long_rejected {
                 if mr.at_home {

@@ -1,0 +1,60 @@
+"""What `tools/mekf-disturbances` and `tools/mekf-clipping` share: the seven BROAD trials they alter,
+the paths, VQF online's BROAD total RMSE on altered data, and `mekf`'s report through the CLI."""
+import json
+import os
+import subprocess
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+HOVERLAB = os.path.join(ROOT, "target", "release", "hoverlab")
+BROAD = os.path.join(ROOT, "..", "shared", "data", "broad")
+# slow and fast rotation, rests, translation, vibration, a stationary magnet
+TRIALS = [
+    "01_undisturbed_slow_rotation_A",
+    "04_undisturbed_slow_rotation_with_breaks_A",
+    "07_undisturbed_fast_rotation_B",
+    "08_undisturbed_fast_rotation_with_breaks_A",
+    "16_undisturbed_fast_translation_B",
+    "26_disturbed_phone_vibration_A",
+    "28_disturbed_stationary_magnet_A",
+]
+
+
+def quat_mul(a, b):
+    """Hamilton products of N×4 quaternions (w first)."""
+    w1, x1, y1, z1 = a.T
+    w2, x2, y2, z2 = b.T
+    return np.c_[
+        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+    ]
+
+
+def vqf_total(data, names, movement):
+    """VQF online's BROAD total RMSE on the (altered) `_std.csv` rows `data`, or None without the package."""
+    try:
+        import vqf
+    except ImportError:
+        return None
+    col = lambda n: data[:, names.index(n)]
+    t = col("t_s")
+    pick = lambda p: np.ascontiguousarray(np.c_[col(p + "_x"), col(p + "_y"), col(p + "_z")])
+    out = vqf.VQF(float(np.median(np.diff(t)))).updateBatch(pick("gyr"), pick("acc"), pick("mag"))
+    q_ref = np.c_[col("quat_w"), col("quat_x"), col("quat_y"), col("quat_z")]
+    d = quat_mul(out["quat9D"], q_ref * np.array([1, -1, -1, -1]))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    e = np.degrees(2 * np.arccos(np.clip(np.abs(d[:, 0]), 0, 1)))
+    return float(np.sqrt(np.nanmean(e[movement] ** 2)))
+
+
+def mekf_report(path, config):
+    """`hoverlab estimate`'s JSON report of `mekf` on the `_std.csv` file `path` (ENU), with the
+    TOML `config` ([mekf] section) if given."""
+    cmd = [HOVERLAB, "estimate", path, "--frame", "enu", "--filter", "mekf", "--json"]
+    if config:
+        cmd += ["--filter-config", config]
+    report = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    return [f for f in report["filters"] if f["name"] == "mekf"][0]
