@@ -62,9 +62,12 @@ fn hover_noise() -> Noise {
     }
 }
 
+/// The fixtures' field: unit, horizontal, north.
+const NORTH: Vector3<f64> = Vector3::new(1.0, 0.0, 0.0);
+
 /// The noise-free rows of a fixture's trajectory from its true attitude (from row 1 on: row 0's
-/// gyro needs the truth before the file's start).
-fn clean_from_truth(rows: &[Row]) -> Vec<Row> {
+/// gyro needs the truth before the file's start), in the world field `field` (NED).
+fn clean_from_truth(rows: &[Row], field: &Vector3<f64>) -> Vec<Row> {
     rows.windows(2)
         .map(|w| {
             let q = w[1].q_true;
@@ -72,7 +75,7 @@ fn clean_from_truth(rows: &[Row]) -> Vec<Row> {
                 t: w[1].t,
                 gyr: (w[0].q_true.inverse() * q).scaled_axis() / DT,
                 acc: -(q.inverse() * Vector3::new(0.0, 0.0, G)),
-                mag: q.inverse() * Vector3::x(),
+                mag: q.inverse() * field,
                 q_true: q,
             }
         })
@@ -161,8 +164,8 @@ fn score<E: AttitudeEstimator<f64>>(f: &mut E, rows: &[Row]) -> Score {
 /// 0.469° against 0.481°. mekf's heading there is 0.34°: its magnetometer noise floor,
 /// `mag_noise_density` 0.007, is argued for a real sensor's correlated field errors, 3.5 times
 /// the synthetic field's white 0.002.)
-fn check(fixture: &str, noise: &Noise, total_max: f64) {
-    let clean = clean_from_truth(&load(fixture));
+fn check(fixture: &str, field: &Vector3<f64>, noise: &Noise, total_max: f64) {
+    let clean = clean_from_truth(&load(fixture), field);
     let bound = kalman_inclination_bound_deg(noise);
     let (mut inc_sum, mut total_sum, mut peer_sum, mut failed) = (0.0, 0.0, 0.0, Vec::new());
     for seed in SEEDS {
@@ -203,7 +206,7 @@ fn check(fixture: &str, noise: &Noise, total_max: f64) {
 /// fixture's clean twin (gyro to 1e-11 rad/s, the rest to 1e-13).
 #[test]
 fn the_clean_signals_are_the_fixtures_generator() {
-    let rebuilt = clean_from_truth(&load("synthetic_imu_100hz.csv"));
+    let rebuilt = clean_from_truth(&load("synthetic_imu_100hz.csv"), &NORTH);
     let twin = common::clean();
     assert_eq!(rebuilt.len() + 1, twin.len());
     for (a, b) in rebuilt.iter().zip(&twin[1..]) {
@@ -224,11 +227,29 @@ fn the_kalman_bound_is_the_riccati_fixed_point() {
 
 #[test]
 fn mekf_holds_on_other_draws_of_the_synthetic_noise() {
-    check("synthetic_imu_100hz.csv", &synthetic_noise(), 0.5);
+    check("synthetic_imu_100hz.csv", &NORTH, &synthetic_noise(), 0.5);
+}
+
+/// The fixtures' field is horizontal; a real one dips (BROAD's lab 69°, most of Europe 60–70°).
+/// At 65° the horizontal part, which alone gives the heading, is 0.42 of the field, so the
+/// heading's noise is 1/cos 65° = 2.4 times the level field's; the tilt must not take the
+/// vertical part's noise (the inclination stays within the bound's band), and a draw's total may
+/// not be worse than the level field's limit (0.5°, of which the heading is at most 0.35°) with
+/// its heading part scaled by that factor, `√(0.35² + (2.4 · 0.35)²) = 0.9°`
+/// (`tools/mekf-synthetic` dip65, numpy draws: 0.520°, Mahony 3.11°).
+#[test]
+fn mekf_holds_on_a_field_that_dips() {
+    let dip = 65f64.to_radians();
+    check(
+        "synthetic_imu_100hz.csv",
+        &Vector3::new(dip.cos(), 0.0, dip.sin()),
+        &synthetic_noise(),
+        0.9,
+    );
 }
 
 #[test]
 fn mekf_holds_on_other_draws_of_the_hover_vibration() {
     // the issue's ≤ 1.5° is for the fixture's draw; the optimum itself is 1.36° here
-    check("hover_vibration_100hz.csv", &hover_noise(), 1.75);
+    check("hover_vibration_100hz.csv", &NORTH, &hover_noise(), 1.75);
 }
