@@ -31,16 +31,22 @@ pub const GYR_CLIP_TOL: f64 = 1e-3;
 /// It is a bias while it lasts, so the angle's std grows as this rate times the clipped time.
 pub const GYR_CLIP_EXCESS: f64 = 1.0;
 
-/// The gyro's range, known or learned, and the clipped stretch of each axis.
+/// The gyro's range at each end of each axis, known or learned, and the clipped stretch of each
+/// axis. The ends are learned apart (`2i` is axis `i`'s positive end, `2i + 1` its negative one):
+/// a gyro whose output is calibrated reads its full scale through its own per-axis scale factor
+/// and offset, so its six ends differ by a percent or two, more than [`GYR_CLIP_TOL`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct GyroRange<T: Float> {
-    /// the range in use (rad/s; 0: none known)
-    range: T,
+    /// the range in use at each end (rad/s; 0: none known)
+    range: [T; 6],
     /// the range is the parameter's (not learned)
     fixed: bool,
-    /// the largest magnitude read so far, and for how many samples in a row it has been read
-    peak: T,
-    repeats: u32,
+    /// some end has a range
+    any_range: bool,
+    /// the largest magnitude each end has read so far, and for how many samples in a row its
+    /// axis has read it
+    peak: [T; 6],
+    repeats: [u32; 6],
     /// how long each axis has been at the range without a break (s)
     stretch: Vector3<T>,
     /// the attitude variance the clipped samples since the last fusion add, per body axis (rad²)
@@ -50,77 +56,76 @@ pub(super) struct GyroRange<T: Float> {
 }
 
 impl<T: Float> GyroRange<T> {
-    /// `range` is [`Params::gyr_range`]: > 0 the sensor's range (above any rate: none), 0 to learn it.
+    /// `range` is [`Params::gyr_range`]: > 0 the sensor's range at every end (above any rate:
+    /// none), 0 to learn each end's.
     pub(super) fn new(range: T) -> Self {
         let fixed = range > T::zero();
         Self {
-            range: if fixed { range } else { T::zero() },
+            range: [if fixed { range } else { T::zero() }; 6],
             fixed,
-            peak: T::zero(),
-            repeats: 0,
+            any_range: fixed,
+            peak: [T::zero(); 6],
+            repeats: [0; 6],
             stretch: Vector3::zeros(),
             pending: Vector3::zeros(),
             clipped: false,
         }
     }
 
-    /// The range in use (rad/s), if one is known.
-    pub(super) fn range(&self) -> Option<T> {
-        (self.range > T::zero()).then_some(self.range)
+    /// The range in use at axis `axis`' positive (`negative` false) or negative end (rad/s), if one
+    /// is known.
+    #[cfg(test)]
+    pub(super) fn range(&self, axis: usize, negative: bool) -> Option<T> {
+        let r = self.range[2 * axis + usize::from(negative)];
+        (r > T::zero()).then_some(r)
     }
 
-    /// One usable gyro reading `g` (rad/s) over `dt`: returns whether an axis is at the range,
-    /// and gathers the variance its clipped time adds (for [`GyroRange::take`]).
+    /// One usable gyro reading `g` (rad/s) over `dt`: returns whether an axis is at its end's
+    /// range, and gathers the variance its clipped time adds (for [`GyroRange::take`]).
     pub(super) fn observe(&mut self, g: &Vector3<T>, dt: T) -> bool {
-        let a = Vector3::new(g.x.abs(), g.y.abs(), g.z.abs());
-        let largest = if a.x > a.y { a.x } else { a.y };
-        let largest = if largest > a.z { largest } else { a.z };
-        if largest < self.peak && self.range == T::zero() {
-            // the usual sample: below the largest so far, and no range known
-            self.repeats = 0;
+        let p = &self.peak;
+        if !self.any_range && g.x < p[0] && -g.x < p[1] && g.y < p[2] && -g.y < p[3] && g.z < p[4] && -g.z < p[5] {
+            // the usual sample: every axis inside its two ends' largest so far, and no range known
+            self.repeats = [0; 6];
             return false;
         }
-        if !self.fixed {
-            if largest > self.peak {
-                self.peak = largest;
-                self.repeats = 1;
-            } else if largest == self.peak {
-                self.repeats = self.repeats.saturating_add(1);
-            } else {
-                self.repeats = 0;
-            }
-            let tol: T = c(GYR_CLIP_TOL);
-            if self.range > T::zero() && largest > self.range * (T::one() + tol) {
-                // a reading beyond it: that was not the range
-                self.range = T::zero();
-            }
-            if self.range == T::zero() && self.repeats >= GYR_CLIP_REPEATS && self.peak >= c(GYR_RANGE_MIN) {
-                self.range = self.peak;
-                // the flat top began `repeats` samples ago: its axes have been clipped since,
-                // and the angle error of that time is the variance's first part
-                let sigma = self.peak * c::<T>(GYR_CLIP_EXCESS);
-                for i in 0..3 {
-                    if a[i] == self.peak {
-                        let t = dt * c::<T>(f64::from(self.repeats - 1));
-                        self.stretch[i] = t;
-                        self.pending[i] += sigma * sigma * t * t;
-                    }
+        let end = |v: T, i: usize| if v < T::zero() { (2 * i + 1, -v) } else { (2 * i, v) };
+        let ends = [end(g.x, 0), end(g.y, 1), end(g.z, 2)];
+        let tol: T = c(GYR_CLIP_TOL);
+        let mut clipped = false;
+        for (i, &(e, m)) in ends.iter().enumerate() {
+            // the other end of the axis is not read now: its run is broken
+            self.repeats[e ^ 1] = 0;
+            if !self.fixed {
+                if m > self.peak[e] {
+                    self.peak[e] = m;
+                    self.repeats[e] = 1;
+                } else if m == self.peak[e] {
+                    self.repeats[e] = self.repeats[e].saturating_add(1);
+                } else {
+                    self.repeats[e] = 0;
+                }
+                if self.range[e] > T::zero() && m > self.range[e] * (T::one() + tol) {
+                    // a reading beyond it: that was not the range
+                    self.range[e] = T::zero();
+                    self.any_range = self.range.iter().any(|&r| r > T::zero());
+                }
+                if self.range[e] == T::zero() && self.repeats[e] >= GYR_CLIP_REPEATS && self.peak[e] >= c(GYR_RANGE_MIN)
+                {
+                    self.range[e] = self.peak[e];
+                    self.any_range = true;
+                    // the flat top began `repeats` samples ago: the axis has been clipped since,
+                    // and the angle error of that time is the variance's first part
+                    let sigma = self.peak[e] * c::<T>(GYR_CLIP_EXCESS);
+                    let t = dt * c::<T>(f64::from(self.repeats[e] - 1));
+                    self.stretch[i] = t;
+                    self.pending[i] += sigma * sigma * t * t;
                 }
             }
-        }
-        let Some(range) = self.range() else {
-            return false;
-        };
-        let at = range * (T::one() - c::<T>(GYR_CLIP_TOL));
-        if largest < at && !self.clipped && self.stretch == Vector3::zeros() {
-            // nothing at the range, now or in the stretch before
-            return false;
-        }
-        let sigma = range * c::<T>(GYR_CLIP_EXCESS);
-        let mut clipped = false;
-        for i in 0..3 {
-            if a[i] >= at {
+            let range = self.range[e];
+            if range > T::zero() && m >= range * (T::one() - tol) {
                 // the angle's std is σ·t over the stretch: its variance grows by σ²((t + dt)² − t²)
+                let sigma = range * c::<T>(GYR_CLIP_EXCESS);
                 let t = self.stretch[i];
                 self.pending[i] += sigma * sigma * dt * (t + t + dt);
                 self.stretch[i] = t + dt;
@@ -169,7 +174,8 @@ mod tests {
             n - (GYR_CLIP_REPEATS as usize - 1),
             "clipped from the learning sample on"
         );
-        assert_eq!(r.range(), Some(7.36));
+        assert_eq!(r.range(1, true), Some(7.36));
+        assert_eq!(r.range(1, false), None, "the other end is its own");
         let v = r.take().expect("clipped samples");
         let want = (7.36 * GYR_CLIP_EXCESS * n as f64 * DT).powi(2);
         assert!((v.y - want).abs() <= 1e-12 * want, "{} vs {want}", v.y);
@@ -183,20 +189,53 @@ mod tests {
     fn a_short_peak_is_no_range_and_a_larger_reading_forgets_one() {
         let mut r = GyroRange::new(0.0);
         assert_eq!(feed(&mut r, Vector3::new(0.0, 0.5, 0.0), 100), 0, "a steady 0.5 rad/s");
-        assert_eq!(r.range(), None);
+        assert_eq!(r.range(1, false), None);
         let short = GYR_CLIP_REPEATS as usize - 1;
         assert_eq!(feed(&mut r, Vector3::new(0.0, 0.0, 3.4), short), 0);
         assert_eq!(feed(&mut r, Vector3::new(0.0, 0.0, 3.0), 1), 0);
         assert_eq!(feed(&mut r, Vector3::new(0.0, 0.0, 3.4), short), 0);
-        assert_eq!(r.range(), None);
+        assert_eq!(r.range(2, false), None);
         feed(&mut r, Vector3::new(3.4, 0.0, 0.0), 10);
-        assert_eq!(r.range(), Some(3.4));
+        assert_eq!(r.range(0, false), Some(3.4));
         assert_eq!(
             feed(&mut r, Vector3::new(3.41, 0.0, 0.0), 1),
             0,
             "beyond the range by 0.3 %"
         );
-        assert_eq!(r.range(), None);
+        assert_eq!(r.range(0, false), None);
+    }
+
+    /// Each end is learned on its own: a calibrated gyro's ends differ by a percent or two (here
+    /// x+ 7.47, x− 7.29, y+ 7.21), and each is clipped at its own level once its flat top is seen;
+    /// a rate at one end's level does not clip the other, and an axis whose reading alternates
+    /// between its two ends' peaks is no flat top.
+    #[test]
+    fn each_end_of_each_axis_has_its_own_range() {
+        let mut r = GyroRange::new(0.0);
+        let n = 12;
+        for (g, axis, negative, level) in [
+            (Vector3::new(7.47, 1.0, 0.0), 0, false, 7.47),
+            (Vector3::new(-7.29, 1.0, 0.0), 0, true, 7.29),
+            (Vector3::new(0.5, 7.21, 0.0), 1, false, 7.21),
+        ] {
+            let clipped = feed(&mut r, g, n);
+            assert_eq!(clipped, n - (GYR_CLIP_REPEATS as usize - 1), "{g:?}");
+            assert_eq!(r.range(axis, negative), Some(level));
+            let v = r.take().expect("clipped samples");
+            let want = (level * GYR_CLIP_EXCESS * n as f64 * DT).powi(2);
+            assert!((v[axis] - want).abs() <= 1e-12 * want, "{} vs {want}", v[axis]);
+        }
+        // x+ at x−'s level is 2.4 % below its own range: not clipped; y− has learned nothing
+        assert_eq!(feed(&mut r, Vector3::new(7.29, 0.0, 0.0), 1), 0);
+        assert_eq!(feed(&mut r, Vector3::new(0.0, -7.21, 0.0), 1), 0);
+        assert_eq!(r.range(1, true), None);
+        // z alternating between ±3.0 (each end's peak) is read at neither end twice in a row
+        let mut alt = GyroRange::new(0.0);
+        for k in 0..40 {
+            let z = if k % 2 == 0 { 3.0 } else { -3.0 };
+            assert!(!alt.observe(&Vector3::new(0.0, 0.0, z), DT));
+        }
+        assert_eq!((alt.range(2, false), alt.range(2, true)), (None, None));
     }
 
     /// A given range clips at once, both signs, within [`GYR_CLIP_TOL`]; one above every rate never.

@@ -280,10 +280,16 @@
 //! A rate beyond the gyro's full scale reads as the full scale (RepoIMU's T-stick gyro clips at
 //! 7.36 rad/s on four of its tests), so the attitude the gyro integrates falls behind by the
 //! excess, in one direction, for as long as the motion lasts. The range is
-//! [`Params::gyr_range`], or learned as a flat top: the largest magnitude read, kept to the bit
-//! for [`GYR_CLIP_REPEATS`] samples in a row (a smooth rate holds its peak for a sample or two)
-//! and at least [`GYR_RANGE_MIN`] (a slower steady turn is one), and forgotten when a larger
-//! reading comes. While an axis reads at the range (within
+//! [`Params::gyr_range`], or learned as a flat top at each end of each axis apart: the largest
+//! magnitude that end has read, kept to the bit for [`GYR_CLIP_REPEATS`] samples in a row (a
+//! smooth rate holds its peak for a sample or two) and at least [`GYR_RANGE_MIN`] (a slower
+//! steady turn is one), and forgotten when a larger reading comes. The six ends are learned apart
+//! because a gyro whose output is calibrated reads its full scale through its own per-axis scale
+//! factor and offset, so they differ by a percent or two, beyond [`GYR_CLIP_TOL`]: with one range
+//! for all (the largest flat top seen), the ends below it went unrecognized, and with the five
+//! fast trials' ends moved by −2 to +1.5 % (`tools/mekf-clipping --uneven`) the mean error was
+//! 21.9° (worst 95°), now 11.6° (worst 25°; VQF 21.2°, worst 68°). While an axis reads at its
+//! end's range (within
 //! [`GYR_CLIP_TOL`]) for a stretch of length `t`, the true rate's excess is taken as a bias of
 //! std `σ = GYR_CLIP_EXCESS · range`, so that the angle error about that body axis has std
 //! `σ t`: each clipped sample adds `σ² ((t + dt)² − t²)` to that axis' diagonal of `P_θθ`
@@ -294,7 +300,7 @@
 //! from it: both take the gyro's rotation as exact. With no clipped reading nothing changes (to
 //! the bit). On five fast BROAD trials with their gyro clipped at the rate 1 % or 5 % of the
 //! samples exceed (`tools/mekf-clipping`, 10 cases) the mean total error is 13.8° (worst 46°)
-//! against 37° (worst 111°) without this, and VQF's 20° (worst 66°). The mean NEES there is 172
+//! against 37° (worst 111°) without this, and VQF's 20° (worst 66°). The mean NEES there is 175
 //! (606 without), not 3: after a clipped stretch the first accelerometer and magnetometer
 //! updates take `P` down at once while the linearized update leaves part of a large error, so
 //! the reported σ is still too small then.

@@ -247,11 +247,12 @@ pub struct Params<T> {
     /// use, while a 1 kHz IMU costs a tenth of the updates.
     pub fusion_period: T,
     /// The gyro's full-scale range (rad/s, per axis): a reading at it is clipped, the true rate
-    /// beyond it unknown (module docs, "Gyro clipping"). Default 0: learned from the data, as the
-    /// largest magnitude read that the gyro keeps for [`GYR_CLIP_REPEATS`](super::GYR_CLIP_REPEATS)
-    /// samples in a row (a flat top) and at least 125 °/s, and forgotten when a larger one comes.
-    /// Give the sensor's range when it is known (a calibrated gyro's clipped axis is not flat); a
-    /// range above any rate (1e6) for none.
+    /// beyond it unknown (module docs, "Gyro clipping"). Default 0: learned from the data, at each
+    /// end of each axis apart, as the largest magnitude that end has read and keeps for
+    /// [`GYR_CLIP_REPEATS`](super::GYR_CLIP_REPEATS) samples in a row (a flat top) and at least
+    /// 125 °/s, and forgotten when a larger one comes. Give the sensor's range when it is known (a
+    /// gyro whose output is corrected for axis misalignment mixes its axes, so a clipped axis is
+    /// not flat); a range above any rate (1e6) for none. A given range holds at every end.
     pub gyr_range: T,
 }
 
