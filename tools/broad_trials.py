@@ -1,5 +1,6 @@
-"""What `tools/mekf-disturbances` and `tools/mekf-clipping` share: the seven BROAD trials they alter,
-the paths, VQF online's BROAD total RMSE on altered data, and `mekf`'s report through the CLI."""
+"""What `tools/mekf-disturbances`, `tools/mekf-clipping` and `tools/mekf-mag-rate` share: the seven BROAD
+trials they alter, the paths, BROAD's total RMSE and VQF online's on altered data, and `mekf`'s report
+through the CLI."""
 import json
 import os
 import subprocess
@@ -43,8 +44,15 @@ def vqf_total(data, names, movement):
     t = col("t_s")
     pick = lambda p: np.ascontiguousarray(np.c_[col(p + "_x"), col(p + "_y"), col(p + "_z")])
     out = vqf.VQF(float(np.median(np.diff(t)))).updateBatch(pick("gyr"), pick("acc"), pick("mag"))
+    return broad_total(out["quat9D"], data, names, movement)
+
+
+def broad_total(q, data, names, movement):
+    """BROAD's total RMSE (deg) of the N×4 estimates `q` (sensor-to-ENU, w first) against the
+    `_std.csv` rows' reference, over the movement phase (NaN reference rows left out)."""
+    col = lambda n: data[:, names.index(n)]
     q_ref = np.c_[col("quat_w"), col("quat_x"), col("quat_y"), col("quat_z")]
-    d = quat_mul(out["quat9D"], q_ref * np.array([1, -1, -1, -1]))
+    d = quat_mul(q, q_ref * np.array([1, -1, -1, -1]))
     d /= np.linalg.norm(d, axis=1)[:, None]
     e = np.degrees(2 * np.arccos(np.clip(np.abs(d[:, 0]), 0, 1)))
     return float(np.sqrt(np.nanmean(e[movement] ** 2)))

@@ -273,6 +273,60 @@ fn a_magnetic_disturbance_is_rejected_then_readopted_after_the_max_rejection_tim
     assert!(worst_after < 1.0, "error after re-adoption {worst_after:.3}°");
 }
 
+#[test]
+fn a_slower_magnetometers_disturbance_is_readopted_after_the_same_clock_time() {
+    // GIVEN the settled vehicle of the test above, its magnetometer now read at 10 Hz (one sample
+    // in ten has a reading), as cheap boards and flight logs have it: the gates' times are the
+    // clock's, since each reading stands for the time since the last one (module docs, "Fusion
+    // rate"); before, they counted 10 ms per reading and ran ten times slower than the clock
+    let (mut f, mut sim) = settled_with_dip_60(7);
+    let max_rejection = f.params().mag_max_rejection_time;
+    let learn = f.params().mag_ref_learn_time;
+    let every = 10;
+    let step = |f: &mut Mekf<f64>, sim: &mut Sim, k: usize| {
+        let mut s = sim.step(Vector3::zeros());
+        let reading = k.is_multiple_of(every);
+        if !reading {
+            s.mag = MagReading::None;
+        }
+        (f.update(&s), reading)
+    };
+    // WHEN the field turns 30° east and grows 1.5 times for good
+    sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, 30.0 * DEG) * Vector3::new(0.5, 0.0, 0.866) * 1.5;
+    let steps_rejected = ((max_rejection - 0.5) / sim.dt) as usize;
+    let transient = (5.0 * hoverlab_flight::estimators::mekf::MAG_CURRENT_TIME / sim.dt).ceil() as usize;
+    let (mut all_rejected, mut worst) = (true, 0.0f64);
+    for k in 0..steps_rejected {
+        let (est, reading) = step(&mut f, &mut sim, k);
+        all_rejected &= !reading || est.flags.mag_rejected || k < transient;
+        worst = worst.max(error_deg(&est.q_body_to_world, &sim.q));
+    }
+    // THEN its readings are refused for the max rejection time of the clock, and the heading holds
+    println!("10 Hz magnetometer, disturbed: all rejected {all_rejected}, worst error {worst:.3}°");
+    assert!(all_rejected, "a disturbed reading was fused before {max_rejection} s");
+    assert!(worst < 1.0, "worst error while rejecting {worst:.3}°");
+    // AND within the same clock time as at the full rate the new field is re-adopted
+    let after = ((1.0 + learn + 5.0) / sim.dt) as usize;
+    let (mut fused_at_end, mut worst_after) = (false, 0.0f64);
+    for k in steps_rejected..steps_rejected + after {
+        let (est, reading) = step(&mut f, &mut sim, k);
+        if reading {
+            fused_at_end = !est.flags.mag_rejected;
+        }
+        if k + (5.0 / sim.dt) as usize >= steps_rejected + after {
+            worst_after = worst_after.max(error_deg(&est.q_body_to_world, &sim.q));
+        }
+    }
+    println!(
+        "10 Hz magnetometer, re-adopted: last reading fused {fused_at_end}, worst error over the last 5 s {worst_after:.3}°"
+    );
+    assert!(
+        fused_at_end,
+        "the new field was not re-adopted within the clock's max rejection time"
+    );
+    assert!(worst_after < 1.0, "error after re-adoption {worst_after:.3}°");
+}
+
 /// A BROAD-like IMU at 285 Hz (a good MEMS gyro: 0.01 rad/s per sample, accelerometer
 /// 0.1 m/s², field 1 %) with a 3-axis magnetometer in a field of dip 60°.
 fn broad_like_sim(seed: u64) -> Sim {

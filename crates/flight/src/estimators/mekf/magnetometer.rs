@@ -20,6 +20,13 @@ pub const MAG_CURRENT_TIME: f64 = 0.05;
 /// as VQF): a new field seen from one attitude only may be a disturbance that moves with the body.
 pub const MAG_NEW_MIN_RATE: f64 = 0.349;
 
+/// The longest span (s) one 3-axis magnetometer reading stands for: a slower magnetometer's
+/// reading is fused with the noise density over the time since the last one, but over at most
+/// this, twice the ≈ 0.25 s over which the field's errors are correlated
+/// ([`Params::mag_noise_density`]), so that after a gap one reading counts no more than that
+/// correlated error (about 1 % of the field) allows.
+pub const MAG_READING_SPAN_MAX: f64 = 0.5;
+
 /// Time constant (s) of the heading innovation's excess variance (module docs, "Consistency"):
 /// thirty of the one-second means the gate judges, so that the variance is known to about ±25 %
 /// (√(2/30)), while a room's field, seen along a path, changes over a few seconds to a minute.
@@ -293,7 +300,9 @@ pub(super) fn mag_heading_row<T: Float>(w: &Vector3<T>, r_bw: &Matrix3<T>) -> (V
 }
 
 impl<T: Float> Mekf<T> {
-    /// The 3-axis magnetometer update (module docs); returns whether it was fused.
+    /// The 3-axis magnetometer update (module docs); returns whether it was fused. `dt` is the
+    /// span the reading stands for, the time since the last one (module docs, "Fusion rate"):
+    /// the fusion interval when every interval has a reading, longer for a slower magnetometer.
     pub(super) fn fuse_mag3(
         &mut self,
         m: &Vector3<T>,
@@ -302,6 +311,18 @@ impl<T: Float> Mekf<T> {
         dt: T,
         mag: &mut Rows<T>,
     ) -> bool {
+        // the reading's white noise is the density over its span, which counts at most
+        // MAG_READING_SPAN_MAX (one reading is no surer than the field's correlated error)
+        let (span, mag_r, delay_alpha) = if dt == self.state.dtc.dt {
+            (dt, self.state.dtc.mag_r, self.state.dtc.mag_delay_alpha)
+        } else {
+            let span = dt.min(c(MAG_READING_SPAN_MAX));
+            (
+                span,
+                self.coef.mag_psd / span,
+                dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt),
+            )
+        };
         // a body-fixed field (hard iron, module docs) is taken off once it is established; the
         // rest of the reading is the world-fixed field the gyro turns
         let delay = self.state.mag_delay.delay;
@@ -351,7 +372,7 @@ impl<T: Float> Mekf<T> {
         // full Jacobian H_θ = (∂α/∂φ) R̂ (module docs): the innovation's tilt part enters S
         let (h, inv_n) = mag_heading_row(&w, r_bw);
         let ts = self.params.mag_timing_std;
-        let mut r = (st.dtc.mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
+        let mut r = (mag_r + ts * ts * omega.norm_squared()) * w2 * inv_n;
         if st.hard_iron.active {
             // the offset's own error turns the heading: ∂α/∂b = −(−w_y, w_x, 0) R̂ / n (module docs).
             // That error is a bias, the same in every reading until the body has turned by about
@@ -359,7 +380,7 @@ impl<T: Float> Mekf<T> {
             // the variance times 2τ/dt, τ = 1/|ω|, at most the estimate's memory
             let g = r_bw.transpose() * Vector3::new(-w.y, w.x, T::zero()) * inv_n;
             let tau = (T::one() / omega.norm().max(T::default_epsilon())).min(c(HARD_IRON_MEMORY));
-            r += (st.hard_iron.cov * g).dot(&g) * (c::<T>(2.0) * tau / dt);
+            r += (st.hard_iron.cov * g).dot(&g) * (c::<T>(2.0) * tau / span);
         }
         // innovation gates: a field that passes the norm and dip tests but disagrees with the
         // heading is a disturbance that mimics the earth's field — unless the disagreement lasts
@@ -401,7 +422,7 @@ impl<T: Float> Mekf<T> {
         let sens = (w.y * d.x - w.x * d.y) * inv_n;
         // the delay is the sensor's, constant: it is learned only from a field undisturbed for a while
         if st.mag.undisturbed_time >= c(MAG_DELAY_TRUST_TIME) && !st.gyr_clipped {
-            st.mag_delay.update(y, sens, r, st.dtc.mag_delay_alpha);
+            st.mag_delay.update(y, sens, r, delay_alpha);
         }
         true
     }

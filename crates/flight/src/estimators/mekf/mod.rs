@@ -276,6 +276,19 @@
 //! An interval of one sample (a 100 Hz IMU) fuses that sample unchanged, to the bit. The
 //! per-sample cost falls with the rate: on BROAD's 286 Hz, three samples make a fusion.
 //!
+//! A magnetometer slower than the fusion (10–100 Hz beside a faster gyro, as cheap boards and
+//! flight logs have it) leaves intervals without a reading; the next reading stands for the time
+//! since the last one, its span: its noise is the density over the span (at most
+//! [`MAG_READING_SPAN_MAX`], so that after a gap one reading counts no more than the field's
+//! correlated error allows), and the magnetometer's timers and means (the reference's learning,
+//! the innovation mean, the gates' times, the delay's high-pass) advance by the span, the clock's
+//! time. With a reading in every interval the span is the interval, to the bit. (Before, each
+//! reading counted as one interval's: at 10 Hz its noise was ten times too large and the timers
+//! ran ten times slower than the clock, so a gate held the field refused for minutes: BROAD 01
+//! with every 29th reading (9.9 Hz) went from 1.13° to 8.77°, now 1.03°. Over seven trials,
+//! `tools/mekf-mag-rate`: 1.62° at the full rate, 1.70° at 71 Hz, 1.89° at 9.9 Hz, where it was
+//! 3.20°; VQF online 2.10°, 2.15°, 2.12°.)
+//!
 //! # Gyro clipping
 //! A rate beyond the gyro's full scale reads as the full scale (RepoIMU's T-stick gyro clips at
 //! 7.36 rad/s on four of its tests), so the attitude the gyro integrates falls behind by the
@@ -369,8 +382,8 @@ pub use mag_delay::{MAG_DELAY_HIGHPASS_TIME, MAG_DELAY_MAX, MAG_DELAY_TRUST_TIME
 use magnetometer::MagReference;
 pub use magnetometer::{
     ATAN_SERIES_MAX, COMPASS_HORIZONTAL_MIN, HEADING_EXCESS_MARGIN, HEADING_EXCESS_TIME, MAG_CURRENT_TIME,
-    MAG_HORIZONTAL_MIN, MAG_LEARN_NIS_MAX, MAG_NEW_MIN_RATE, atan2_near_zero, compass_angle, compass_jacobian,
-    mag_heading, mag_heading_jacobian,
+    MAG_HORIZONTAL_MIN, MAG_LEARN_NIS_MAX, MAG_NEW_MIN_RATE, MAG_READING_SPAN_MAX, atan2_near_zero, compass_angle,
+    compass_jacobian, mag_heading, mag_heading_jacobian,
 };
 use output::inv_norm_near_one;
 pub use params::Params;
@@ -435,6 +448,9 @@ struct State<T: Float> {
     /// the quantities that depend on `dt` only, for the last `dt`
     dtc: DtCache<T>,
     mag: MagReference<T>,
+    /// time since the last fusion with a 3-axis magnetometer reading, this one's included (s): the
+    /// span the next reading stands for (module docs, "Fusion rate")
+    mag_span: T,
     /// world down in the body frame at the last fusion (before its correction): the axis of the
     /// heading error `P` does not hold ([`Mekf::heading_excess`])
     down_body: Vector3<T>,
@@ -549,6 +565,7 @@ impl<T: Float> Mekf<T> {
             gyr_noise: NoiseMeter::new(),
             dtc: DtCache::new(),
             mag: MagReference::new(p.mag_declination),
+            mag_span: T::zero(),
             down_body: q.inverse_transform_vector(&Vector3::z()),
             // P's diagonal as set above; no heading excess yet
             std: Vector3::repeat(att_var.sqrt()),
@@ -747,8 +764,13 @@ impl<T: Float> Mekf<T> {
         flags.acc_rejected = !acc_fused;
 
         let mut mag_rows = Rows::new();
+        // a slower magnetometer's reading stands for the time since the last one
+        self.state.mag_span += dt;
         let mag_fused = match (sample.mag, mag_valid) {
-            (MagReading::Mag3(m), Some(true)) => self.fuse_mag3(&m, &omega, &r_bw, dt, &mut mag_rows),
+            (MagReading::Mag3(m), Some(true)) => {
+                let span = core::mem::replace(&mut self.state.mag_span, T::zero());
+                self.fuse_mag3(&m, &omega, &r_bw, span, &mut mag_rows)
+            }
             (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, &mut rows),
             _ => false,
         };
