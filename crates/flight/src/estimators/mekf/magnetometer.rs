@@ -20,7 +20,7 @@ pub const MAG_CURRENT_TIME: f64 = 0.05;
 /// as VQF): a new field seen from one attitude only may be a disturbance that moves with the body.
 pub const MAG_NEW_MIN_RATE: f64 = 0.349;
 
-/// The longest span (s) one 3-axis magnetometer reading stands for: a slower magnetometer's
+/// The longest span (s) one magnetometer (or 2-axis compass) reading stands for: a slower one's
 /// reading is fused with the noise density over the time since the last one, but over at most
 /// this, twice the ≈ 0.25 s over which the field's errors are correlated
 /// ([`Params::mag_noise_density`]), so that after a gap one reading counts no more than that
@@ -545,8 +545,14 @@ impl<T: Float> Mekf<T> {
         false
     }
 
-    /// The 2-axis compass update (module docs); returns whether it was fused.
-    pub(super) fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, rows: &mut Rows<T>) -> bool {
+    /// The 2-axis compass update (module docs); returns whether it was fused. `span` is the time
+    /// the reading stands for, as in [`Mekf::fuse_mag3`].
+    pub(super) fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, span: T, rows: &mut Rows<T>) -> bool {
+        let compass_r = if span == self.state.dtc.dt {
+            self.state.dtc.compass_r
+        } else {
+            self.coef.compass_psd / span.min(c(MAG_READING_SPAN_MAX))
+        };
         let st = &mut self.state;
         let nb = r_bw.row(0).transpose();
         let n2 = nb.x * nb.x + nb.y * nb.y;
@@ -561,8 +567,7 @@ impl<T: Float> Mekf<T> {
         // heading-only: project on the rotation about world down (u = R̂ᵀ e_D)
         let u = r_bw.row(2).transpose();
         let h = u * hj.dot(&u);
-        let r = st.dtc.compass_r;
-        rows.push(h, innovation, r);
+        rows.push(h, innovation, compass_r);
         true
     }
 }
@@ -1120,7 +1125,7 @@ mod tests {
             .inverse_transform_vector(&Vector3::x());
         let (x, y) = (0.7 * n_true.x, 0.7 * n_true.y);
         let mut rows = Rows::new();
-        assert!(f.fuse_compass(x, y, &r_bw, &mut rows));
+        assert!(f.fuse_compass(x, y, &r_bw, DT, &mut rows));
         let nb = q.inverse_transform_vector(&Vector3::x());
         let want = crate::attitude::wrap_pi(y.atan2(x) - nb.y.atan2(nb.x));
         assert!((rows.y[0] - want).abs() < 1e-12, "innovation {} vs {want}", rows.y[0]);
@@ -1142,11 +1147,52 @@ mod tests {
             let r_bw = q.to_rotation_matrix().into_inner();
             let gated = f.state.health.gated_mag;
             assert_eq!(
-                f.fuse_compass(1.0, 0.2, &r_bw, &mut Rows::new()),
+                f.fuse_compass(1.0, 0.2, &r_bw, DT, &mut Rows::new()),
                 fused,
                 "pitch {pitch}"
             );
             assert_eq!(f.state.health.gated_mag, gated + u32::from(!fused));
+        }
+    }
+
+    /// A reading that stands for a longer span than the fusion interval (a slower sensor, module
+    /// docs "Fusion rate") has the density's variance over that span, `psd/span`, up to
+    /// [`MAG_READING_SPAN_MAX`]; over the interval itself the cached `psd/dt`. Checked on the
+    /// compass's row and on the 3-axis reading's (its heading row: `r` times `|w|²/(w_x² + w_y²)`).
+    #[test]
+    fn a_reading_s_noise_is_the_density_over_the_span_it_stands_for() {
+        let q = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.3);
+        let r_bw = q.to_rotation_matrix().into_inner();
+        let zero = Vector3::zeros();
+        let p = Params::<f64>::default();
+        let compass_psd = p.compass_noise_density * p.compass_noise_density;
+        let mag_psd = p.mag_noise_density * p.mag_noise_density;
+        let m = r_bw.transpose() * field(50.0, 60.0, REF_HEADING);
+        let w = r_bw * m;
+        let horizontal = w.norm_squared() / (w.x * w.x + w.y * w.y);
+        for (span, counted) in [(DT, DT), (10.0 * DT, 10.0 * DT), (2.0, MAG_READING_SPAN_MAX)] {
+            let mut f = Mekf::new(Params::<f64>::default());
+            f.state.dtc.refresh(&f.params, &f.coef, DT);
+            let mut rows = Rows::new();
+            assert!(f.fuse_compass(1.0, 0.2, &r_bw, span, &mut rows));
+            let want = compass_psd / counted;
+            assert!(
+                (rows.r[0] - want).abs() <= 1e-12 * want,
+                "compass, span {span}: {} vs {want}",
+                rows.r[0]
+            );
+            let mut f = with_reference();
+            f.state.mag.undisturbed_time = 1.0;
+            f.state.mag_delay.delay = 0.0;
+            f.state.dtc.refresh(&f.params, &f.coef, DT);
+            let mut rows = Rows::new();
+            assert!(f.fuse_mag3(&m, &zero, &r_bw, span, &mut rows), "3-axis, span {span}");
+            let want = mag_psd / counted * horizontal;
+            assert!(
+                (rows.r[0] - want).abs() <= 1e-12 * want,
+                "3-axis, span {span}: {} vs {want}",
+                rows.r[0]
+            );
         }
     }
 }

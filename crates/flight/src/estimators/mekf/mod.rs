@@ -277,8 +277,9 @@
 //! per-sample cost falls with the rate: on BROAD's 286 Hz, three samples make a fusion.
 //!
 //! A magnetometer slower than the fusion (10–100 Hz beside a faster gyro, as cheap boards and
-//! flight logs have it) leaves intervals without a reading; the next reading stands for the time
-//! since the last one, its span: its noise is the density over the span (at most
+//! flight logs have it; the paper's HMC6352 compass gives at most 20 Hz) leaves intervals without
+//! a reading; the next reading stands for the time since the last one, its span: its noise (a 2-axis
+//! compass's too) is the density over the span (at most
 //! [`MAG_READING_SPAN_MAX`], so that after a gap one reading counts no more than the field's
 //! correlated error allows), and the magnetometer's timers and means (the reference's learning,
 //! the innovation mean, the gates' times, the delay's high-pass) advance by the span, the clock's
@@ -448,8 +449,8 @@ struct State<T: Float> {
     /// the quantities that depend on `dt` only, for the last `dt`
     dtc: DtCache<T>,
     mag: MagReference<T>,
-    /// time since the last fusion with a 3-axis magnetometer reading, this one's included (s): the
-    /// span the next reading stands for (module docs, "Fusion rate")
+    /// time since the last fusion with a magnetometer (or compass) reading, this one's included
+    /// (s): the span the next reading stands for (module docs, "Fusion rate")
     mag_span: T,
     /// world down in the body frame at the last fusion (before its correction): the axis of the
     /// heading error `P` does not hold ([`Mekf::heading_excess`])
@@ -771,7 +772,10 @@ impl<T: Float> Mekf<T> {
                 let span = core::mem::replace(&mut self.state.mag_span, T::zero());
                 self.fuse_mag3(&m, &omega, &r_bw, span, &mut mag_rows)
             }
-            (MagReading::Compass2 { x, y }, Some(true)) => self.fuse_compass(x, y, &r_bw, &mut rows),
+            (MagReading::Compass2 { x, y }, Some(true)) => {
+                let span = core::mem::replace(&mut self.state.mag_span, T::zero());
+                self.fuse_compass(x, y, &r_bw, span, &mut rows)
+            }
             _ => false,
         };
         // accelerometer and magnetometer rows in one Joseph update
