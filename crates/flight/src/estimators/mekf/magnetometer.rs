@@ -299,6 +299,19 @@ pub(super) fn mag_heading_row<T: Float>(w: &Vector3<T>, r_bw: &Matrix3<T>) -> (V
     (r_bw.transpose() * g_world, inv_n)
 }
 
+/// The white-noise variance of a reading of density² `psd` that stands for `span` (s): `psd/span`,
+/// the span counted up to [`MAG_READING_SPAN_MAX`] (one reading is no surer than the field's
+/// correlated error); `cached` is `psd/dt` for the fusion interval `dt`, taken as it is when the
+/// span is that interval (to the bit).
+#[inline]
+fn reading_variance<T: Float>(psd: T, span: T, dt: T, cached: T) -> T {
+    if span == dt {
+        cached
+    } else {
+        psd / span.min(c(MAG_READING_SPAN_MAX))
+    }
+}
+
 impl<T: Float> Mekf<T> {
     /// The 3-axis magnetometer update (module docs); returns whether it was fused. `dt` is the
     /// span the reading stands for, the time since the last one (module docs, "Fusion rate"):
@@ -311,17 +324,13 @@ impl<T: Float> Mekf<T> {
         dt: T,
         mag: &mut Rows<T>,
     ) -> bool {
-        // the reading's white noise is the density over its span, which counts at most
-        // MAG_READING_SPAN_MAX (one reading is no surer than the field's correlated error)
-        let (span, mag_r, delay_alpha) = if dt == self.state.dtc.dt {
-            (dt, self.state.dtc.mag_r, self.state.dtc.mag_delay_alpha)
+        let dtc = &self.state.dtc;
+        let mag_r = reading_variance(self.coef.mag_psd, dt, dtc.dt, dtc.mag_r);
+        let span = dt.min(c(MAG_READING_SPAN_MAX));
+        let delay_alpha = if dt == dtc.dt {
+            dtc.mag_delay_alpha
         } else {
-            let span = dt.min(c(MAG_READING_SPAN_MAX));
-            (
-                span,
-                self.coef.mag_psd / span,
-                dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt),
-            )
+            dt / (c::<T>(MAG_DELAY_HIGHPASS_TIME) + dt)
         };
         // a body-fixed field (hard iron, module docs) is taken off once it is established; the
         // rest of the reading is the world-fixed field the gyro turns
@@ -548,11 +557,8 @@ impl<T: Float> Mekf<T> {
     /// The 2-axis compass update (module docs); returns whether it was fused. `span` is the time
     /// the reading stands for, as in [`Mekf::fuse_mag3`].
     pub(super) fn fuse_compass(&mut self, x: T, y: T, r_bw: &Matrix3<T>, span: T, rows: &mut Rows<T>) -> bool {
-        let compass_r = if span == self.state.dtc.dt {
-            self.state.dtc.compass_r
-        } else {
-            self.coef.compass_psd / span.min(c(MAG_READING_SPAN_MAX))
-        };
+        let dtc = &self.state.dtc;
+        let compass_r = reading_variance(self.coef.compass_psd, span, dtc.dt, dtc.compass_r);
         let st = &mut self.state;
         let nb = r_bw.row(0).transpose();
         let n2 = nb.x * nb.x + nb.y * nb.y;
