@@ -277,7 +277,7 @@ fn numbers_after(md: &str, key: &str, k: usize) -> Vec<f64> {
 /// The README's consistency figures on BROAD's 14 trials: `mekf`'s mean NEES over the trials, its
 /// smallest and largest trial and the mean fraction within 1σ, against the reference as recorded,
 /// allowing it 0.5° of error (`--reference-std-deg 0.5`), and with the 2.5 ms clock taken out too;
-/// and the trials whose NEES exceeds 6.75 at 0.5°, which the README names by heading error.
+/// and the trial whose NEES exceeds 6.75 at 0.5°, which the README names.
 #[test]
 #[ignore = "needs ../shared/data (run by .ci/real-data)"]
 fn the_readme_broad_consistency_figures_are_what_evaluate_gives() {
@@ -333,17 +333,11 @@ fn the_readme_broad_consistency_figures_are_what_evaluate_gives() {
                     name.rsplit('/').next().unwrap()[..2].to_string()
                 })
                 .collect();
-            assert_eq!(
-                over.join(", "),
-                "08, 10, 15, 26, 28, 30",
-                "trials over NEES 6.75 at 0.5°"
-            );
-            let over_nees: Vec<f64> = nees.iter().copied().filter(|n| *n > 6.75).collect();
-            let (lo, hi) = (
-                over_nees.iter().copied().fold(f64::INFINITY, f64::min),
-                over_nees.iter().copied().fold(0.0, f64::max),
-            );
-            let text = format!("(08, 10, 15, 26, 28, 30: NEES {lo:.1}–{hi:.1})");
+            // the one trial whose σ is still too small at 0.5° (the inclination's error in fast
+            // rotation; the heading's field error has its floor, crate docs "Consistency")
+            assert_eq!(over.join(", "), "08", "trials over NEES 6.75 at 0.5°");
+            let over_nees = nees.iter().copied().filter(|n| *n > 6.75).fold(0.0, f64::max);
+            let text = format!("(08: NEES {over_nees:.1})");
             assert!(md.contains(&text), "the README should say {text}");
         }
     }

@@ -584,13 +584,18 @@ fn a_shaken_body_keeps_its_inclination_through_the_world_frame_low_pass() {
 /// A filter settled for 10 s at rest, level, with a 3-axis magnetometer (field dip 60°) and a
 /// good MEMS gyro (0.005 rad/s per sample), and its simulator (noise stream `seed`).
 fn settled_with_dip_60(seed: u64) -> (Mekf<f64>, Sim) {
+    settled_with_dip_60_using(seed, Params::default())
+}
+
+/// [`settled_with_dip_60`] with the given parameters.
+fn settled_with_dip_60_using(seed: u64, params: Params<f64>) -> (Mekf<f64>, Sim) {
     let noise = Noise {
         gyr: 0.005,
         ..Noise::FIXTURE
     };
     let mut sim = Sim::new(seed, noise, MagMode::Mag3);
     sim.field_ned = Vector3::new(0.5, 0.0, 0.866);
-    let mut f = mekf();
+    let mut f = Mekf::new(params);
     start(&mut f, &mut sim);
     drive(&mut f, &mut sim, 10.0, 0.0, |_| Vector3::zeros());
     (f, sim)
@@ -1039,9 +1044,14 @@ fn a_field_whose_direction_wanders_widens_the_reported_heading_sigma() {
 
 #[test]
 fn a_uniform_field_adds_nothing_to_the_reported_covariance() {
+    // the field error's floor off: this checks the innovations' excess alone (the floor: below)
+    let params = Params {
+        mag_field_error: 0.0,
+        ..Params::default()
+    };
     for seed in 43..63 {
         // GIVEN a settled filter in a uniform field, WHEN the body turns slowly for 100 s
-        let (mut f, mut sim) = settled_with_dip_60(seed);
+        let (mut f, mut sim) = settled_with_dip_60_using(seed, params);
         let mut largest = 0.0f64;
         for k in 0..10_000 {
             let t = k as f64 * sim.dt;
@@ -1057,5 +1067,52 @@ fn a_uniform_field_adds_nothing_to_the_reported_covariance() {
             largest, 0.0,
             "seed {seed}: the reported covariance differs from P by {largest:e}"
         );
+    }
+}
+
+/// The reported heading variance has the field error's floor (crate docs, "Consistency"): a
+/// field error of `ε` of the field across a horizontal field of `cos dip` of it turns the heading
+/// by `ε / cos dip`, which the filter, following the field, sees in no innovation.
+#[test]
+fn the_reported_heading_variance_is_at_least_the_field_errors() {
+    for seed in 43..48 {
+        // GIVEN a settled filter in a uniform field that dips 60°, WHEN the body turns slowly
+        let (mut f, mut sim) = settled_with_dip_60(seed);
+        let eps = Params::<f64>::default().mag_field_error;
+        let floor = (eps / 60f64.to_radians().cos()).powi(2);
+        for k in 0..3000 {
+            let t = k as f64 * sim.dt;
+            let est = f.update(&sim.step(Vector3::new(0.0, 0.0, 0.1 * (0.3 * t).sin())));
+            let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
+                panic!("mekf reports a body-rotation covariance");
+            };
+            let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            // world down in the body frame
+            let u = est.q_body_to_world.inverse_transform_vector(&Vector3::z());
+            let (reported, in_p) = ((cov * u).dot(&u), (p * u).dot(&u));
+            // THEN P holds less than the floor about world down (a settled heading in a uniform
+            // field), and the reported variance is the floor, to the learned dip's precision
+            // (the reference's dip is learned from the readings: within a degree, 3 % of cos² dip)
+            assert!(
+                in_p < 0.5 * floor,
+                "seed {seed}: P's heading variance {in_p:e} against {floor:e}"
+            );
+            assert!(
+                (reported / floor - 1.0).abs() < 0.05,
+                "seed {seed}, t {t:.2} s: reported heading variance {reported:e}, floor {floor:e}"
+            );
+            // and it adds about world down only: the tilt's variances are P's
+            let (e1, e2) = (
+                u.cross(&Vector3::x()).normalize(),
+                u.cross(&u.cross(&Vector3::x())).normalize(),
+            );
+            for e in [e1, e2] {
+                let (r, q) = ((cov * e).dot(&e), (p * e).dot(&e));
+                assert!(
+                    (r - q).abs() <= 1e-9 * q + 1e-4 * floor,
+                    "seed {seed}: tilt variance {r:e} against P's {q:e}"
+                );
+            }
+        }
     }
 }

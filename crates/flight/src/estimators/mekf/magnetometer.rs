@@ -109,6 +109,10 @@ pub(super) struct MagReference<T: Float> {
     /// `ȳ² − (H P Hᵀ + r a/2)`, low-passed over [`HEADING_EXCESS_TIME`] (rad²; at most 0 where the
     /// model explains the innovations): the heading error the filter's `P` does not hold
     pub(super) heading_excess_var: T,
+    /// the smallest heading variance the reference's field leaves (rad²; 0 before a fused
+    /// reading): [`Params::mag_field_error`] over the horizontal field's fraction, set by each
+    /// fused reading
+    pub(super) heading_floor_var: T,
 }
 
 /// The home field (module docs, "3-axis magnetometer"): the reference as it was when a
@@ -189,6 +193,7 @@ impl<T: Float> MagReference<T> {
             mean_rejected_time: T::zero(),
             home_var: T::zero(),
             heading_excess_var: T::zero(),
+            heading_floor_var: T::zero(),
         }
     }
 
@@ -426,6 +431,10 @@ impl<T: Float> Mekf<T> {
             return false;
         }
         mag.push(h, y, r);
+        // the field's own error turns the heading by its fraction of the horizontal field
+        // (module docs, "Consistency")
+        st.mag.heading_floor_var =
+            self.coef.mag_field_var / (st.mag.cos_dip * st.mag.cos_dip).max(c(MAG_HORIZONTAL_MIN));
         // s = ∂α/∂δ̂ with d = R̂ (ω × m) (module docs)
         let d = mul3v(r_bw, &wxm);
         let sens = (w.y * d.x - w.x * d.y) * inv_n;
@@ -574,6 +583,8 @@ impl<T: Float> Mekf<T> {
         let u = r_bw.row(2).transpose();
         let h = u * hj.dot(&u);
         rows.push(h, innovation, compass_r);
+        // the field's own error: a compass reads the horizontal field itself (module docs, "Consistency")
+        st.mag.heading_floor_var = self.coef.mag_field_var;
         true
     }
 }

@@ -260,6 +260,17 @@
 //! "consider" covariance of Schmidt's filter, for a bias that is not estimated). A field the
 //! filter follows closely stays invisible to it.
 //!
+//! For that field the reported heading variance has a floor: it is at least
+//! `(`[`Params::mag_field_error`]` / cos dip)²` once a 3-axis reading has been fused (the
+//! reference's dip), `mag_field_error²` for a 2-axis compass: where `P` holds less about world
+//! down, `v` is what it lacks. A field error `ε` (a fraction of the field: the magnetometer's
+//! calibration residual, the room's field from place to place) across the horizontal field turns
+//! the heading by `ε / cos dip`, and the filter, which follows the field, shows it in no
+//! innovation. On BROAD's 14 trials (dip 69°: 1.6°) the mean NEES at a reference std of 0.5°
+//! goes from 5.57 (by trial 1.2–12.4; six over 6.75) to 2.98 (0.74–7.51; one, 08, whose error
+//! is the inclination's); on the synthetic fixture (a level field: 0.57°) from 1.87 to 1.68. The
+//! estimates do not change.
+//!
 //! # Fusion rate
 //! An IMU faster than [`Params::fusion_period`] (default 10 ms, 100 Hz) is down-sampled before
 //! the Kalman steps, as PX4 EKF2 and ArduPilot's EKF3 do: the bias-corrected gyro steps of an
@@ -617,13 +628,18 @@ impl<T: Float> Mekf<T> {
     }
 
     /// The heading error that `P` does not hold (module docs, "Consistency"): world down in the
-    /// body frame at the last fusion, `u`, and the variance about it, `v` (rad²; 0 where the
-    /// model explains the heading innovations). The reported attitude covariance is
+    /// body frame at the last fusion, `u`, and the variance about it, `v` (rad²): the innovations'
+    /// excess, or what `P` lacks of the field's floor, whichever is larger (0 where the model
+    /// explains the innovations and `P` is above the floor). The reported attitude covariance is
     /// `P_θθ + v u uᵀ`; the filter's own `P`, and so its gains, do not include it.
     #[inline]
     fn heading_excess(&self) -> (Vector3<T>, T) {
         let st = &self.state;
-        (st.down_body, st.mag.heading_excess_var.max(T::zero()))
+        let u = st.down_body;
+        // what `P` holds about world down, and the floor the field's own error sets
+        let in_p = magnetometer::heading_variance(&st.p, &u);
+        let below_floor = st.mag.heading_floor_var - in_p;
+        (u, st.mag.heading_excess_var.max(below_floor).max(T::zero()))
     }
 
     /// The reported attitude std per body axis (rad): the diagonal of `P_θθ + v u uᵀ`.

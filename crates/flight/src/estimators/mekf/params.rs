@@ -194,6 +194,21 @@ pub struct Params<T> {
     /// against 6.15° (worst 20.4°) before this gate and the home field (commit b922558) and
     /// VQF's 22.6° (worst 92°).
     pub mag_innovation_mean_gate: T,
+    /// Relative error of the field that the reference is learned from and that no reading shows:
+    /// the magnetometer's calibration residual, which turns with the body, and the field's change
+    /// from place to place (a room's, a few degrees; BROAD's lab: 2–3.5° between the table and
+    /// the motion volume). The filter follows such a field, so its innovations cannot show the
+    /// error. Default 0.01, the same 1 % of the field as [`Params::mag_noise_density`]'s
+    /// correlated errors. The heading it leaves is at least `mag_field_error / cos dip` rad for a
+    /// 3-axis magnetometer (at BROAD's dip of 69°, 1.6°; at 45°, 0.8°), and at least
+    /// `mag_field_error` rad for a 2-axis compass, which reads the horizontal field itself. It
+    /// is a floor of the *reported* heading variance only (module docs, "Consistency"): `P`, so
+    /// the gains and the estimates, do not include it. 0 turns it off. (A field error across the
+    /// horizontal field turns the heading by its ratio to it, as compass makers state it: 1 µT on
+    /// a horizontal field of 30 µT is 1.9° of azimuth, Aichi Micro Intelligent's note on azimuth
+    /// precision.) On BROAD's 14 trials the mean NEES at a reference std of 0.5° is 2.98 with it,
+    /// 5.57 without; on the synthetic fixture 1.68 and 1.87.
+    pub mag_field_error: T,
     /// Magnetic declination: the heading of the horizontal field in the world frame (rad,
     /// from world x towards world y; east of north in NED). The world frame's x is
     /// `mag_declination` west of the field's horizontal direction, from the start and after
@@ -286,6 +301,7 @@ impl<T: Float> Default for Params<T> {
             mag_innovation_gate_time: c(2.0),
             mag_innovation_mean_time: c(1.0),
             mag_innovation_mean_gate: c(5.0),
+            mag_field_error: c(0.01),
             mag_declination: T::zero(),
             mag_hard_iron: true,
             compass_noise_density: c::<T>(0.125).sqrt() * c::<T>(1f64.to_radians()),
@@ -322,6 +338,8 @@ pub(super) struct Coefficients<T> {
     pub(super) mag_psd: T,
     /// compass heading density² (rad²/Hz)
     pub(super) compass_psd: T,
+    /// mag_field_error²
+    pub(super) mag_field_var: T,
     /// cos of the dip gate
     pub(super) cos_dip_gate: T,
     /// rest_gyr_std² ((rad/s)²)
@@ -346,6 +364,7 @@ impl<T: Float> Coefficients<T> {
             acc_psd: p.acc_noise_density * p.acc_noise_density,
             mag_psd: p.mag_noise_density * p.mag_noise_density,
             compass_psd: p.compass_noise_density * p.compass_noise_density,
+            mag_field_var: p.mag_field_error * p.mag_field_error,
             cos_dip_gate: p.mag_dip_gate.cos(),
             rest_gyr_var: p.rest_gyr_std * p.rest_gyr_std,
             rest_acc_var: p.rest_acc_std * p.rest_acc_std,
