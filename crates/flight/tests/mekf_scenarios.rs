@@ -8,7 +8,7 @@ mod common;
 use common::{MagMode, Noise, Sim, drive, error_deg};
 use hoverlab_flight::estimators::mekf::{Mekf, Params};
 use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
@@ -587,6 +587,14 @@ fn settled_with_dip_60(seed: u64) -> (Mekf<f64>, Sim) {
     settled_with_dip_60_using(seed, Params::default())
 }
 
+/// The attitude covariance `mekf` reports (body rotation) and its own `P`'s attitude block.
+fn reported_and_p(f: &Mekf<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
+    let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
+        panic!("mekf reports a body-rotation covariance");
+    };
+    (cov, f.covariance().fixed_view::<3, 3>(0, 0).into_owned())
+}
+
 /// [`settled_with_dip_60`] with the given parameters.
 fn settled_with_dip_60_using(seed: u64, params: Params<f64>) -> (Mekf<f64>, Sim) {
     let noise = Noise {
@@ -1014,10 +1022,7 @@ fn a_field_whose_direction_wanders_widens_the_reported_heading_sigma() {
         sim.field_ned = UnitQuaternion::from_euler_angles(0.0, 0.0, wander) * earth;
         let est = f.update(&sim.step(Vector3::new(0.0, 0.0, 0.1 * (0.3 * t).sin())));
         if t >= 100.0 {
-            let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
-                panic!("mekf reports a body-rotation covariance");
-            };
-            let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            let (cov, p) = reported_and_p(&f);
             let std = est.attitude_std.unwrap_or_default();
             for i in 0..3 {
                 assert!(
@@ -1056,10 +1061,7 @@ fn a_uniform_field_adds_nothing_to_the_reported_covariance() {
         for k in 0..10_000 {
             let t = k as f64 * sim.dt;
             f.update(&sim.step(Vector3::new(0.0, 0.0, 0.1 * (0.3 * t).sin())));
-            let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
-                panic!("mekf reports a body-rotation covariance");
-            };
-            let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            let (cov, p) = reported_and_p(&f);
             largest = largest.max((cov - p).abs().max());
         }
         // THEN the innovations are what the model expects: the reported covariance is P
@@ -1083,10 +1085,7 @@ fn the_reported_heading_variance_is_at_least_the_field_errors() {
         for k in 0..3000 {
             let t = k as f64 * sim.dt;
             let est = f.update(&sim.step(Vector3::new(0.0, 0.0, 0.1 * (0.3 * t).sin())));
-            let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
-                panic!("mekf reports a body-rotation covariance");
-            };
-            let p = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+            let (cov, p) = reported_and_p(&f);
             // world down in the body frame
             let u = est.q_body_to_world.inverse_transform_vector(&Vector3::z());
             let (reported, in_p) = ((cov * u).dot(&u), (p * u).dot(&u));
