@@ -45,6 +45,11 @@ impl<T: Float> MagDelay<T> {
     /// high-passed with smoothing factor `alpha` so that a slow heading error (a steady turn
     /// has a constant `s`) is not taken for a delay.
     pub(super) fn update(&mut self, y: T, s: T, r: T, alpha: T) {
+        if self.var <= T::zero() {
+            // a prior std of 0 (`Params::mag_delay_std`): the estimate is off and stays at 0
+            // (the variance's floor below would otherwise let it learn)
+            return;
+        }
         self.y_mean += (y - self.y_mean) * alpha;
         self.s_mean += (s - self.s_mean) * alpha;
         let (yh, sh) = (y - self.y_mean, s - self.s_mean);
@@ -93,5 +98,19 @@ mod tests {
         let mut big = MagDelay::<f64>::new(1.0);
         big.update(10.0, 1.0, 1e-6, 0.0);
         assert_eq!(big.delay, MAG_DELAY_MAX);
+    }
+
+    /// A prior std of 0 turns the estimate off (`Params::mag_delay_std`'s docs): readings that
+    /// would pull a live estimate to its largest delay leave it at 0, with variance 0.
+    #[test]
+    fn a_zero_prior_std_keeps_the_delay_off() {
+        let (mut off, mut on) = (MagDelay::<f64>::new(0.0), MagDelay::<f64>::new(1e-4));
+        for k in 0..1000 {
+            let s = if k % 2 == 0 { 3.0 } else { -3.0 };
+            off.update(0.05 * s, s, 1e-6, 0.1);
+            on.update(0.05 * s, s, 1e-6, 0.1);
+        }
+        assert_eq!((off.delay, off.var), (0.0, 0.0));
+        assert!(on.delay > 0.04, "the live estimate learns: {}", on.delay);
     }
 }
