@@ -47,15 +47,27 @@ def vqf_total(data, names, movement):
     return broad_total(out["quat9D"], data, names, movement)
 
 
+def broad_rmse(q, q_ref, movement):
+    """BROAD's (total, inclination, heading) RMSE (deg) of the N×4 estimates `q` against the N×4
+    reference `q_ref` (both sensor-to-ENU, w first), over the movement phase (NaN reference rows
+    left out)."""
+    d = quat_mul(q, q_ref * np.array([1, -1, -1, -1]))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    w, z = d[:, 0], d[:, 3]
+    errors = (
+        2 * np.arccos(np.clip(np.abs(w), 0, 1)),
+        2 * np.arccos(np.clip(np.sqrt(w**2 + z**2), 0, 1)),
+        2 * np.arctan(np.abs(z / w)),
+    )
+    return tuple(float(np.sqrt(np.nanmean(np.degrees(e[movement]) ** 2))) for e in errors)
+
+
 def broad_total(q, data, names, movement):
     """BROAD's total RMSE (deg) of the N×4 estimates `q` (sensor-to-ENU, w first) against the
     `_std.csv` rows' reference, over the movement phase (NaN reference rows left out)."""
     col = lambda n: data[:, names.index(n)]
     q_ref = np.c_[col("quat_w"), col("quat_x"), col("quat_y"), col("quat_z")]
-    d = quat_mul(q, q_ref * np.array([1, -1, -1, -1]))
-    d /= np.linalg.norm(d, axis=1)[:, None]
-    e = np.degrees(2 * np.arccos(np.clip(np.abs(d[:, 0]), 0, 1)))
-    return float(np.sqrt(np.nanmean(e[movement] ** 2)))
+    return broad_rmse(q, q_ref, movement)[0]
 
 
 def mekf_report(path, config):
