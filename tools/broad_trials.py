@@ -1,6 +1,8 @@
-"""What `tools/mekf-disturbances`, `tools/mekf-clipping` and `tools/mekf-mag-rate` share: the seven BROAD
-trials they alter, the paths, BROAD's total RMSE and VQF online's on altered data, and `mekf`'s report
-through the CLI."""
+"""What the BROAD tools share. `tools/mekf-disturbances`, `tools/mekf-clipping` and `tools/mekf-mag-rate`:
+the seven BROAD trials they alter, the paths, BROAD's total RMSE and VQF online's on altered data, and
+`mekf`'s report through the CLI. `tools/mekf-gyro-scale` and `tools/mekf-reversed`: the development set's
+14 trials read from either form (`.hdf5` or `_std.csv`), and `mekf`'s and VQF's scores on one altered."""
+import glob
 import json
 import os
 import subprocess
@@ -78,3 +80,69 @@ def mekf_report(path, config):
         cmd += ["--filter-config", config]
     report = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     return [f for f in report["filters"] if f["name"] == "mekf"][0]
+
+
+def all_trials():
+    """The development set's trial names (each once, whichever form it is in)."""
+    paths = glob.glob(os.path.join(BROAD, "[0-9]*"))
+    return sorted({os.path.basename(p).replace("_std.csv", "").replace(".hdf5", "") for p in paths})
+
+
+def load_trial(name):
+    """(gyro, acc, mag, reference quaternions w first, movement, sampling rate, HDF5 path or None)."""
+    h5 = os.path.join(BROAD, name + ".hdf5")
+    if os.path.exists(h5):
+        import h5py
+
+        with h5py.File(h5) as f:
+            sensors = [f[k][:] for k in ("imu_gyr", "imu_acc", "imu_mag")]
+            return (*sensors, f["opt_quat"][:], f["movement"][:].astype(bool), f.attrs["sampling_rate"], h5)
+    d = np.genfromtxt(os.path.join(BROAD, name + "_std.csv"), delimiter=",", skip_header=1)
+    fs = 1 / np.median(np.diff(d[:, 0]))
+    return d[:, 1:4], d[:, 4:7], d[:, 7:10], d[:, 10:14], d[:, 14].astype(bool), fs, None
+
+
+def vqf_rmse(gyr, acc, mag, q_ref, movement, fs):
+    """BROAD's (total, inclination, heading) RMSE of VQF online (PyPI `vqf`, default parameters,
+    9D), or None without the package."""
+    try:
+        import vqf
+    except ImportError:
+        return None
+    c = np.ascontiguousarray
+    q = vqf.VQF(1 / fs).updateBatch(c(gyr), c(acc), c(mag))["quat9D"]
+    return np.array(broad_rmse(q, q_ref, movement))
+
+
+# the columns of a `_std.csv` trial, by the name of its HDF5 dataset
+CSV_COLUMNS = {"imu_gyr": slice(1, 4), "imu_acc": slice(4, 7), "imu_mag": slice(7, 10), "opt_quat": slice(10, 14), "movement": 14}
+
+
+def mekf_rmse(name, h5, out_dir, altered):
+    """BROAD's (total, inclination, heading) RMSE of `mekf` (defaults, `hoverlab estimate`) on trial
+    `name` with the datasets in `altered` ({HDF5 dataset name: array}) replaced, written to `out_dir`
+    in the trial's own form (`h5`: its HDF5 path, or None for a `_std.csv`)."""
+    if h5:
+        import h5py
+
+        path = os.path.join(out_dir, name + ".hdf5")
+        with h5py.File(h5) as f, h5py.File(path, "w") as o:
+            for key in f.keys():
+                o[key] = altered[key] if key in altered else f[key][:]
+            for key, v in f.attrs.items():
+                o.attrs[key] = v
+        cmd = [HOVERLAB, "estimate", path, "--filter", "mekf", "--json"]
+    else:
+        src = os.path.join(BROAD, name + "_std.csv")
+        d = np.genfromtxt(src, delimiter=",", skip_header=1)
+        for key, v in altered.items():
+            if key in CSV_COLUMNS:
+                d[:, CSV_COLUMNS[key]] = v
+        path = os.path.join(out_dir, name + "_std.csv")
+        with open(src) as f:
+            header = f.readline().strip()
+        np.savetxt(path, d, delimiter=",", header=header, comments="", fmt="%.9g")
+        cmd = [HOVERLAB, "estimate", path, "--frame", "enu", "--filter", "mekf", "--json"]
+    report = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    rmse = next(f for f in report["filters"] if f["name"] == "mekf")["rmse_deg"]
+    return np.array([rmse["total"], rmse["inclination"], rmse["heading"]])
