@@ -146,3 +146,30 @@ def mekf_rmse(name, h5, out_dir, altered):
     report = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     rmse = next(f for f in report["filters"] if f["name"] == "mekf")["rmse_deg"]
     return np.array([rmse["total"], rmse["inclination"], rmse["heading"]])
+
+
+def fit_gyro_scale(g, q, mov, fs):
+    """The gyro's scale error per axis, `s` of `g = (1 + s) ω_ref + b`, fitted by least squares over
+    the movement phase against the reference's body rate (`tools/mekf-gyro-scale`'s oracle: both
+    sides low-passed at 10 Hz, the rate `Log(R_{n-1}ᵀ R_n)/dt` read one sample later for the
+    reference's clock)."""
+    from scipy.signal import butter, filtfilt
+    from scipy.spatial.transform import Rotation
+
+    dt = 1 / fs
+    ok = np.all(np.isfinite(q), axis=1)
+    q = q.copy()
+    n = np.arange(len(q))
+    for j in range(4):
+        q[~ok, j] = np.interp(n[~ok], n[ok], q[ok, j])
+    r = Rotation.from_quat(np.c_[q[:, 1:], q[:, :1]])
+    rate = (r[:-1].inv() * r[1:]).as_rotvec() / dt
+    rate = np.roll(np.vstack([rate[:1], rate]), -1, axis=0)
+    b, a = butter(2, 10 / (fs / 2))
+    gf, wf = filtfilt(b, a, g, axis=0), filtfilt(b, a, rate, axis=0)
+    sel = mov & ok & np.roll(ok, -1)
+    s = np.zeros(3)
+    for j in range(3):
+        design = np.c_[wf[sel, j], np.ones(sel.sum())]
+        s[j] = np.linalg.lstsq(design, gf[sel, j], rcond=None)[0][0] - 1
+    return s
