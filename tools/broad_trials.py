@@ -38,15 +38,12 @@ def quat_mul(a, b):
 
 def vqf_total(data, names, movement):
     """VQF online's BROAD total RMSE on the (altered) `_std.csv` rows `data`, or None without the package."""
-    try:
-        import vqf
-    except ImportError:
-        return None
     col = lambda n: data[:, names.index(n)]
-    t = col("t_s")
-    pick = lambda p: np.ascontiguousarray(np.c_[col(p + "_x"), col(p + "_y"), col(p + "_z")])
-    out = vqf.VQF(float(np.median(np.diff(t)))).updateBatch(pick("gyr"), pick("acc"), pick("mag"))
-    return broad_total(out["quat9D"], data, names, movement)
+    pick = lambda p: np.c_[col(p + "_x"), col(p + "_y"), col(p + "_z")]
+    q_ref = np.c_[col("quat_w"), col("quat_x"), col("quat_y"), col("quat_z")]
+    ts = float(np.median(np.diff(col("t_s"))))
+    rmse = vqf_rmse(pick("gyr"), pick("acc"), pick("mag"), q_ref, movement, ts)
+    return None if rmse is None else rmse[0]
 
 
 def broad_rmse(q, q_ref, movement):
@@ -73,13 +70,19 @@ def broad_total(q, data, names, movement):
 
 
 def mekf_report(path, config):
-    """`hoverlab estimate`'s JSON report of `mekf` on the `_std.csv` file `path` (ENU), with the
-    TOML `config` ([mekf] section) if given."""
-    cmd = [HOVERLAB, "estimate", path, "--frame", "enu", "--filter", "mekf", "--json"]
+    """`hoverlab estimate`'s JSON report of `mekf` on the BROAD file `path` (a `_std.csv`, read as
+    ENU, or an `.hdf5`), with the TOML `config` ([mekf] section) if given."""
+    cmd = [HOVERLAB, "estimate", path, "--filter", "mekf", "--json"]
+    if path.endswith(".csv"):
+        cmd += ["--frame", "enu"]
     if config:
         cmd += ["--filter-config", config]
     report = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
     return [f for f in report["filters"] if f["name"] == "mekf"][0]
+
+
+# the columns of a `_std.csv` trial, by the name of its HDF5 dataset
+CSV_COLUMNS = {"imu_gyr": slice(1, 4), "imu_acc": slice(4, 7), "imu_mag": slice(7, 10), "opt_quat": slice(10, 14), "movement": 14}
 
 
 def all_trials():
@@ -99,23 +102,21 @@ def load_trial(name):
             return (*sensors, f["opt_quat"][:], f["movement"][:].astype(bool), f.attrs["sampling_rate"], h5)
     d = np.genfromtxt(os.path.join(BROAD, name + "_std.csv"), delimiter=",", skip_header=1)
     fs = 1 / np.median(np.diff(d[:, 0]))
-    return d[:, 1:4], d[:, 4:7], d[:, 7:10], d[:, 10:14], d[:, 14].astype(bool), fs, None
+    col = {key: d[:, c] for key, c in CSV_COLUMNS.items()}
+    sensors = [col[k] for k in ("imu_gyr", "imu_acc", "imu_mag")]
+    return (*sensors, col["opt_quat"], col["movement"].astype(bool), fs, None)
 
 
-def vqf_rmse(gyr, acc, mag, q_ref, movement, fs):
+def vqf_rmse(gyr, acc, mag, q_ref, movement, ts):
     """BROAD's (total, inclination, heading) RMSE of VQF online (PyPI `vqf`, default parameters,
-    9D), or None without the package."""
+    9D, sample time `ts`), or None without the package."""
     try:
         import vqf
     except ImportError:
         return None
     c = np.ascontiguousarray
-    q = vqf.VQF(1 / fs).updateBatch(c(gyr), c(acc), c(mag))["quat9D"]
+    q = vqf.VQF(ts).updateBatch(c(gyr), c(acc), c(mag))["quat9D"]
     return np.array(broad_rmse(q, q_ref, movement))
-
-
-# the columns of a `_std.csv` trial, by the name of its HDF5 dataset
-CSV_COLUMNS = {"imu_gyr": slice(1, 4), "imu_acc": slice(4, 7), "imu_mag": slice(7, 10), "opt_quat": slice(10, 14), "movement": 14}
 
 
 def mekf_rmse(name, h5, out_dir, altered):
@@ -131,7 +132,6 @@ def mekf_rmse(name, h5, out_dir, altered):
                 o[key] = altered[key] if key in altered else f[key][:]
             for key, v in f.attrs.items():
                 o.attrs[key] = v
-        cmd = [HOVERLAB, "estimate", path, "--filter", "mekf", "--json"]
     else:
         src = os.path.join(BROAD, name + "_std.csv")
         d = np.genfromtxt(src, delimiter=",", skip_header=1)
@@ -142,9 +142,7 @@ def mekf_rmse(name, h5, out_dir, altered):
         with open(src) as f:
             header = f.readline().strip()
         np.savetxt(path, d, delimiter=",", header=header, comments="", fmt="%.9g")
-        cmd = [HOVERLAB, "estimate", path, "--frame", "enu", "--filter", "mekf", "--json"]
-    report = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
-    rmse = next(f for f in report["filters"] if f["name"] == "mekf")["rmse_deg"]
+    rmse = mekf_report(path, None)["rmse_deg"]
     return np.array([rmse["total"], rmse["inclination"], rmse["heading"]])
 
 

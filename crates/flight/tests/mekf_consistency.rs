@@ -6,9 +6,9 @@
 
 mod common;
 
-use common::{MagMode, load, noisy, rmse_deg, run, sample};
+use common::{MagMode, body_rotation_covariance, load, noisy, rmse_deg, run, sample};
+use hoverlab_flight::AttitudeEstimator;
 use hoverlab_flight::estimators::mekf::{Mekf, Params};
-use hoverlab_flight::{AttitudeCovariance, AttitudeEstimator};
 
 /// Mean NEES over the samples after `skip_s`, and the fraction within the χ²(3) quantiles of
 /// 68.3 / 95.4 / 99.7 % (3.53, 8.02, 14.16: the "1σ, 2σ, 3σ" of a 3-dof error).
@@ -20,9 +20,7 @@ fn nees(rows: &[common::Row], skip_s: f64) -> (f64, [f64; 3]) {
         if r.t < skip_s {
             continue;
         }
-        let Some(AttitudeCovariance::BodyRotation(p)) = f.attitude_covariance() else {
-            panic!("mekf reports its covariance as a body rotation vector");
-        };
+        let p = body_rotation_covariance(&f);
         let d = (e.q_body_to_world.inverse() * r.q_true).scaled_axis();
         let x = (d.transpose() * p.try_inverse().expect("P is positive definite") * d)[0];
         sum += x;

@@ -5,15 +5,15 @@
 //! closed form, not an earlier run: a per-axis step in the filter (a gate, a variance clamp, a
 //! range, a noise meter read axis by axis) would break it. Checked on both fixtures, from a
 //! start on the side as well as level, sample by sample, fusing every sample and, down-sampled,
-//! every third. `tools/mekf-reversed` checks the same
-//! on BROAD's trials (identical scores) and, beside it, the trials played backwards.
+//! every third. `tools/mekf-reversed` checks the same on BROAD's trials (identical scores) and,
+//! beside it, the trials played backwards.
 
 mod common;
 
-use common::{MagMode, Row, load, q64, sample};
+use common::{MagMode, Row, body_rotation_covariance, load, q64, sample};
+use hoverlab_flight::AttitudeEstimator;
 use hoverlab_flight::estimators::mekf::{Mekf, Params};
-use hoverlab_flight::{AttitudeCovariance, AttitudeEstimator};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+use nalgebra::{Rotation3, UnitQuaternion};
 
 /// The mountings: a quarter turn about body x (the IMU on its side), and a turn about no
 /// particular axis (Euler x-y-z 120°, 0°, 45°).
@@ -48,13 +48,6 @@ fn angle_deg(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
     (2.0 * d.quaternion().imag().norm().min(1.0).asin()).to_degrees()
 }
 
-fn covariance(f: &Mekf<f64>) -> Matrix3<f64> {
-    match f.attitude_covariance() {
-        Some(AttitudeCovariance::BodyRotation(s)) => s,
-        other => panic!("mekf reports a body-rotation covariance, not {other:?}"),
-    }
-}
-
 /// Largest gaps over the run between the remounted filter and the closed form: attitude (deg),
 /// bias (rad/s), covariance (relative, Frobenius).
 fn gaps(rows: &[Row], m: &Rotation3<f64>, params: Params<f64>) -> (f64, f64, f64) {
@@ -70,7 +63,7 @@ fn gaps(rows: &[Row], m: &Rotation3<f64>, params: Params<f64>) -> (f64, f64, f64
             panic!("mekf reports its gyro bias");
         };
         bias = bias.max((bb - m * ba).amax());
-        let (sa, sb) = (covariance(&a), covariance(&b));
+        let (sa, sb) = (body_rotation_covariance(&a), body_rotation_covariance(&b));
         let want = m.matrix() * sa * m.matrix().transpose();
         cov = cov.max((sb - want).norm() / want.norm());
     }
@@ -82,16 +75,14 @@ fn a_remounted_imu_gives_the_same_attitude_bias_and_covariance() {
     for fixture in ["synthetic_imu_100hz.csv", "hover_vibration_100hz.csv"] {
         let rows = load(fixture);
         // fusing every sample, and every third (the down-sampled path of a fast IMU)
-        for (name, m, params) in mountings().into_iter().flat_map(|(name, m)| {
-            [
-                Params::default(),
-                Params {
-                    fusion_period: 0.03,
-                    ..Params::default()
-                },
-            ]
-            .map(|p| (name, m, p))
-        }) {
+        let fusing = [
+            Params::default(),
+            Params {
+                fusion_period: 0.03,
+                ..Params::default()
+            },
+        ];
+        for ((name, m), params) in mountings().into_iter().flat_map(|mount| fusing.map(|p| (mount, p))) {
             let (att, bias, cov) = gaps(&rows, &m, params);
             let name = format!("{name}, fusion period {} s", params.fusion_period);
             // f64 rounding (1e-16 a step), kept there by a filter that forgets (measured: 4e-13°,

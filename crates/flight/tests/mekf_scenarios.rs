@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{MagMode, Noise, Sim, drive, error_deg};
+use common::{MagMode, Noise, Sim, body_rotation_covariance, drive, error_deg};
 use hoverlab_flight::estimators::mekf::{Mekf, Params};
 use hoverlab_flight::{AttitudeEstimator, ImuSample, MagReading};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
@@ -589,10 +589,10 @@ fn settled_with_dip_60(seed: u64) -> (Mekf<f64>, Sim) {
 
 /// The attitude covariance `mekf` reports (body rotation) and its own `P`'s attitude block.
 fn reported_and_p(f: &Mekf<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
-    let Some(hoverlab_flight::AttitudeCovariance::BodyRotation(cov)) = f.attitude_covariance() else {
-        panic!("mekf reports a body-rotation covariance");
-    };
-    (cov, f.covariance().fixed_view::<3, 3>(0, 0).into_owned())
+    (
+        body_rotation_covariance(f),
+        f.covariance().fixed_view::<3, 3>(0, 0).into_owned(),
+    )
 }
 
 /// [`settled_with_dip_60`] with the given parameters.

@@ -4,8 +4,8 @@
 #![allow(dead_code)]
 
 use hoverlab_flight::types::{Float, c};
-use hoverlab_flight::{AttitudeEstimate, AttitudeEstimator, ImuSample, MagReading};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use hoverlab_flight::{AttitudeCovariance, AttitudeEstimate, AttitudeEstimator, ImuSample, MagReading};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
 
 /// Sample time of the fixtures (s).
 pub const DT: f64 = 0.01;
@@ -94,6 +94,14 @@ pub fn q64<T: Float>(e: &AttitudeEstimate<T>) -> UnitQuaternion<f64> {
     let q = e.q_body_to_world.quaternion();
     let f = |x: T| -> f64 { nalgebra::try_convert::<T, f64>(x).unwrap() };
     UnitQuaternion::from_quaternion(Quaternion::new(f(q.w), f(q.i), f(q.j), f(q.k)))
+}
+
+/// The attitude covariance a filter reports, which must be a body rotation's (as `mekf`'s).
+pub fn body_rotation_covariance<E: AttitudeEstimator<f64>>(f: &E) -> Matrix3<f64> {
+    match f.attitude_covariance() {
+        Some(AttitudeCovariance::BodyRotation(s)) => s,
+        other => panic!("{} reports a body-rotation covariance, not {other:?}", f.name()),
+    }
 }
 
 /// Run a filter over the rows and return every estimate.
